@@ -1,0 +1,207 @@
+//! Chiang, Bitterli, Tappan, Burley 2016 (with d'Eon et al. 2011's longitudinal lobe): the energy-conserving
+//! fibre of pbrt-v3/v4, Cycles and Mitsuba 3, kept identical to pbrt-v4's `HairBxDF` so that renders can be
+//! compared with those renderers. Near field (at offset h), importance sampling, and the lobe shapes.
+//!
+//! Scattering function (L_o = ∫ S L_i cos θ_i dω_i): S = Σ_p M_p(θ_i, θ_o^p) A_p(θ_o, h) N_p(φ) / cos θ_i,
+//! with θ_o^p the view inclination rotated by the scale tilt (−2α, +α, +4α for R, TT, TRT).
+//! It conserves energy over ω_i exactly; like pbrt's, it is reciprocal only on the specular cone when α = 0
+//! (A_p and the tilt use θ_o).
+
+use glam::Vec3;
+use std::f32::consts::{PI, TAU};
+
+use super::cross_section::{AzimuthalKernel, CrossSection, N_LOBES};
+use super::frame::{FiberDir, wrap_angle};
+use super::params::ChiangLobes;
+use super::LobeShape;
+
+/// A Chiang fibre with its derived lobe constants.
+#[derive(Clone, Debug)]
+pub struct Chiang {
+    /// Absorption per unit radius, RGB.
+    pub sigma_a: Vec3,
+    /// Index of refraction.
+    pub eta: f32,
+    /// Longitudinal variances v_p (R, TT, TRT, residual): v, v/4, 4v, 4v.
+    pub v: [f32; N_LOBES],
+    /// Logistic scale s of the azimuthal lobes, radians.
+    pub s: f32,
+    /// Scale tilt α, radians.
+    pub alpha: f32,
+}
+
+/// One importance-sampled direction.
+#[derive(Clone, Copy, Debug)]
+pub struct FiberSample {
+    /// Sampled light direction ω_i.
+    pub wi: FiberDir,
+    /// S(ω_i, ω_o) cos θ_i, RGB: the throughput factor before dividing by the pdf.
+    pub f_cos: Vec3,
+    /// Solid-angle density of ω_i.
+    pub pdf: f32,
+}
+
+/// I0, the modified Bessel function of the first kind (10-term series, pbrt).
+fn bessel_i0(x: f32) -> f32 {
+    let (mut val, mut x2i, mut ifact, mut i4) = (0.0f32, 1.0f32, 1.0f32, 1.0f32);
+    for i in 0..10 {
+        if i > 1 {
+            ifact *= i as f32;
+        }
+        val += x2i / (i4 * ifact * ifact);
+        x2i *= x * x;
+        i4 *= 4.0;
+    }
+    val
+}
+
+/// ln I0(x), with the asymptotic form above 12 (pbrt `LogI0`).
+fn log_bessel_i0(x: f32) -> f32 {
+    if x > 12.0 { x + 0.5 * (-(TAU).ln() + (1.0 / x).ln() + 1.0 / (8.0 * x)) } else { bessel_i0(x).ln() }
+}
+
+/// d'Eon's lobe M = csch(1/v)/(2v) · exp(−sinθ_i sinθ_o / v) · I0(cosθ_i cosθ_o / v), normalised so that
+/// ∫ M cos θ_i dθ_i = 1; the log-I0 form for v ≤ 0.1 keeps it finite for tiny roughness.
+pub fn deon_lobe(sin_i: f32, cos_i: f32, sin_o: f32, cos_o: f32, v: f32) -> f32 {
+    let a = cos_i * cos_o / v;
+    let b = sin_i * sin_o / v;
+    if v <= 0.1 {
+        (log_bessel_i0(a) - b - 1.0 / v + 0.6931 + (1.0 / (2.0 * v)).ln()).exp()
+    } else {
+        (-b).exp() * bessel_i0(a) / ((1.0 / v).sinh() * 2.0 * v)
+    }
+}
+
+impl Chiang {
+    /// Derived constants: v = (0.726β_m + 0.812β_m² + 3.7β_m²⁰)², s = √(π/8)(0.265β_n + 1.194β_n² + 5.372β_n²²).
+    pub fn new(lobes: &ChiangLobes, sigma_a: Vec3, eta: f32) -> Self {
+        let bm = lobes.beta_m;
+        let v = (0.726 * bm + 0.812 * bm * bm + 3.7 * bm.powi(20)).powi(2);
+        let bn = lobes.beta_n;
+        let s = (PI / 8.0).sqrt() * (0.265 * bn + 1.194 * bn * bn + 5.372 * bn.powi(22));
+        Self { sigma_a, eta, v: [v, 0.25 * v, 4.0 * v, 4.0 * v], s, alpha: lobes.alpha_deg.to_radians() }
+    }
+
+    /// The azimuthal kernel of lobes 0..2.
+    pub fn kernel(&self) -> AzimuthalKernel {
+        AzimuthalKernel::Logistic { s: self.s }
+    }
+
+    /// Shift and variance of each lobe in the θ_h convention of `LobeShape` (R: +α, TT: −α/2, TRT: −2α,
+    /// residual 0; variance v_p/4, since a lobe of variance v in θ_i has v/4 in θ_h).
+    pub fn lobe_shapes(&self) -> [LobeShape; N_LOBES] {
+        let a = self.alpha;
+        let shift = [a, -0.5 * a, -2.0 * a, 0.0];
+        std::array::from_fn(|p| LobeShape { alpha: shift[p], beta2: 0.25 * self.v[p] })
+    }
+
+    /// sin and cos of θ_o rotated by lobe p's tilt (−2α, +α, +4α; none for the residual).
+    fn tilted(&self, p: usize, theta_o: f32) -> (f32, f32) {
+        let rot = [-2.0, 1.0, 4.0, 0.0][p] * self.alpha;
+        let (s, c) = (theta_o + rot).sin_cos();
+        (s, c.abs())
+    }
+
+    /// Longitudinal lobe M_p(θ_i, θ_o), 1/radian.
+    pub fn longitudinal(&self, p: usize, theta_i: f32, theta_o: f32) -> f32 {
+        let (si, ci) = theta_i.sin_cos();
+        let (so, co) = self.tilted(p, theta_o);
+        deon_lobe(si, ci, so, co, self.v[p])
+    }
+
+    /// Σ_p M_p A_p N_p at offset h: S(ω_i, ω_o) cos θ_i, RGB.
+    fn f_cos_near(&self, h: f32, wi: FiberDir, wo: FiberDir) -> Vec3 {
+        let cs = CrossSection::new(wo.theta, h, self.eta, self.sigma_a);
+        let phi = wi.phi - wo.phi;
+        let kernel = self.kernel();
+        (0..N_LOBES)
+            .map(|p| {
+                let n = if p < 3 { kernel.pdf(phi - cs.phi(p)) } else { 1.0 / TAU };
+                self.longitudinal(p, wi.theta, wo.theta) * n * cs.attenuation[p]
+            })
+            .sum()
+    }
+
+    /// S(ω_i, ω_o) at offset h ∈ [−1, 1] across the fibre, RGB, 1/sr.
+    pub fn eval_near(&self, h: f32, wi: FiberDir, wo: FiberDir) -> Vec3 {
+        self.f_cos_near(h, wi, wo) / wi.theta.cos()
+    }
+
+    /// Probability of choosing lobe p: A_p normalised by the luminance-free channel mean (pbrt `ApPdf`).
+    fn lobe_pdf(&self, h: f32, wo: FiberDir) -> [f32; N_LOBES] {
+        let cs = CrossSection::new(wo.theta, h, self.eta, self.sigma_a);
+        let a: [f32; N_LOBES] = std::array::from_fn(|p| cs.attenuation[p].element_sum() / 3.0);
+        let sum: f32 = a.iter().sum();
+        a.map(|x| if sum > 0.0 { x / sum } else { 0.25 })
+    }
+
+    /// Solid-angle density of sampling ω_i given ω_o at offset h.
+    pub fn pdf(&self, h: f32, wi: FiberDir, wo: FiberDir) -> f32 {
+        let cs = CrossSection::new(wo.theta, h, self.eta, self.sigma_a);
+        let lobe = self.lobe_pdf(h, wo);
+        let phi = wi.phi - wo.phi;
+        (0..N_LOBES)
+            .map(|p| {
+                let n = if p < 3 { self.kernel().pdf(phi - cs.phi(p)) } else { 1.0 / TAU };
+                self.longitudinal(p, wi.theta, wo.theta) * lobe[p] * n
+            })
+            .sum()
+    }
+
+    /// Importance-samples ω_i given ω_o at offset h from four uniform numbers (lobe, θ, cone azimuth, φ).
+    pub fn sample(&self, h: f32, wo: FiberDir, u: [f32; 4]) -> FiberSample {
+        let lobe = self.lobe_pdf(h, wo);
+        let mut p = 0;
+        let mut acc = lobe[0];
+        while p + 1 < N_LOBES && u[0] >= acc {
+            p += 1;
+            acc += lobe[p];
+        }
+        let (sin_o, cos_o) = self.tilted(p, wo.theta);
+        let v = self.v[p];
+        let u1 = u[1].max(1e-5);
+        let cos_t = 1.0 + v * (u1 + (1.0 - u1) * (-2.0 / v).exp()).ln();
+        let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+        let sin_i = (-cos_t * sin_o + sin_t * (TAU * u[2]).cos() * cos_o).clamp(-1.0, 1.0);
+        let cs = CrossSection::new(wo.theta, h, self.eta, self.sigma_a);
+        let dphi = if p < 3 { cs.phi(p) + AzimuthalKernel::sample_logistic(self.s, u[3]) } else { TAU * u[3] };
+        let wi = FiberDir::new(sin_i.asin(), wrap_angle(wo.phi + dphi));
+        FiberSample { wi, f_cos: self.f_cos_near(h, wi, wo), pdf: self.pdf(h, wi, wo) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fibre(sigma: f32) -> Chiang {
+        Chiang::new(&ChiangLobes::default(), Vec3::splat(sigma), 1.55)
+    }
+
+    #[test]
+    fn deon_lobe_is_normalised_and_finite_when_narrow() {
+        for &v in &[0.005, 0.05, 0.3, 2.0] {
+            for &to in &[0.0f32, 0.6, -1.3] {
+                let n = 4000;
+                let sum: f32 = (0..n)
+                    .map(|k| {
+                        let ti = -PI / 2.0 + PI * (k as f32 + 0.5) / n as f32;
+                        deon_lobe(ti.sin(), ti.cos(), to.sin(), to.cos(), v) * ti.cos()
+                    })
+                    .sum::<f32>()
+                    * PI
+                    / n as f32;
+                assert!((sum - 1.0).abs() < 1e-2, "v {v} θo {to}: {sum}");
+            }
+        }
+        assert!(deon_lobe(0.0, 1.0, 0.0, 1.0, 1e-4).is_finite());
+    }
+
+    #[test]
+    fn sampled_directions_carry_their_pdf() {
+        let f = fibre(0.3);
+        let wo = FiberDir::new(0.4, 0.3);
+        let s = f.sample(0.2, wo, [0.5, 0.3, 0.7, 0.2]);
+        assert!(s.pdf > 0.0 && (s.pdf - f.pdf(0.2, s.wi, wo)).abs() < 1e-5 * s.pdf);
+    }
+}

@@ -1,0 +1,7 @@
+//! hair-lookdev: real-time hair look development with dual scattering (Zinke et al. 2008).
+//!
+//! `fiber` and `dual` are pure physics (glam only); the Bevy glue lives around them.
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod fiber;
