@@ -1,0 +1,195 @@
+//! Bevy glue: the [`GroomAsset`] and its `AssetLoader`s for `.hair`, glTF strands (`.gltf`, `.glb`) and
+//! procedural recipes (`*.groom.ron`). Loading runs on Bevy's IO task pool; errors name the file.
+
+use std::path::{Path, PathBuf};
+
+use bevy::asset::io::Reader;
+use bevy::asset::{Asset, AssetApp, AssetLoader, LoadContext, ParseAssetPathError, ReadAssetBytesError, RenderAssetUsages};
+use bevy::mesh::{Indices, Mesh, PrimitiveTopology};
+use bevy::prelude::{App, Handle, Plugin};
+use bevy::reflect::TypePath;
+use thiserror::Error;
+
+use super::gltf::{GltfDocument, TriMesh, decode_uri};
+use super::{GroomFileError, GroomFormat, Strands, parse};
+
+/// A loaded groom: its strands, and the triangle meshes (head, scalp) of a glTF file as labeled
+/// sub-assets `Mesh0`, `Mesh1`, ….
+#[derive(Asset, TypePath, Debug)]
+pub struct GroomAsset {
+    /// The validated strands.
+    pub strands: Strands,
+    /// Triangle meshes from the same file (empty for `.hair` and recipes).
+    #[dependency]
+    pub meshes: Vec<Handle<Mesh>>,
+}
+
+/// What went wrong loading a groom asset.
+#[derive(Debug, Error)]
+pub enum GroomLoaderError {
+    /// The file is unreadable or malformed (names the file, and the field or byte offset).
+    #[error(transparent)]
+    File(#[from] GroomFileError),
+    /// An external glTF buffer could not be read.
+    #[error("{path}: external buffer `{uri}`: {source}")]
+    Buffer {
+        /// The glTF file.
+        path: PathBuf,
+        /// The buffer's URI as written.
+        uri: String,
+        /// Why it could not be read.
+        source: ReadAssetBytesError,
+    },
+    /// An external glTF buffer's URI is not a valid asset path.
+    #[error("{path}: external buffer `{uri}`: {source}")]
+    BadUri {
+        /// The glTF file.
+        path: PathBuf,
+        /// The buffer's URI as written.
+        uri: String,
+        /// Why it does not parse.
+        source: ParseAssetPathError,
+    },
+}
+
+/// Registers [`GroomAsset`] and the three loaders.
+pub struct StrandsPlugin;
+
+impl Plugin for StrandsPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_asset::<GroomAsset>()
+            .register_asset_loader(HairLoader)
+            .register_asset_loader(GltfStrandsLoader)
+            .register_asset_loader(GroomRecipeLoader);
+    }
+}
+
+/// Loads Cem Yuksel's `.hair` files.
+#[derive(Default, TypePath)]
+pub struct HairLoader;
+
+/// Loads LINE_STRIP strands and triangle meshes from `.gltf` / `.glb`.
+#[derive(Default, TypePath)]
+pub struct GltfStrandsLoader;
+
+/// Generates procedural grooms from `*.groom.ron` recipes.
+#[derive(Default, TypePath)]
+pub struct GroomRecipeLoader;
+
+async fn read_all(reader: &mut dyn Reader, path: &Path) -> Result<Vec<u8>, GroomFileError> {
+    let mut bytes = Vec::new();
+    reader.read_to_end(&mut bytes).await.map_err(|source| GroomFileError::Io { path: path.to_path_buf(), source })?;
+    Ok(bytes)
+}
+
+async fn load_parsed(format: GroomFormat, reader: &mut dyn Reader, cx: &LoadContext<'_>) -> Result<GroomAsset, GroomLoaderError> {
+    let path = cx.path().path();
+    let bytes = read_all(reader, path).await?;
+    Ok(GroomAsset { strands: parse(format, path, &bytes)?, meshes: Vec::new() })
+}
+
+impl AssetLoader for HairLoader {
+    type Asset = GroomAsset;
+    type Settings = ();
+    type Error = GroomLoaderError;
+
+    async fn load(&self, reader: &mut dyn Reader, _: &(), cx: &mut LoadContext<'_>) -> Result<GroomAsset, Self::Error> {
+        load_parsed(GroomFormat::Hair, reader, cx).await
+    }
+
+    fn extensions(&self) -> &[&str] {
+        &["hair"]
+    }
+}
+
+impl AssetLoader for GroomRecipeLoader {
+    type Asset = GroomAsset;
+    type Settings = ();
+    type Error = GroomLoaderError;
+
+    async fn load(&self, reader: &mut dyn Reader, _: &(), cx: &mut LoadContext<'_>) -> Result<GroomAsset, Self::Error> {
+        load_parsed(GroomFormat::GroomRon, reader, cx).await
+    }
+
+    fn extensions(&self) -> &[&str] {
+        &["groom.ron"]
+    }
+}
+
+impl AssetLoader for GltfStrandsLoader {
+    type Asset = GroomAsset;
+    type Settings = ();
+    type Error = GroomLoaderError;
+
+    async fn load(&self, reader: &mut dyn Reader, _: &(), cx: &mut LoadContext<'_>) -> Result<GroomAsset, Self::Error> {
+        let path = cx.path().path().to_path_buf();
+        let gltf_err = |source| GroomFileError::Gltf { path: path.clone(), source };
+        let doc = GltfDocument::parse(&read_all(reader, &path).await?).map_err(gltf_err)?;
+        let mut buffers = Vec::new();
+        for uri in doc.external_uris() {
+            let (p, u) = (path.clone(), uri.clone());
+            let asset_path = cx.path().resolve_embed_str(&decode_uri(&uri)).map_err(|source| GroomLoaderError::BadUri { path: p, uri: u, source })?;
+            let bytes = cx.read_asset_bytes(asset_path).await;
+            buffers.push(bytes.map_err(|source| GroomLoaderError::Buffer { path: path.clone(), uri, source })?);
+        }
+        let scene = doc.read(buffers).map_err(gltf_err)?;
+        let meshes = scene.meshes.iter().enumerate().map(|(i, m)| cx.add_labeled_asset(format!("Mesh{i}"), tri_mesh(m))).collect();
+        Ok(GroomAsset { strands: scene.strands, meshes })
+    }
+
+    fn extensions(&self) -> &[&str] {
+        &["gltf", "glb"]
+    }
+}
+
+/// A glTF triangle mesh as a Bevy mesh: positions, normals (computed when the file has none), indices.
+pub fn tri_mesh(m: &TriMesh) -> Mesh {
+    let mut mesh = Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default());
+    mesh.insert_attribute(Mesh::ATTRIBUTE_POSITION, m.positions.iter().map(|p| p.to_array()).collect::<Vec<_>>());
+    mesh.insert_attribute(Mesh::ATTRIBUTE_NORMAL, m.normals_or_smooth().iter().map(|n| n.to_array()).collect::<Vec<_>>());
+    if let Some(i) = &m.indices {
+        mesh.insert_indices(Indices::U32(i.clone()));
+    }
+    mesh
+}
+
+#[cfg(test)]
+mod tests {
+    use bevy::MinimalPlugins;
+    use bevy::asset::{AssetPlugin, AssetServer, Assets, LoadState};
+    use bevy::prelude::*;
+
+    use super::*;
+
+    fn app() -> App {
+        let mut app = App::new();
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/assets").to_string();
+        app.add_plugins((MinimalPlugins, AssetPlugin { file_path: root, ..default() }))
+            .init_asset::<Mesh>()
+            .add_plugins(StrandsPlugin);
+        app
+    }
+
+    fn wait(app: &mut App, h: &Handle<GroomAsset>) -> LoadState {
+        for _ in 0..2000 {
+            app.update();
+            let state = app.world().resource::<AssetServer>().load_state(h);
+            if state.is_loaded() || state.is_failed() {
+                return state;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        panic!("asset did not load");
+    }
+
+    #[test]
+    fn loads_the_shipped_procedural_groom_headless() {
+        let mut app = app();
+        let h: Handle<GroomAsset> = app.world().resource::<AssetServer>().load("grooms/default.groom.ron");
+        assert!(wait(&mut app, &h).is_loaded());
+        let grooms = app.world().resource::<Assets<GroomAsset>>();
+        let g = grooms.get(&h).unwrap();
+        g.strands.validate().unwrap();
+        assert!(g.strands.strand_count() >= 10_000);
+    }
+}
