@@ -4,5 +4,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod cli;
 pub mod fiber;
+pub mod scene;
 pub mod strands;

@@ -496,6 +496,7 @@ impl Reader<'_> {
             strands.color = Some(colors);
         }
         strands.validate()?;
+        strands.shrink_to_fit();
         Ok(GltfScene { strands, meshes })
     }
 }

@@ -126,7 +126,7 @@ pub struct GroomRecipe {
     #[serde(default = "default_tip_scale")]
     pub tip_radius_scale: f32,
     /// How fast strands bend toward −y: at arc fraction t the growth direction is the scalp normal plus
-    /// gravity × t × (−2y + 0.3 outward), unitless ≥ 0 (0 grows straight out, 1 hangs).
+    /// gravity × t × (−3y + 0.3 outward), unitless ≥ 0 (0 grows straight out, 1 hangs).
     #[serde(default = "default_gravity")]
     pub gravity: f32,
     /// The scalp the strands grow from.
@@ -311,7 +311,7 @@ impl GroomRecipe {
         let mut centre = self.scalp.center + normal * self.scalp.radius;
         for (j, p) in out.iter_mut().enumerate() {
             let t = j as f32 / last;
-            let dir = (normal + self.gravity * t * (0.3 * outward - 2.0 * Vec3::Y)).normalize_or(outward);
+            let dir = (normal + self.gravity * t * (0.3 * outward - 3.0 * Vec3::Y)).normalize_or(outward);
             let s = t * length;
             let fade = smoothstep(0.0, 0.15, t);
             let offset = match self.style {

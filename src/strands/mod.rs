@@ -137,6 +137,15 @@ impl Strands {
             + self.transparency.as_ref().map_or(0, |t| t.capacity() * size_of::<f32>())
     }
 
+    /// Releases spare capacity (after building the arrays by pushing), so [`Strands::memory_bytes`] is the payload.
+    pub fn shrink_to_fit(&mut self) {
+        self.points.shrink_to_fit();
+        self.offsets.shrink_to_fit();
+        self.radius.shrink_to_fit();
+        self.color.iter_mut().for_each(Vec::shrink_to_fit);
+        self.transparency.iter_mut().for_each(Vec::shrink_to_fit);
+    }
+
     /// Checks counts, offsets, ≥ 2 points per strand, finite points, radius > 0, finite colour and
     /// transparency in [0, 1]; the first problem is returned.
     pub fn validate(&self) -> Result<(), StrandsError> {
@@ -328,7 +337,7 @@ mod tests {
         s.offsets = vec![0, 1, 5];
         assert_eq!(s.validate(), Err(StrandsError::TooFewPoints { strand: 0, points: 1 }));
         let mut s = two_strands();
-        s.offsets = vec![0, 3, 4];
+        s.offsets = vec![0, 2, 4];
         assert!(matches!(s.validate(), Err(StrandsError::Offsets { index: 2, .. })));
         let mut s = two_strands();
         s.color = Some(vec![Vec3::ONE; 4]);

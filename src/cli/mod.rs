@@ -1,0 +1,3 @@
+//! Command-line subcommands as library functions (the binary's clap `Subcommand` wires them in).
+
+pub mod groom;
