@@ -141,7 +141,7 @@ pub enum SceneError {
         /// The scene or preset file.
         path: PathBuf,
         /// What the parser says.
-        source: ron::error::SpannedError,
+        source: Box<ron::error::SpannedError>,
     },
     /// A field is out of range.
     #[error("{path}: {source}")]
@@ -187,7 +187,8 @@ impl Scene {
 
     /// Parses and validates a scene from RON bytes; `path` names the file in errors.
     pub fn from_ron(bytes: &[u8], path: &Path) -> Result<Self, SceneError> {
-        let scene: Self = ron::de::from_bytes(bytes).map_err(|source| SceneError::Parse { path: path.into(), source })?;
+        let scene: Self =
+            ron::de::from_bytes(bytes).map_err(|e| SceneError::Parse { path: path.into(), source: Box::new(e) })?;
         scene.validate().map_err(|source| SceneError::Field { path: path.into(), source })?;
         Ok(scene)
     }
@@ -271,8 +272,11 @@ impl Scene {
             FiberSource::Preset(p) => {
                 let path = Self::resolve(scene_path, p);
                 let bytes = std::fs::read(&path).map_err(|source| SceneError::Io { path: path.clone(), source })?;
-                let params: FiberParams = ron::de::from_bytes(&bytes).map_err(|source| SceneError::Parse { path: path.clone(), source })?;
-                params.validate().map_err(|e| SceneError::Field { path, source: field(e.field, e.value, e.expected) })?;
+                let params: FiberParams = ron::de::from_bytes(&bytes)
+                    .map_err(|e| SceneError::Parse { path: path.clone(), source: Box::new(e) })?;
+                params
+                    .validate()
+                    .map_err(|e| SceneError::Field { path, source: field(e.field, e.value, e.expected) })?;
                 Ok(params)
             }
         }

@@ -14,10 +14,14 @@ fn scratch(name: &str) -> PathBuf {
 fn stats(file: PathBuf) -> BTreeMap<String, String> {
     let mut out = Vec::new();
     run_to(&GroomArgs { file, stats: true, export_hair: None, export_gltf: None }, &mut out).unwrap();
-    String::from_utf8(out).unwrap().lines().map(|l| {
-        let (k, v) = l.split_once(": ").unwrap();
-        (k.to_string(), v.to_string())
-    }).collect()
+    String::from_utf8(out)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let (k, v) = l.split_once(": ").unwrap();
+            (k.to_string(), v.to_string())
+        })
+        .collect()
 }
 
 #[test]
@@ -26,13 +30,21 @@ fn stats_and_exports_round_trip() {
     std::fs::write(&recipe, "(seed: 3, style: Curly(radius: 0.005, pitch: 0.02), strands: 200, points_per_strand: 12, length: 0.2, radius: 4e-5)").unwrap();
     let (hair, gltf) = (scratch("small.hair"), scratch("small.gltf"));
     let mut out = Vec::new();
-    let args = GroomArgs { file: recipe.clone(), stats: true, export_hair: Some(hair.clone()), export_gltf: Some(gltf.clone()) };
+    let args = GroomArgs {
+        file: recipe.clone(),
+        stats: true,
+        export_hair: Some(hair.clone()),
+        export_gltf: Some(gltf.clone()),
+    };
     run_to(&args, &mut out).unwrap();
     let from_recipe = stats(recipe);
     for key in ["strands", "points", "segments", "bounds_min", "bounds_max", "memory_bytes"] {
         assert!(from_recipe.contains_key(key), "missing {key}");
     }
-    assert_eq!((from_recipe["strands"].as_str(), from_recipe["points"].as_str(), from_recipe["segments"].as_str()), ("200", "2400", "2200"));
+    assert_eq!(
+        (from_recipe["strands"].as_str(), from_recipe["points"].as_str(), from_recipe["segments"].as_str()),
+        ("200", "2400", "2200")
+    );
     assert_eq!(from_recipe["bounds_min"].split(' ').count(), 3);
     assert_eq!(stats(hair), from_recipe);
     assert_eq!(stats(gltf), from_recipe);

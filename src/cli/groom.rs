@@ -89,11 +89,7 @@ pub fn run_to(args: &GroomArgs, out: &mut dyn Write) -> Result<(), CliError> {
 /// The strands of a groom file, or of a scene file's groom.
 pub fn load(path: &Path) -> Result<Strands, CliError> {
     let is_scene = path.file_name().is_some_and(|n| n.to_string_lossy().to_ascii_lowercase().ends_with(".scene.ron"));
-    if is_scene {
-        Ok(Scene::load(path)?.strands(path)?)
-    } else {
-        Ok(read_file(path)?)
-    }
+    if is_scene { Ok(Scene::load(path)?.strands(path)?) } else { Ok(read_file(path)?) }
 }
 
 /// The `--stats` lines as (key, value): strands, points, segments, bounds_min, bounds_max (x y z, scene

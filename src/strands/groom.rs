@@ -168,7 +168,7 @@ impl Default for GroomRecipe {
 pub enum GroomError {
     /// RON syntax or an unknown/missing field (with line and column).
     #[error("groom recipe: {0}")]
-    Parse(#[from] ron::error::SpannedError),
+    Parse(Box<ron::error::SpannedError>),
     /// A field out of range, named as in the RON file.
     #[error("groom recipe field `{field}` = {value}: {expected}")]
     Field {
@@ -194,7 +194,7 @@ fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
 impl GroomRecipe {
     /// Parses a `*.groom.ron` file's bytes and validates the recipe.
     pub fn from_ron(bytes: &[u8]) -> Result<Self, GroomError> {
-        let recipe: Self = ron::de::from_bytes(bytes)?;
+        let recipe: Self = ron::de::from_bytes(bytes).map_err(|e| GroomError::Parse(Box::new(e)))?;
         recipe.validate()?;
         Ok(recipe)
     }
@@ -220,7 +220,12 @@ impl GroomRecipe {
         let tip = self.tip_radius_scale;
         check("tip_radius_scale", tip, tip > 0.0 && tip <= 1.0, "must be in (0, 1]")?;
         check("gravity", self.gravity, self.gravity >= 0.0, "must be ≥ 0")?;
-        check("clumping.strength", self.clumping.strength, (0.0..=1.0).contains(&self.clumping.strength), "must be in [0, 1]")?;
+        check(
+            "clumping.strength",
+            self.clumping.strength,
+            (0.0..=1.0).contains(&self.clumping.strength),
+            "must be in [0, 1]",
+        )?;
         let s = &self.scalp;
         for (f, v) in [("scalp.center.x", s.center.x), ("scalp.center.y", s.center.y), ("scalp.center.z", s.center.z)] {
             check(f, v, true, "must be finite")?;
@@ -250,9 +255,9 @@ impl GroomRecipe {
         if !guides.is_empty() {
             let strength = self.clumping.strength;
             points.par_chunks_mut(n).for_each(|strand| {
-                let nearest = guides.chunks(n).min_by(|a, b| {
-                    a[0].distance_squared(strand[0]).total_cmp(&b[0].distance_squared(strand[0]))
-                });
+                let nearest = guides
+                    .chunks(n)
+                    .min_by(|a, b| a[0].distance_squared(strand[0]).total_cmp(&b[0].distance_squared(strand[0])));
                 let Some(guide) = nearest else { return };
                 for (j, (p, g)) in strand.iter_mut().zip(guide).enumerate() {
                     *p = self.push_out(p.lerp(*g, strength * j as f32 / (n - 1) as f32));
@@ -260,7 +265,8 @@ impl GroomRecipe {
             });
         }
         let tip = self.tip_radius_scale;
-        let radius = (0..points.len()).map(|k| self.radius * (1.0 + (tip - 1.0) * (k % n) as f32 / (n - 1) as f32)).collect();
+        let radius =
+            (0..points.len()).map(|k| self.radius * (1.0 + (tip - 1.0) * (k % n) as f32 / (n - 1) as f32)).collect();
         let offsets = (0..=self.strands).map(|i| i * self.points_per_strand).collect();
         Strands { points, offsets, radius, color: None, transparency: None }
     }
@@ -354,7 +360,11 @@ mod tests {
 
     #[test]
     fn same_seed_same_groom_different_seed_different_groom() {
-        for style in [Style::Straight, Style::Wavy { amplitude: 0.01, wavelength: 0.05 }, Style::Curly { radius: 0.005, pitch: 0.02 }] {
+        for style in [
+            Style::Straight,
+            Style::Wavy { amplitude: 0.01, wavelength: 0.05 },
+            Style::Curly { radius: 0.005, pitch: 0.02 },
+        ] {
             let a = small(7, style.clone()).generate();
             a.validate().unwrap();
             assert_eq!(a, small(7, style.clone()).generate());
@@ -382,7 +392,12 @@ mod tests {
 
     #[test]
     fn density_thins_toward_the_hairline() {
-        let r = GroomRecipe { strands: 20_000, points_per_strand: 2, clumping: Clumping::default(), ..GroomRecipe::default() };
+        let r = GroomRecipe {
+            strands: 20_000,
+            points_per_strand: 2,
+            clumping: Clumping::default(),
+            ..GroomRecipe::default()
+        };
         let s = r.generate();
         let axis = r.scalp.axis.normalize();
         let cap = r.scalp.cap_angle_deg.to_radians();
@@ -399,13 +414,19 @@ mod tests {
 
     #[test]
     fn bad_fields_are_named() {
-        let e = GroomRecipe::from_ron(b"(seed: 1, style: Straight, strands: 10, points_per_strand: 1, length: 0.2, radius: 4e-5)");
+        let e = GroomRecipe::from_ron(
+            b"(seed: 1, style: Straight, strands: 10, points_per_strand: 1, length: 0.2, radius: 4e-5)",
+        );
         assert!(matches!(e, Err(GroomError::Field { field: "points_per_strand", .. })));
         let e = GroomRecipe::from_ron(b"(seed: 1, style: Wavy(amplitude: 0.01, wavelength: 0.0), strands: 10, points_per_strand: 8, length: 0.2, radius: 4e-5)");
         assert!(matches!(e, Err(GroomError::Field { field: "style.wavelength", .. })));
-        let e = GroomRecipe::from_ron(b"(seed: 1, style: Straight, strands: 10, points_per_strand: 8, length: 0.2, radius: 4e-5, colour: 3)");
+        let e = GroomRecipe::from_ron(
+            b"(seed: 1, style: Straight, strands: 10, points_per_strand: 8, length: 0.2, radius: 4e-5, colour: 3)",
+        );
         assert!(e.unwrap_err().to_string().contains("colour"));
-        let e = GroomRecipe::from_ron(b"(seed: 1, style: Straight, strands: 4000000000, points_per_strand: 32, length: 0.2, radius: 4e-5)");
+        let e = GroomRecipe::from_ron(
+            b"(seed: 1, style: Straight, strands: 4000000000, points_per_strand: 32, length: 0.2, radius: 4e-5)",
+        );
         assert!(matches!(e, Err(GroomError::Field { field: "strands", .. })));
     }
 

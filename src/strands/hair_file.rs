@@ -177,13 +177,17 @@ fn read_array<'a, T: ToString>(
     ok: impl Fn(&T) -> bool,
     expected: &'static str,
 ) -> Result<Vec<T>, HairError> {
-    (0..u64::from(count))
-        .map(|i| {
-            let at = start + i * stride;
-            let v = read(b, at);
-            if ok(&v) { Ok(v) } else { Err(bad(field, i, at, v, expected)) }
-        })
-        .collect()
+    // `count` was checked against the file length, so this allocation is bounded by the file size.
+    let mut out = Vec::with_capacity(count as usize);
+    for i in 0..u64::from(count) {
+        let at = start + i * stride;
+        let v = read(b, at);
+        if !ok(&v) {
+            return Err(bad(field, i, at, v, expected));
+        }
+        out.push(v);
+    }
+    Ok(out)
 }
 
 /// Reads a `.hair` file's bytes into validated strands.
@@ -213,7 +217,14 @@ pub fn read(bytes: &[u8]) -> Result<Strands, HairError> {
     let counts: Vec<u32> = match at.segments {
         Some(start) => {
             let expected = "must be ≥ 1 (a strand needs 2 points)";
-            let s = read_array(&b, ("segments", start, 2), h.hair_count, |b, o| u16::from_le_bytes(b.array(o)), |s| *s > 0, expected)?;
+            let s = read_array(
+                &b,
+                ("segments", start, 2),
+                h.hair_count,
+                |b, o| u16::from_le_bytes(b.array(o)),
+                |s| *s > 0,
+                expected,
+            )?;
             let implied: u64 = s.iter().map(|&c| u64::from(c) + 1).sum();
             if implied != u64::from(h.point_count) {
                 return Err(mismatch("segments", implied));
@@ -241,14 +252,20 @@ pub fn read(bytes: &[u8]) -> Result<Strands, HairError> {
     }));
 
     let pc = h.point_count;
-    let points = read_array(&b, ("points", at.points, 12), pc, Bytes::vec3, |p: &Vec3| p.is_finite(), "must be finite")?;
+    let points =
+        read_array(&b, ("points", at.points, 12), pc, Bytes::vec3, |p: &Vec3| p.is_finite(), "must be finite")?;
     let radius = match at.thickness {
-        Some(start) => {
-            read_array(&b, ("thickness", start, 4), pc, Bytes::f32, |t| t.is_finite() && *t > 0.0, "must be finite and > 0")?
-                .into_iter()
-                .map(|t| t * 0.5)
-                .collect()
-        }
+        Some(start) => read_array(
+            &b,
+            ("thickness", start, 4),
+            pc,
+            Bytes::f32,
+            |t| t.is_finite() && *t > 0.0,
+            "must be finite and > 0",
+        )?
+        .into_iter()
+        .map(|t| t * 0.5)
+        .collect(),
         None => {
             let t = h.default_thickness;
             if !(t.is_finite() && t > 0.0) {
@@ -259,7 +276,9 @@ pub fn read(bytes: &[u8]) -> Result<Strands, HairError> {
     };
     let transparency = at
         .transparency
-        .map(|start| read_array(&b, ("transparency", start, 4), pc, Bytes::f32, |t| (0.0..=1.0).contains(t), "must be in [0, 1]"))
+        .map(|start| {
+            read_array(&b, ("transparency", start, 4), pc, Bytes::f32, |t| (0.0..=1.0).contains(t), "must be in [0, 1]")
+        })
         .transpose()?;
     let color = at
         .color
@@ -294,7 +313,8 @@ pub fn write(strands: &Strands) -> Result<Vec<u8>, HairError> {
         let segments = u16::try_from(r.len() - 1).map_err(|_| HairError::StrandTooLong { strand, points: r.len() })?;
         out.extend_from_slice(&segments.to_le_bytes());
     }
-    let put = |out: &mut Vec<u8>, xs: &mut dyn Iterator<Item = f32>| xs.for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
+    let put =
+        |out: &mut Vec<u8>, xs: &mut dyn Iterator<Item = f32>| xs.for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
     put(&mut out, &mut strands.points.iter().flat_map(|p| p.to_array()));
     put(&mut out, &mut strands.radius.iter().map(|r| r * 2.0));
     if let Some(t) = &strands.transparency {
@@ -331,7 +351,7 @@ mod tests {
     #[test]
     fn reads_a_file_built_byte_by_byte_from_the_spec() {
         let mut f: Vec<u8> = Vec::new();
-        f.extend_from_slice(&[b'H', b'A', b'I', b'R']);
+        f.extend_from_slice(b"HAIR");
         f.extend_from_slice(&[2, 0, 0, 0]); // hair_count
         f.extend_from_slice(&[5, 0, 0, 0]); // point_count
         f.extend_from_slice(&[0x1f, 0, 0, 0]); // flags: all five arrays
@@ -344,7 +364,8 @@ mod tests {
         f.resize(128, 0);
         info.fill(0);
         f.extend_from_slice(&[2, 0, 1, 0]); // segments: 2, 1
-        let floats = |f: &mut Vec<u8>, xs: &[f32]| xs.iter().for_each(|x| f.extend_from_slice(&x.to_bits().to_le_bytes()));
+        let floats =
+            |f: &mut Vec<u8>, xs: &[f32]| xs.iter().for_each(|x| f.extend_from_slice(&x.to_bits().to_le_bytes()));
         let pts = [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.5, 2.0, 0.0, 3.0, 0.0, 0.0, 3.0, -1.0, 0.25];
         floats(&mut f, &pts);
         floats(&mut f, &[0.1, 0.08, 0.06, 0.2, 0.1]); // thickness (diameter)

@@ -4,7 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use bevy::asset::io::Reader;
-use bevy::asset::{Asset, AssetApp, AssetLoader, LoadContext, ParseAssetPathError, ReadAssetBytesError, RenderAssetUsages};
+use bevy::asset::{
+    Asset, AssetApp, AssetLoader, LoadContext, ParseAssetPathError, ReadAssetBytesError, RenderAssetUsages,
+};
 use bevy::mesh::{Indices, Mesh, PrimitiveTopology};
 use bevy::prelude::{App, Handle, Plugin};
 use bevy::reflect::TypePath;
@@ -82,7 +84,11 @@ async fn read_all(reader: &mut dyn Reader, path: &Path) -> Result<Vec<u8>, Groom
     Ok(bytes)
 }
 
-async fn load_parsed(format: GroomFormat, reader: &mut dyn Reader, cx: &LoadContext<'_>) -> Result<GroomAsset, GroomLoaderError> {
+async fn load_parsed(
+    format: GroomFormat,
+    reader: &mut dyn Reader,
+    cx: &LoadContext<'_>,
+) -> Result<GroomAsset, GroomLoaderError> {
     let path = cx.path().path();
     let bytes = read_all(reader, path).await?;
     Ok(GroomAsset { strands: parse(format, path, &bytes)?, meshes: Vec::new() })
@@ -128,12 +134,20 @@ impl AssetLoader for GltfStrandsLoader {
         let mut buffers = Vec::new();
         for uri in doc.external_uris() {
             let (p, u) = (path.clone(), uri.clone());
-            let asset_path = cx.path().resolve_embed_str(&decode_uri(&uri)).map_err(|source| GroomLoaderError::BadUri { path: p, uri: u, source })?;
+            let asset_path = cx
+                .path()
+                .resolve_embed_str(&decode_uri(&uri))
+                .map_err(|source| GroomLoaderError::BadUri { path: p, uri: u, source })?;
             let bytes = cx.read_asset_bytes(asset_path).await;
             buffers.push(bytes.map_err(|source| GroomLoaderError::Buffer { path: path.clone(), uri, source })?);
         }
         let scene = doc.read(buffers).map_err(gltf_err)?;
-        let meshes = scene.meshes.iter().enumerate().map(|(i, m)| cx.add_labeled_asset(format!("Mesh{i}"), tri_mesh(m))).collect();
+        let meshes = scene
+            .meshes
+            .iter()
+            .enumerate()
+            .map(|(i, m)| cx.add_labeled_asset(format!("Mesh{i}"), tri_mesh(m)))
+            .collect();
         Ok(GroomAsset { strands: scene.strands, meshes })
     }
 
@@ -146,7 +160,10 @@ impl AssetLoader for GltfStrandsLoader {
 pub fn tri_mesh(m: &TriMesh) -> Mesh {
     let mut mesh = Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default());
     mesh.insert_attribute(Mesh::ATTRIBUTE_POSITION, m.positions.iter().map(|p| p.to_array()).collect::<Vec<_>>());
-    mesh.insert_attribute(Mesh::ATTRIBUTE_NORMAL, m.normals_or_smooth().iter().map(|n| n.to_array()).collect::<Vec<_>>());
+    mesh.insert_attribute(
+        Mesh::ATTRIBUTE_NORMAL,
+        m.normals_or_smooth().iter().map(|n| n.to_array()).collect::<Vec<_>>(),
+    );
     if let Some(i) = &m.indices {
         mesh.insert_indices(Indices::U32(i.clone()));
     }

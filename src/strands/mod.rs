@@ -271,7 +271,8 @@ pub fn parse(format: GroomFormat, path: &Path, bytes: &[u8]) -> Result<Strands, 
 /// Reads and validates the strands of a `.hair`, glTF (external buffers read beside it) or `*.groom.ron`
 /// file. Triangle meshes in a glTF file are dropped here (the Bevy loader keeps them).
 pub fn read_file(path: &Path) -> Result<Strands, GroomFileError> {
-    let format = GroomFormat::from_path(path).ok_or_else(|| GroomFileError::UnknownFormat { path: path.to_path_buf() })?;
+    let format =
+        GroomFormat::from_path(path).ok_or_else(|| GroomFileError::UnknownFormat { path: path.to_path_buf() })?;
     let bytes = std::fs::read(path).map_err(|source| GroomFileError::Io { path: path.to_path_buf(), source })?;
     let dir = path.parent().unwrap_or(Path::new("."));
     parse_with_buffers(format, path, &bytes, |uri| {

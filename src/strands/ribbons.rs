@@ -122,7 +122,13 @@ mod tests {
         s.color = Some(vec![Vec3::ONE; 5]);
         let mesh = ribbon_mesh(&ribbons(&s), RenderAssetUsages::default());
         assert_eq!(mesh.count_vertices(), 10);
-        for id in [Mesh::ATTRIBUTE_POSITION, ATTRIBUTE_HAIR_TANGENT, ATTRIBUTE_HAIR_SIDE_WIDTH, Mesh::ATTRIBUTE_UV_0, Mesh::ATTRIBUTE_COLOR] {
+        for id in [
+            Mesh::ATTRIBUTE_POSITION,
+            ATTRIBUTE_HAIR_TANGENT,
+            ATTRIBUTE_HAIR_SIDE_WIDTH,
+            Mesh::ATTRIBUTE_UV_0,
+            Mesh::ATTRIBUTE_COLOR,
+        ] {
             assert!(mesh.attribute(id).is_some(), "{}", id.name);
         }
         assert_eq!(mesh.indices().map(|i| i.len()), Some(18));

@@ -100,13 +100,16 @@ fn bad_files_name_the_field() {
         "accessors":[{{"bufferView":0,"componentType":5126,"count":COUNT,"type":"VEC3"}}],
         "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"mode":MODE}}]}}]}}"#
     );
-    let case = |count: &str, mode: &str| read_str(&base.replace("COUNT", count).replace("MODE", mode)).unwrap_err().to_string();
+    let case = |count: &str, mode: &str| {
+        read_str(&base.replace("COUNT", count).replace("MODE", mode)).unwrap_err().to_string()
+    };
     assert!(case("5", "3").contains("accessors[0].count"), "{}", case("5", "3"));
     assert!(case("4000000000", "3").contains("accessors[0].count"));
     assert!(case("4", "1").contains("meshes[0].primitives[0].mode"));
     assert!(case("4", "4").contains("no LINE_STRIP"));
     assert!(case("1", "3").contains("at least 2"));
-    let cyclic = GLB_JSON.replace(r#""meshes""#, r#""nodes":[{"mesh":0,"children":[0]}],"scenes":[{"nodes":[0]}],"meshes""#);
+    let cyclic =
+        GLB_JSON.replace(r#""meshes""#, r#""nodes":[{"mesh":0,"children":[0]}],"scenes":[{"nodes":[0]}],"meshes""#);
     let bin: Vec<u8> = QUAD.iter().flat_map(|f| f.to_le_bytes()).collect();
     let e = GltfDocument::parse(&glb(&cyclic, &bin)).unwrap().read(Vec::new()).unwrap_err();
     assert!(e.to_string().contains("nodes[0]"), "{e}");

@@ -18,6 +18,9 @@ use thiserror::Error;
 
 use super::{Strands, StrandsError};
 
+mod write;
+pub use write::{StripLayout, write};
+
 /// Radius given to strands without a `_WIDTH` attribute, scene units (40 µm, a human hair).
 pub const DEFAULT_RADIUS: f32 = 4e-5;
 /// glTF primitive mode of a line strip.
@@ -218,7 +221,8 @@ pub fn decode_uri(uri: &str) -> String {
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;
     while i < b.len() {
-        let hex = b.get(i + 1..i + 3).and_then(|h| std::str::from_utf8(h).ok()).and_then(|h| u8::from_str_radix(h, 16).ok());
+        let hex =
+            b.get(i + 1..i + 3).and_then(|h| std::str::from_utf8(h).ok()).and_then(|h| u8::from_str_radix(h, 16).ok());
         match (b[i], hex) {
             (b'%', Some(v)) => {
                 out.push(v);
@@ -253,7 +257,9 @@ impl GltfDocument {
             let len = glb_u32(bytes, at)? as usize;
             let kind = glb_u32(bytes, at + 4)?;
             let data = at.checked_add(8 + len).and_then(|end| bytes.get(at + 8..end.min(total).max(at + 8)));
-            let data = data.filter(|d| d.len() == len).ok_or(GltfError::Glb { offset: at, expected: "a chunk within the file" })?;
+            let data = data
+                .filter(|d| d.len() == len)
+                .ok_or(GltfError::Glb { offset: at, expected: "a chunk within the file" })?;
             match kind {
                 0x4E4F_534A if json.is_none() => json = Some(data),
                 0x004E_4942 if bin.is_none() => bin = Some(data.to_vec()),
@@ -280,13 +286,23 @@ impl GltfDocument {
                 let data = match &b.uri {
                     None => bin.take().ok_or_else(|| field_err(&f, "no uri and no GLB binary chunk"))?,
                     Some(u) if u.starts_with("data:") => {
-                        let b64 = u.split_once(";base64,").map(|(_, d)| d).ok_or_else(|| field_err(&f, "data URI must be base64"))?;
-                        BASE64.decode(b64.as_bytes()).map_err(|e| field_err(format!("{f}.uri"), format!("bad base64: {e}")))?
+                        let b64 = u
+                            .split_once(";base64,")
+                            .map(|(_, d)| d)
+                            .ok_or_else(|| field_err(&f, "data URI must be base64"))?;
+                        BASE64
+                            .decode(b64.as_bytes())
+                            .map_err(|e| field_err(format!("{f}.uri"), format!("bad base64: {e}")))?
                     }
-                    Some(_) => external.next().ok_or_else(|| field_err(format!("{f}.uri"), "external buffer not supplied"))?,
+                    Some(_) => {
+                        external.next().ok_or_else(|| field_err(format!("{f}.uri"), "external buffer not supplied"))?
+                    }
                 };
                 if (data.len() as u64) < b.byte_length {
-                    return Err(field_err(format!("{f}.byteLength"), format!("{} bytes declared, {} present", b.byte_length, data.len())));
+                    return Err(field_err(
+                        format!("{f}.byteLength"),
+                        format!("{} bytes declared, {} present", b.byte_length, data.len()),
+                    ));
                 }
                 Ok(data)
             })
@@ -325,7 +341,12 @@ fn components(kind: &str) -> Option<usize> {
 }
 
 impl Reader<'_> {
-    fn accessor(&self, index: usize, component_types: &[u32], kinds: &[&str]) -> Result<(Elements<'_>, &Accessor), GltfError> {
+    fn accessor(
+        &self,
+        index: usize,
+        component_types: &[u32],
+        kinds: &[&str],
+    ) -> Result<(Elements<'_>, &Accessor), GltfError> {
         let f = format!("accessors[{index}]");
         let a = self.root.accessors.get(index).ok_or_else(|| field_err(&f, "no such accessor"))?;
         if a.sparse.is_some() {
@@ -343,22 +364,41 @@ impl Reader<'_> {
             _ => 4,
         };
         let size = comp * components(&a.kind).unwrap_or(1);
-        let vi = a.buffer_view.ok_or_else(|| field_err(format!("{f}.bufferView"), "accessors without a buffer view are not supported"))?;
-        let v = self.root.buffer_views.get(vi).ok_or_else(|| field_err(format!("{f}.bufferView"), "no such buffer view"))?;
-        let buf = self.buffers.get(v.buffer).ok_or_else(|| field_err(format!("bufferViews[{vi}].buffer"), "no such buffer"))?;
+        let vi = a
+            .buffer_view
+            .ok_or_else(|| field_err(format!("{f}.bufferView"), "accessors without a buffer view are not supported"))?;
+        let v = self
+            .root
+            .buffer_views
+            .get(vi)
+            .ok_or_else(|| field_err(format!("{f}.bufferView"), "no such buffer view"))?;
+        let buf = self
+            .buffers
+            .get(v.buffer)
+            .ok_or_else(|| field_err(format!("bufferViews[{vi}].buffer"), "no such buffer"))?;
         let view_end = v.byte_offset.checked_add(v.byte_length).filter(|e| *e <= buf.len() as u64);
-        let view_end = view_end.ok_or_else(|| field_err(format!("bufferViews[{vi}]"), "byteOffset + byteLength exceeds the buffer"))?;
+        let view_end = view_end
+            .ok_or_else(|| field_err(format!("bufferViews[{vi}]"), "byteOffset + byteLength exceeds the buffer"))?;
         let view = &buf[v.byte_offset as usize..view_end as usize];
         let stride = v.byte_stride.unwrap_or(size as u64);
         if stride < size as u64 {
-            return Err(field_err(format!("bufferViews[{vi}].byteStride"), format!("must be ≥ the element size {size}")));
+            return Err(field_err(
+                format!("bufferViews[{vi}].byteStride"),
+                format!("must be ≥ the element size {size}"),
+            ));
         }
         let needed = match a.count {
             0 => Some(0),
-            n => (n - 1).checked_mul(stride).and_then(|x| x.checked_add(size as u64)).and_then(|x| x.checked_add(a.byte_offset)),
+            n => (n - 1)
+                .checked_mul(stride)
+                .and_then(|x| x.checked_add(size as u64))
+                .and_then(|x| x.checked_add(a.byte_offset)),
         };
         if needed.is_none_or(|n| n > view.len() as u64) {
-            return Err(field_err(format!("{f}.count"), format!("{} elements from byteOffset {} exceed buffer view {vi}", a.count, a.byte_offset)));
+            return Err(field_err(
+                format!("{f}.count"),
+                format!("{} elements from byteOffset {} exceed buffer view {vi}", a.count, a.byte_offset),
+            ));
         }
         let data = view.get(a.byte_offset as usize..).unwrap_or_default();
         Ok((Elements { data, stride: stride as usize, size, count: a.count as usize }, a))
@@ -387,11 +427,13 @@ impl Reader<'_> {
             5123 => 0xffff,
             _ => u32::MAX,
         };
-        let out: Vec<u32> = (0..e.count)
-            .map(|i| e.get(i).iter().rev().fold(0u32, |acc, b| (acc << 8) | u32::from(*b)))
-            .collect();
+        let out: Vec<u32> =
+            (0..e.count).map(|i| e.get(i).iter().rev().fold(0u32, |acc, b| (acc << 8) | u32::from(*b))).collect();
         if let Some(bad) = out.iter().position(|&i| i != restart && i as usize >= vertices) {
-            return Err(field_err(format!("accessors[{index}]"), format!("index {} at {bad} ≥ vertex count {vertices}", out[bad])));
+            return Err(field_err(
+                format!("accessors[{index}]"),
+                format!("index {} at {bad} ≥ vertex count {vertices}", out[bad]),
+            ));
         }
         Ok((out, restart))
     }
@@ -440,8 +482,15 @@ impl Reader<'_> {
             let mesh = self.root.meshes.get(m).ok_or_else(|| field_err(format!("meshes[{m}]"), "no such mesh"))?;
             for (p, prim) in mesh.primitives.iter().enumerate() {
                 let f = format!("meshes[{m}].primitives[{p}]");
-                let pos = *prim.attributes.get("POSITION").ok_or_else(|| field_err(format!("{f}.attributes"), "POSITION is required"))?;
-                let positions: Vec<Vec3> = self.floats(pos, &["VEC3"], 3)?.iter().map(|v| world.transform_point3(Vec3::new(v[0], v[1], v[2]))).collect();
+                let pos = *prim
+                    .attributes
+                    .get("POSITION")
+                    .ok_or_else(|| field_err(format!("{f}.attributes"), "POSITION is required"))?;
+                let positions: Vec<Vec3> = self
+                    .floats(pos, &["VEC3"], 3)?
+                    .iter()
+                    .map(|v| world.transform_point3(Vec3::new(v[0], v[1], v[2])))
+                    .collect();
                 let indices = prim.indices.map(|i| self.indices(i, positions.len())).transpose()?;
                 match prim.mode.unwrap_or(MODE_TRIANGLES) {
                     MODE_LINE_STRIP => {
@@ -451,11 +500,20 @@ impl Reader<'_> {
                             None => vec![DEFAULT_RADIUS; positions.len()],
                         };
                         let color = match prim.attributes.get("COLOR_0") {
-                            Some(&c) => Some(self.floats(c, &["VEC3", "VEC4"], 3)?.iter().map(|c| Vec3::new(c[0], c[1], c[2])).collect::<Vec<_>>()),
+                            Some(&c) => Some(
+                                self.floats(c, &["VEC3", "VEC4"], 3)?
+                                    .iter()
+                                    .map(|c| Vec3::new(c[0], c[1], c[2]))
+                                    .collect::<Vec<_>>(),
+                            ),
                             None => None,
                         };
-                        if radius.len() != positions.len() || color.as_ref().is_some_and(|c| c.len() != positions.len()) {
-                            return Err(field_err(format!("{f}.attributes"), "all attributes must have POSITION's count"));
+                        if radius.len() != positions.len() || color.as_ref().is_some_and(|c| c.len() != positions.len())
+                        {
+                            return Err(field_err(
+                                format!("{f}.attributes"),
+                                "all attributes must have POSITION's count",
+                            ));
                         }
                         if color.is_some() && colors.len() < strands.points.len() {
                             colors.resize(strands.points.len(), Vec3::ONE);
@@ -472,19 +530,30 @@ impl Reader<'_> {
                                     colors.push(Vec3::ONE);
                                 }
                             }
-                            let end = u32::try_from(strands.points.len()).map_err(|_| field_err(&f, "more than 2³² points"))?;
+                            let end = u32::try_from(strands.points.len())
+                                .map_err(|_| field_err(&f, "more than 2³² points"))?;
                             strands.offsets.push(end);
                         }
                     }
                     MODE_TRIANGLES => {
                         let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
                         let normals = match prim.attributes.get("NORMAL") {
-                            Some(&n) => Some(self.floats(n, &["VEC3"], 3)?.iter().map(|v| (normal_matrix * Vec3::new(v[0], v[1], v[2])).normalize_or_zero()).collect()),
+                            Some(&n) => Some(
+                                self.floats(n, &["VEC3"], 3)?
+                                    .iter()
+                                    .map(|v| (normal_matrix * Vec3::new(v[0], v[1], v[2])).normalize_or_zero())
+                                    .collect(),
+                            ),
                             None => None,
                         };
                         meshes.push(TriMesh { positions, normals, indices: indices.map(|(i, _)| i) });
                     }
-                    other => return Err(field_err(format!("{f}.mode"), format!("{other} is unsupported: use 3 (LINE_STRIP) or 4 (TRIANGLES)"))),
+                    other => {
+                        return Err(field_err(
+                            format!("{f}.mode"),
+                            format!("{other} is unsupported: use 3 (LINE_STRIP) or 4 (TRIANGLES)"),
+                        ));
+                    }
                 }
             }
         }
@@ -501,72 +570,5 @@ impl Reader<'_> {
     }
 }
 
-/// How the writer lays out strands.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StripLayout {
-    /// One LINE_STRIP primitive per strand (spec-valid; large JSON for big grooms).
-    PrimitivePerStrand,
-    /// One LINE_STRIP primitive with u32 indices and 0xFFFFFFFF between strands (compact; not spec-valid).
-    PrimitiveRestart,
-}
-
-/// Writes validated strands as a `.gltf` JSON document with one embedded base64 buffer
-/// (POSITION, `_WIDTH` = 2 × radius, COLOR_0 when present, indices for the restart layout).
-pub fn write(strands: &Strands, layout: StripLayout) -> Result<String, GltfError> {
-    strands.validate()?;
-    let n = strands.point_count() as u64;
-    let mut bin: Vec<u8> = Vec::new();
-    let mut root = Root { asset: AssetInfo { version: "2.0".into(), generator: Some("hair-lookdev".into()) }, ..Root::default() };
-    let view = |root: &mut Root, bin: &mut Vec<u8>, values: &mut dyn Iterator<Item = [u8; 4]>| {
-        let start = bin.len() as u64;
-        values.for_each(|v| bin.extend_from_slice(&v));
-        root.buffer_views.push(BufferView { buffer: 0, byte_offset: start, byte_length: bin.len() as u64 - start, byte_stride: None });
-        root.buffer_views.len() - 1
-    };
-    let pos_view = view(&mut root, &mut bin, &mut strands.points.iter().flat_map(|p| p.to_array()).map(f32::to_le_bytes));
-    let width_view = view(&mut root, &mut bin, &mut strands.radius.iter().map(|r| (r * 2.0).to_le_bytes()));
-    let color_view = strands.color.as_ref().map(|c| view(&mut root, &mut bin, &mut c.iter().flat_map(|c| c.to_array()).map(f32::to_le_bytes)));
-    let accessor = |root: &mut Root, view: usize, start: u64, count: u64, kind: &str, component_type: u32| {
-        let (min, max) = if view == pos_view {
-            let pts = &strands.points[start as usize..(start + count) as usize];
-            let (lo, hi) = pts.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
-            (Some(lo.to_array().to_vec()), Some(hi.to_array().to_vec()))
-        } else {
-            (None, None)
-        };
-        let elem = if kind == "VEC3" { 12 } else { 4 };
-        let a = Accessor { buffer_view: Some(view), byte_offset: start * elem, component_type, count, kind: kind.into(), min, max, sparse: None };
-        root.accessors.push(a);
-        root.accessors.len() - 1
-    };
-    let primitive = |root: &mut Root, start: u64, count: u64, indices: Option<usize>| {
-        let mut attributes = BTreeMap::new();
-        attributes.insert("POSITION".to_string(), accessor(root, pos_view, start, count, "VEC3", FLOAT));
-        attributes.insert("_WIDTH".to_string(), accessor(root, width_view, start, count, "SCALAR", FLOAT));
-        if let Some(cv) = color_view {
-            attributes.insert("COLOR_0".to_string(), accessor(root, cv, start, count, "VEC3", FLOAT));
-        }
-        Primitive { attributes, indices, mode: Some(MODE_LINE_STRIP) }
-    };
-    let primitives = match layout {
-        StripLayout::PrimitivePerStrand => {
-            strands.ranges().map(|r| primitive(&mut root, r.start as u64, r.len() as u64, None)).collect()
-        }
-        StripLayout::PrimitiveRestart => {
-            let idx: Vec<u32> = strands.ranges().enumerate().flat_map(|(s, r)| (s > 0).then_some(u32::MAX).into_iter().chain(r.start as u32..r.end as u32)).collect();
-            let iv = view(&mut root, &mut bin, &mut idx.iter().map(|i| i.to_le_bytes()));
-            let ia = accessor(&mut root, iv, 0, idx.len() as u64, "SCALAR", 5125);
-            vec![primitive(&mut root, 0, n, Some(ia))]
-        }
-    };
-    root.buffers.push(Buffer { uri: Some(format!("data:application/octet-stream;base64,{}", BASE64.encode(&bin))), byte_length: bin.len() as u64 });
-    root.meshes.push(MeshDef { primitives });
-    root.nodes.push(Node { mesh: Some(0), ..Node::default() });
-    root.scenes.push(SceneDef { nodes: vec![0] });
-    root.scene = Some(0);
-    Ok(serde_json::to_string(&root)?)
-}
-
 #[cfg(test)]
-#[path = "gltf_tests.rs"]
 mod tests;
