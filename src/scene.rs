@@ -2,7 +2,24 @@
 //! the benchmarks all read, so every method renders the same groom, look, camera and lights.
 //!
 //! Paths inside a scene (groom file, fibre preset) are relative to the scene file's directory.
-//! Units: scene units are metres; radiometric quantities are linear RGB.
+//! Units: scene units are metres; radiometric quantities are linear RGB. Unknown fields are errors;
+//! `lights`, `background`, `render` and `camera.up` may be left out. A bad field fails with its dotted
+//! name, e.g. `assets/scenes/x.scene.ron: `lights[1].irradiance.g` = -1: must be finite and ≥ 0`.
+//!
+//! ```ron
+//! (
+//!     groom: File("../grooms/default.groom.ron"),        // or Procedural((seed: 1, style: Straight, ...))
+//!     fiber: Preset("../presets/blond.fiber.ron"),        // or Inline((model: Chiang(()), absorption: ...))
+//!     camera: (position: (0.0, -0.05, -0.8), target: (0.0, -0.05, 0.0), up: (0.0, 1.0, 0.0),
+//!              fov_y_deg: 35.0, resolution: (512, 512)),   // vertical fov, degrees; pixels
+//!     lights: [
+//!         Directional(direction: (0.0, -0.45, -1.0), irradiance: (3.0, 3.0, 3.0)), // travel direction; W/m²
+//!         Point(position: (0.6, -0.3, -0.6), intensity: (0.05, 0.05, 0.05)),         // metres; W/sr
+//!     ],
+//!     background: (0.02, 0.02, 0.025),                    // W/(m²·sr)
+//!     render: (deep_opacity_layers: 4, theta_samples: 64, reference_samples: 256),
+//! )
+//! ```
 
 use std::path::{Path, PathBuf};
 

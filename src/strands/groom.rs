@@ -125,8 +125,9 @@ pub struct GroomRecipe {
     /// Tip radius as a fraction of the root radius, (0, 1].
     #[serde(default = "default_tip_scale")]
     pub tip_radius_scale: f32,
-    /// How fast strands bend toward −y: at arc fraction t the growth direction is the scalp normal plus
-    /// gravity × t × (−3y + 0.3 outward), unitless ≥ 0 (0 grows straight out, 1 hangs).
+    /// How fast strands bend down, 1/scene unit (≥ 0): at arc length s the growth direction is
+    /// normalize(scalp normal + gravity × s × (0.15 outward − y)); 40 /m turns a strand down within ≈ 3 cm,
+    /// after which it lies on the head (points inside it are pushed to its surface) and then hangs.
     #[serde(default = "default_gravity")]
     pub gravity: f32,
     /// The scalp the strands grow from.
@@ -141,7 +142,7 @@ fn default_tip_scale() -> f32 {
     0.5
 }
 fn default_gravity() -> f32 {
-    1.0
+    40.0
 }
 
 impl Default for GroomRecipe {
@@ -317,8 +318,8 @@ impl GroomRecipe {
         let mut centre = self.scalp.center + normal * self.scalp.radius;
         for (j, p) in out.iter_mut().enumerate() {
             let t = j as f32 / last;
-            let dir = (normal + self.gravity * t * (0.3 * outward - 3.0 * Vec3::Y)).normalize_or(outward);
             let s = t * length;
+            let dir = (normal + self.gravity * s * (0.15 * outward - Vec3::Y)).normalize_or(outward);
             let fade = smoothstep(0.0, 0.15, t);
             let offset = match self.style {
                 Style::Straight => Vec3::ZERO,

@@ -438,7 +438,7 @@ mod tests {
         full.transparency = Some(vec![0.5; 5]);
         let seeds = [write(&sample()).unwrap(), write(&full).unwrap()];
         let (mut ok, mut err) = (0, 0);
-        for i in 0..6000 {
+        for i in 0..20_000 {
             let mut f = seeds[i % 2].clone();
             match rng.below(5) {
                 0 => f.truncate(rng.below(f.len() as u64 + 1) as usize),
@@ -468,6 +468,6 @@ mod tests {
                 }
             }
         }
-        assert!(err > 1000 && ok + err == 6000, "ok {ok} err {err}");
+        assert!(err > 5000 && ok + err == 20_000, "ok {ok} err {err}");
     }
 }

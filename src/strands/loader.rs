@@ -178,10 +178,9 @@ mod tests {
 
     use super::*;
 
-    fn app() -> App {
+    fn app(assets: &str) -> App {
         let mut app = App::new();
-        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/assets").to_string();
-        app.add_plugins((MinimalPlugins, AssetPlugin { file_path: root, ..default() }))
+        app.add_plugins((MinimalPlugins, AssetPlugin { file_path: assets.to_string(), ..default() }))
             .init_asset::<Mesh>()
             .add_plugins(StrandsPlugin);
         app
@@ -201,12 +200,44 @@ mod tests {
 
     #[test]
     fn loads_the_shipped_procedural_groom_headless() {
-        let mut app = app();
+        let mut app = app(concat!(env!("CARGO_MANIFEST_DIR"), "/assets"));
         let h: Handle<GroomAsset> = app.world().resource::<AssetServer>().load("grooms/default.groom.ron");
         assert!(wait(&mut app, &h).is_loaded());
         let grooms = app.world().resource::<Assets<GroomAsset>>();
         let g = grooms.get(&h).unwrap();
         g.strands.validate().unwrap();
         assert!(g.strands.strand_count() >= 10_000);
+    }
+
+    /// A glTF with an external buffer, a triangle and a line strip, and a `.hair` file, from a scratch asset folder.
+    #[test]
+    fn loads_gltf_with_meshes_and_hair_files() {
+        let dir = std::env::temp_dir().join(format!("hair-lookdev-loader-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("sub")).unwrap();
+        let floats = [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+        let bin: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
+        std::fs::write(dir.join("sub/data 1.bin"), &bin).unwrap();
+        let json = r#"{"asset":{"version":"2.0"},"buffers":[{"uri":"data%201.bin","byteLength":36}],
+            "bufferViews":[{"buffer":0,"byteLength":36}],
+            "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3"}],
+            "meshes":[{"primitives":[{"attributes":{"POSITION":0}},{"attributes":{"POSITION":0},"mode":3}]}]}"#;
+        std::fs::write(dir.join("sub/g.gltf"), json).unwrap();
+        let strands = Strands::from_polylines([&[glam::Vec3::ZERO, glam::Vec3::X][..]], 1e-4);
+        std::fs::write(dir.join("g.hair"), crate::strands::hair_file::write(&strands).unwrap()).unwrap();
+        std::fs::write(dir.join("bad.hair"), b"HAIR").unwrap();
+
+        let mut app = app(dir.to_str().unwrap());
+        let server = app.world().resource::<AssetServer>().clone();
+        let (g, h, bad) = (server.load("sub/g.gltf"), server.load("g.hair"), server.load::<GroomAsset>("bad.hair"));
+        assert!(wait(&mut app, &g).is_loaded());
+        assert!(wait(&mut app, &h).is_loaded());
+        assert!(wait(&mut app, &bad).is_failed());
+        let grooms = app.world().resource::<Assets<GroomAsset>>();
+        let gltf = grooms.get(&g).unwrap();
+        assert_eq!((gltf.strands.point_count(), gltf.meshes.len()), (3, 1));
+        assert_eq!(grooms.get(&h).unwrap().strands, strands);
+        let meshes = app.world().resource::<Assets<Mesh>>();
+        assert_eq!(meshes.get(&gltf.meshes[0]).map(|m| m.count_vertices()), Some(3));
+        std::fs::remove_dir_all(dir).ok();
     }
 }

@@ -124,7 +124,7 @@ fn fuzz_corrupted_files_never_panic() {
     let seeds = [json, glb(GLB_JSON, &bin)];
     let mut rng = SplitMix64::new(42);
     let digits = b"0123456789-.e\"[]{},:";
-    for i in 0..3000 {
+    for i in 0..10_000 {
         let mut f = seeds[i % 2].clone();
         for _ in 0..1 + rng.below(4) {
             if f.is_empty() {
