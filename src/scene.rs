@@ -177,6 +177,14 @@ fn field(field: impl Into<String>, value: impl ToString, expected: impl Into<Str
     FieldError { field: field.into(), value: value.to_string(), expected: expected.into() }
 }
 
+/// A recipe error as a scene field error under `groom.`.
+fn recipe_field(e: GroomError) -> FieldError {
+    match e {
+        GroomError::Field { field: f, value, expected } => field(format!("groom.{f}"), value, expected),
+        other => field("groom", "", other.to_string()),
+    }
+}
+
 fn check_vec(name: &str, v: Vec3, ok: impl Fn(f32) -> bool, expected: &str) -> Result<(), FieldError> {
     for (c, x) in ["x", "y", "z"].iter().zip(v.to_array()) {
         if !(x.is_finite() && ok(x)) {
@@ -213,10 +221,7 @@ impl Scene {
     /// Checks every field (inline groom recipe and fibre included); the first bad one is returned.
     pub fn validate(&self) -> Result<(), FieldError> {
         if let GroomSource::Procedural(r) = &self.groom {
-            r.validate().map_err(|e| match e {
-                GroomError::Field { field: f, value, expected } => field(format!("groom.{f}"), value, expected),
-                other => field("groom", "", other.to_string()),
-            })?;
+            r.validate().map_err(recipe_field)?;
         }
         if let FiberSource::Inline(p) = &self.fiber {
             p.validate().map_err(|e| field(format!("fiber.{}", e.field), e.value, e.expected))?;
@@ -278,7 +283,9 @@ impl Scene {
     pub fn strands(&self, scene_path: &Path) -> Result<Strands, SceneError> {
         match &self.groom {
             GroomSource::File(p) => Ok(read_file(&Self::resolve(scene_path, p))?),
-            GroomSource::Procedural(recipe) => Ok(recipe.generate()),
+            GroomSource::Procedural(recipe) => {
+                recipe.generate().map_err(|e| SceneError::Field { path: scene_path.into(), source: recipe_field(e) })
+            }
         }
     }
 

@@ -248,8 +248,9 @@ impl GroomRecipe {
         }
     }
 
-    /// Generates the groom (the recipe must be valid: [`GroomRecipe::validate`]).
-    pub fn generate(&self) -> Strands {
+    /// Validates the recipe, then generates the groom.
+    pub fn generate(&self) -> Result<Strands, GroomError> {
+        self.validate()?;
         let n = self.points_per_strand as usize;
         let guides = self.grow(GUIDE_STREAM, self.clumping.clumps as usize);
         let mut points = self.grow(STRAND_STREAM, self.strands as usize);
@@ -269,7 +270,7 @@ impl GroomRecipe {
         let radius =
             (0..points.len()).map(|k| self.radius * (1.0 + (tip - 1.0) * (k % n) as f32 / (n - 1) as f32)).collect();
         let offsets = (0..=self.strands).map(|i| i * self.points_per_strand).collect();
-        Strands { points, offsets, radius, color: None, transparency: None }
+        Ok(Strands { points, offsets, radius, color: None, transparency: None })
     }
 
     /// `count` strands of the random stream `stream`, grown in parallel, flattened (`count × points_per_strand`).
@@ -366,10 +367,10 @@ mod tests {
             Style::Wavy { amplitude: 0.01, wavelength: 0.05 },
             Style::Curly { radius: 0.005, pitch: 0.02 },
         ] {
-            let a = small(7, style.clone()).generate();
+            let a = small(7, style.clone()).generate().unwrap();
             a.validate().unwrap();
-            assert_eq!(a, small(7, style.clone()).generate());
-            let b = small(8, style).generate();
+            assert_eq!(a, small(7, style.clone()).generate().unwrap());
+            let b = small(8, style).generate().unwrap();
             assert_ne!(a.points, b.points);
             assert_eq!((a.strand_count(), a.point_count()), (500, 8000));
         }
@@ -378,7 +379,7 @@ mod tests {
     #[test]
     fn strands_start_on_the_scalp_stay_outside_and_hang_down() {
         let r = small(3, Style::Straight);
-        let s = r.generate();
+        let s = r.generate().unwrap();
         for range in s.ranges() {
             let pts = &s.points[range];
             assert!((pts[0].length() - 0.1).abs() < 2e-3, "root {}", pts[0]);
@@ -399,7 +400,7 @@ mod tests {
             clumping: Clumping::default(),
             ..GroomRecipe::default()
         };
-        let s = r.generate();
+        let s = r.generate().unwrap();
         let axis = r.scalp.axis.normalize();
         let cap = r.scalp.cap_angle_deg.to_radians();
         // Roots per unit area in the inner half of the cap vs the outer fifth.

@@ -292,7 +292,7 @@ fn parse_with_buffers(
     match format {
         GroomFormat::Hair => hair_file::read(bytes).map_err(|source| GroomFileError::Hair { path: p(), source }),
         GroomFormat::GroomRon => groom::GroomRecipe::from_ron(bytes)
-            .map(|r| r.generate())
+            .and_then(|r| r.generate())
             .map_err(|source| GroomFileError::Groom { path: p(), source }),
         GroomFormat::Gltf => {
             let gltf_err = |source| GroomFileError::Gltf { path: p(), source };
