@@ -1,1 +1,31 @@
-fn main(){}
+//! hair-lookdev command line: parse the subcommand and hand over to the library.
+
+use clap::{Parser, Subcommand};
+use hair_lookdev::cli;
+
+/// Real-time hair look development with dual scattering.
+#[derive(Parser)]
+#[command(version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Bake a fibre's dual-scattering tables and print them (CSV).
+    Tables(cli::tables::TablesArgs),
+}
+
+fn main() -> std::process::ExitCode {
+    let result = match Cli::parse().command {
+        Command::Tables(args) => cli::tables::run(&args).map_err(|e| e.to_string()),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("error: {message}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -1,7 +1,10 @@
 //! Marschner, Jensen, Cammarano, Worley, Hanrahan 2003: the fibre model of the dual-scattering paper.
 //!
-//! S(ω_i, ω_o) = Σ_{p=R,TT,TRT} M_p(θ_h) N_p(θ_d, φ) / cos²θ_d, with M_p = g(θ_h − α_p, β_p²) a unit-area
-//! Gaussian in θ_h (not energy-normalised, as in the paper). N_p is evaluated at θ_d (η' = Bravais index of
+//! S(ω_i, ω_o) = Σ_{p=R,TT,TRT} M_p(θ_h) N_p(θ_d, φ) / cos²θ_d, with M_p = ½ g(θ_h − α_p, β_p²): a Gaussian
+//! of unit area over θ_i (θ_h = (θ_i + θ_o)/2, so dθ_i = 2 dθ_h). The printed M_p = g(θ_h − α_p) has unit area in
+//! θ_h, i.e. twice the energy a fibre receives: a lossless fibre would then send a_f + a_b ≈ 2, and the paper's
+//! own blond σ_a gives a_f ≈ 1.2, which no backscatter series can take. With the ½ it is still not exactly
+//! energy-normalised (the cos²θ_i/cos²θ_d factor and the clipped tails at ±90°), as the paper's model is not. N_p is evaluated at θ_d (η' = Bravais index of
 //! θ_d), with Fresnel and absorption from `CrossSection` (chord 2cos γ_t / cos θ_t, σ_a per unit radius).
 //!
 //! Caustics, simplified: N_p is the exact far-field integral ½∫ A_p(h) D(φ − Φ_p(h)) dh with D a Gaussian of
@@ -55,12 +58,12 @@ impl Marschner {
         AzimuthalKernel::Gaussian { w: self.azimuthal_width }
     }
 
-    /// M_p(θ_h) = g(θ_h − α_p, β_p²), 1/radian (zero for the residual lobe, which Marschner has not).
+    /// M_p(θ_h) = ½ g(θ_h − α_p, β_p²), 1/radian (zero for the residual lobe, which Marschner has not).
     pub fn longitudinal(&self, p: usize, theta_i: f32, theta_o: f32) -> f32 {
         if p >= 3 {
             return 0.0;
         }
         let l = self.lobes[p];
-        gaussian(0.5 * (theta_i + theta_o) - l.alpha, l.beta2)
+        0.5 * gaussian(0.5 * (theta_i + theta_o) - l.alpha, l.beta2)
     }
 }

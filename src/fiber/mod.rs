@@ -10,12 +10,13 @@ pub mod params;
 pub mod quadrature;
 
 use glam::Vec3;
+use std::sync::OnceLock;
 
 use chiang::Chiang;
 use cross_section::{AzimuthalKernel, N_LOBES, far_field};
 use frame::FiberAngles;
 use marschner::Marschner;
-pub use params::{Absorption, ChiangLobes, FiberModel, FiberParams, MarschnerLobes, ParamError};
+pub use params::{Absorption, ChiangLobes, FiberFileError, FiberModel, FiberParams, MarschnerLobes, ParamError};
 
 /// Gauss–Legendre nodes over h used by [`Fiber::eval`]'s far field.
 pub const EVAL_H_NODES: usize = 64;
@@ -119,15 +120,6 @@ impl Fiber {
         }
     }
 
-    /// Area of a lobe over θ_i relative to a unit Gaussian in θ_h: 1 for Marschner (∫ g(θ_h) dθ_i = 2, as
-    /// printed), ½ for Chiang (whose lobes integrate to 1). Scales the Gaussian M_p^G of the scattered term.
-    pub fn gaussian_scale(&self) -> f32 {
-        match self {
-            Self::Marschner(_) => 1.0,
-            Self::Chiang(_) => 0.5,
-        }
-    }
-
     /// S = Σ_p M_p N_p × cos factor, with N_p(θ, φ) supplied (exact, or looked up in a table).
     pub fn eval_with(&self, a: FiberAngles, azimuthal: impl Fn(usize, f32, f32) -> Vec3) -> Vec3 {
         let theta_n = self.azimuthal_inclination(a);
@@ -137,15 +129,16 @@ impl Fiber {
         sum * self.cos_factor(a)
     }
 
-    /// Far-field N_p(θ, φ) for every lobe, RGB (Gauss–Legendre over h with `h_nodes` nodes).
-    pub fn azimuthal(&self, theta: f32, phis: &[f32], h_nodes: usize) -> [Vec<Vec3>; N_LOBES] {
-        let h = quadrature::gauss_legendre(h_nodes);
-        far_field(theta, phis, self.eta(), self.sigma_a(), self.far_field_kernel(h_nodes), &h)
+    /// Far-field N_p(θ, φ) for every lobe, RGB, over the given Gauss–Legendre nodes in h.
+    pub fn azimuthal(&self, theta: f32, phis: &[f32], h_nodes: &[quadrature::Node]) -> [Vec<Vec3>; N_LOBES] {
+        far_field(theta, phis, self.eta(), self.sigma_a(), self.far_field_kernel(h_nodes.len()), h_nodes)
     }
 
     /// Far-field S(ω_i, ω_o), RGB, 1/sr (h integrated with [`EVAL_H_NODES`] nodes).
     pub fn eval(&self, a: FiberAngles) -> Vec3 {
-        let n = self.azimuthal(self.azimuthal_inclination(a), &[a.phi], EVAL_H_NODES);
+        static NODES: OnceLock<Vec<quadrature::Node>> = OnceLock::new();
+        let h = NODES.get_or_init(|| quadrature::gauss_legendre(EVAL_H_NODES));
+        let n = self.azimuthal(self.azimuthal_inclination(a), &[a.phi], h);
         self.eval_with(a, |p, _, _| n[p][0])
     }
 }

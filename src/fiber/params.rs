@@ -2,6 +2,7 @@
 
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 use thiserror::Error;
 
 /// Eumelanin absorption per unit concentration, per unit fibre radius (pbrt-v3/v4 `HairBSDF::SigmaAFromConcentration`).
@@ -199,6 +200,55 @@ impl FiberParams {
     }
 }
 
+/// A fibre RON file that could not be read, parsed or validated; names the file and the field.
+#[derive(Debug, Error)]
+pub enum FiberFileError {
+    /// The file could not be read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Not valid RON for `FiberParams` (the message names the field and gives line:column).
+    #[error("{path}:{error}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The parser's error with its position.
+        error: ron::error::SpannedError,
+    },
+    /// Parsed, but a value is out of range.
+    #[error("{path}: {error}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// The offending field.
+        error: ParamError,
+    },
+}
+
+impl FiberParams {
+    /// Parses and validates RON text; `origin` names the source in errors.
+    pub fn from_ron(text: &str, origin: &Path) -> Result<Self, FiberFileError> {
+        let params: Self = ron::from_str(text).map_err(|error| FiberFileError::Parse { path: origin.to_owned(), error })?;
+        params.validate().map_err(|error| FiberFileError::Invalid { path: origin.to_owned(), error })?;
+        Ok(params)
+    }
+
+    /// Reads, parses and validates a fibre RON file.
+    pub fn load(path: &Path) -> Result<Self, FiberFileError> {
+        let text = std::fs::read_to_string(path).map_err(|source| FiberFileError::Io { path: path.to_owned(), source })?;
+        Self::from_ron(&text, path)
+    }
+
+    /// Pretty RON text of these parameters (what [`FiberParams::from_ron`] reads back).
+    pub fn to_ron(&self) -> String {
+        ron::ser::to_string_pretty(self, ron::ser::PrettyConfig::default()).expect("FiberParams always serialises")
+    }
+}
+
 /// σ_a = eu·σ_eu + pheo·σ_pheo with pbrt's constants ([`EUMELANIN_SIGMA_A`], [`PHEOMELANIN_SIGMA_A`]).
 pub fn sigma_a_from_melanin(eumelanin: f32, pheomelanin: f32) -> Vec3 {
     eumelanin * EUMELANIN_SIGMA_A + pheomelanin * PHEOMELANIN_SIGMA_A
@@ -265,6 +315,18 @@ mod tests {
         assert_eq!(p.validate().unwrap_err().field, "eta");
         let p = FiberParams { d_b: 1.5, ..FiberParams::default() };
         assert_eq!(p.validate().unwrap_err().field, "d_b");
+    }
+
+    #[test]
+    fn ron_round_trip_and_errors_name_the_field() {
+        let p = FiberParams::default();
+        assert_eq!(FiberParams::from_ron(&p.to_ron(), Path::new("x")).unwrap(), p);
+        let missing = "(model: Marschner((alpha_r_deg: -5.0)), absorption: SigmaA((0.1, 0.2, 0.3)))";
+        let e = FiberParams::from_ron(missing, Path::new("look.ron")).unwrap_err().to_string();
+        assert!(e.contains("look.ron") && e.contains("beta_r_deg"), "{e}");
+        let nan = "(model: Marschner((alpha_r_deg: -5.0, beta_r_deg: NaN)), absorption: SigmaA((0.1, 0.2, 0.3)))";
+        let e = FiberParams::from_ron(nan, Path::new("look.ron")).unwrap_err().to_string();
+        assert!(e.contains("model.beta_r_deg") && e.contains("NaN"), "{e}");
     }
 
     #[test]

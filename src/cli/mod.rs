@@ -1,0 +1,3 @@
+//! Command-line subcommands, as library functions so tests can call them.
+
+pub mod tables;

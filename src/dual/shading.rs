@@ -1,0 +1,124 @@
+//! Dual-scattering shading of one sample: the CPU twin of `shaders/dual_scattering.wgsl`.
+//!
+//! ```text
+//! s            = clamp(n, 0, 1)                 soft "behind hair" fraction (no popping as lights move)
+//! T_f          = d_f · exp(−Σ_k −ln a_f(θ_k))   (or d_f a_f(θ_i)^n for disciplined hair)
+//! σ_f²         = Σ_k β_f²(θ_k)                  (or n β_f²(θ_i))
+//! f_s^dir      = S(ω_i, ω_o), the fibre itself, N_p from the table
+//! f_s^sc       = Σ_p ½g(θ_h − α_p, β_p² + σ_f²) N^G_p(θ, φ) × cos factor
+//! f_back^dir   = A_b(θ_d) g(θ_h − Δ_b(θ_d), σ_b²(θ_d))        / (4π cos²θ_d)
+//! f_back^sc    = A_b(θ_d) g(θ_h − Δ_b(θ_d), σ_b²(θ_d) + σ_f²) / (4π cos²θ_d)
+//! F_direct     = (1 − s) (f_s^dir + d_b f_back^dir)
+//! F_scatter    = s · T_f · (f_s^sc + d_b f_back^sc)
+//! L_o          = (F_direct + F_scatter) cos θ_i L_light
+//! ```
+//! Normalisation, derived rather than copied: every lobe here has unit area over θ_i (½g in θ_h, as the
+//! fibre's M_p), so that ∫ S cos θ_i dω_i is an energy fraction. f_back is azimuthally uniform over the whole
+//! circle, so ∫ f_back cos θ_i dω_i ≈ 2π · A_b/(4π) · 2 = A_b: the backscattered energy is A_b, as its
+//! definition says. The printed 2A_b g/(π cos²θ_d) integrates to 4A_b with g in θ_h (erratum 3) and the
+//! printed π in F_scatter then convolves a uniform forward spread (density 1/π over a half circle, total 1)
+//! with an azimuthally flat f_back, which leaves f_back unchanged: no π belongs there. Relative to the fibre
+//! the printed form weighs backscatter 2× what this does; the path-traced reference measures which is right.
+//!
+//! The paper's `(T_f − directFraction)·d_f` goes negative on a lit point when T_f already holds d_f; it is read
+//! here as s·T_f with d_f counted once (the T_f → 1 blend of Unity/Unreal, with directFraction = 1 − s).
+
+use glam::Vec3;
+use std::f32::consts::PI;
+
+use super::tables::{DualTables, lerp_theta, lerp_theta_phi};
+use crate::fiber::cross_section::N_LOBES;
+use crate::fiber::frame::FiberAngles;
+use crate::fiber::marschner::gaussian;
+
+/// Smallest variance a shading Gaussian is evaluated with (radians²): keeps β → 0 finite (a 0.06° spike).
+pub const MIN_VARIANCE: f32 = 1e-6;
+
+/// What the light went through on its way to the shaded point (read from deep opacity maps or traced).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ShadowPath {
+    /// Only the number of fibres crossed: every fibre taken at the shaded point's θ_i ("disciplined" hair).
+    Count {
+        /// Fibres crossed, n ≥ 0 (fractional from map interpolation).
+        n: f32,
+    },
+    /// Each fibre's own inclination accumulated along the path.
+    Accumulated {
+        /// Fibres crossed.
+        n: f32,
+        /// Σ_k −ln a_f(θ_k), RGB.
+        neg_ln_af: Vec3,
+        /// Σ_k β_f²(θ_k), radians².
+        sigma_f2: f32,
+    },
+}
+
+/// Which terms to include (the shader defs of the material).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Terms {
+    /// Local multiple scattering: d_b f_back.
+    pub local_backscatter: bool,
+    /// Global multiple scattering: the F_scatter term for points behind hair.
+    pub global_forward: bool,
+    /// A_b over all orders instead of the paper's A_1 + A_3.
+    pub all_orders: bool,
+}
+
+impl Terms {
+    /// Full dual scattering, as the paper.
+    pub const DUAL: Terms = Terms { local_backscatter: true, global_forward: true, all_orders: false };
+    /// Single scattering with hard shadows through the hair.
+    pub const SINGLE: Terms = Terms { local_backscatter: false, global_forward: false, all_orders: false };
+}
+
+impl Default for Terms {
+    fn default() -> Self {
+        Self::DUAL
+    }
+}
+
+/// The shadow state resolved at the shaded point: s, T_f (RGB), σ_f².
+fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32) -> (f32, Vec3, f32) {
+    let (n, neg_ln, sigma_f2) = match path {
+        ShadowPath::Count { n } => {
+            let af = lerp_theta(&t.dims, &t.a_f, theta_i).max(Vec3::splat(1e-6));
+            (n, -af.ln() * n.max(0.0), n.max(0.0) * lerp_theta(&t.dims, &t.beta_f2, theta_i).element_sum() / 3.0)
+        }
+        ShadowPath::Accumulated { n, neg_ln_af, sigma_f2 } => (n, neg_ln_af.max(Vec3::ZERO), sigma_f2.max(0.0)),
+    };
+    (n.clamp(0.0, 1.0), t.d_f * (-neg_ln).exp(), sigma_f2)
+}
+
+/// f_back with extra variance `spread`, per channel (table look-ups at θ_d).
+fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32) -> Vec3 {
+    let theta_d = a.theta_d();
+    let ab = lerp_theta(&t.dims, if terms.all_orders { &t.a_b_all_orders } else { &t.a_b_paper }, theta_d);
+    let delta = lerp_theta(&t.dims, &t.delta_b, theta_d);
+    let var = lerp_theta(&t.dims, &t.sigma_b2, theta_d);
+    let th = a.theta_h();
+    let g = Vec3::from_array(std::array::from_fn(|c| gaussian(th - delta[c], (var[c] + spread).max(MIN_VARIANCE))));
+    ab * g / (4.0 * PI * theta_d.cos().powi(2))
+}
+
+/// F = F_direct + F_scatter for light direction ω_i and view ω_o (angles around the fibre), RGB, 1/sr.
+pub fn shade(t: &DualTables, a: FiberAngles, path: ShadowPath, terms: Terms) -> Vec3 {
+    let (s, tf, sigma_f2) = resolve(t, path, a.theta_i);
+    let fiber = &t.fiber;
+    let direct = fiber.eval_with(a, |p, theta, phi| lerp_theta_phi(&t.dims, &t.azimuthal[p], theta, phi));
+    let local = terms.local_backscatter;
+    let mut f = (1.0 - s) * (direct + if local { t.d_b * backscatter(t, terms, a, 0.0) } else { Vec3::ZERO });
+    if terms.global_forward && s > 0.0 {
+        let shapes = fiber.lobe_shapes();
+        let theta_n = fiber.azimuthal_inclination(a);
+        let spread: Vec3 = (0..N_LOBES)
+            .map(|p| {
+                let m = 0.5 * gaussian(a.theta_h() - shapes[p].alpha, (shapes[p].beta2 + sigma_f2).max(MIN_VARIANCE));
+                m * lerp_theta_phi(&t.dims, &t.azimuthal_global[p], theta_n, a.phi)
+            })
+            .sum::<Vec3>()
+            * fiber.cos_factor(a);
+        let back = if local { t.d_b * backscatter(t, terms, a, sigma_f2) } else { Vec3::ZERO };
+        f += s * tf * (spread + back);
+    }
+    f
+}
