@@ -15,7 +15,8 @@
 //! Normalisation, derived rather than copied: every lobe here has unit area over θ_i (½g in θ_h, as the
 //! fibre's M_p), so that ∫ S cos θ_i dω_i is an energy fraction. f_back is azimuthally uniform over the whole
 //! circle, so ∫ f_back cos θ_i dω_i ≈ 2π · A_b/(4π) · 2 = A_b: the backscattered energy is A_b, as its
-//! definition says. The printed 2A_b g/(π cos²θ_d) integrates to 4A_b with g in θ_h (erratum 3) and the
+//! definition says (to 5 % for narrow lobes; wide ones, σ_b ≈ 0.3 rad, lose ~30 % to the cos²θ_i/cos²θ_d
+//! of the form; both measured in `tests/dual_tables.rs`). The printed 2A_b g/(π cos²θ_d) integrates to 4A_b with g in θ_h (erratum 3) and the
 //! printed π in F_scatter then convolves a uniform forward spread (density 1/π over a half circle, total 1)
 //! with an azimuthally flat f_back, which leaves f_back unchanged: no π belongs there. Relative to the fibre
 //! the printed form weighs backscatter 2× what this does; the path-traced reference measures which is right.

@@ -2,7 +2,9 @@
 //!
 //! Conventions (PHYSICS.md erratum 4): a_f, a_b and the averages are indexed by the light's inclination θ_i;
 //! A_b, Δ_b, σ_b² by θ_d; N_p and N^G_p by the model's azimuthal inclination (θ_d Marschner, θ_o Chiang).
-//! The same θ axis serves all: n nodes evenly from −[`MAX_INCLINATION`] to +[`MAX_INCLINATION`].
+//! The same θ axis serves all: θ_k = Θ sin(π u_k / 2) with u_k evenly spaced in [−1, 1] and Θ =
+//! [`MAX_INCLINATION`], so nodes crowd towards grazing angles, where η', the chord 1/cos θ_t and hence A_b
+//! change fastest (with even spacing the last 2° before grazing interpolated A_b 7.6 % off a 4× finer bake).
 //!
 //! a_f(θ) = ∫_{|φ|>π/2} S(ω', ω) cos θ' dω' and a_b(θ) the same over |φ| < π/2, ω at inclination θ. For the
 //! reciprocal Marschner model this is the forward/backward share of light arriving from ω; for pbrt's Chiang it
@@ -14,7 +16,7 @@ use std::f32::consts::{FRAC_PI_2, FRAC_PI_6, PI};
 use super::series;
 use crate::fiber::cross_section::N_LOBES;
 use crate::fiber::frame::MAX_INCLINATION;
-use crate::fiber::quadrature::standard_normal;
+use crate::fiber::quadrature::{Node, gauss_legendre};
 use crate::fiber::{Fiber, FiberParams, LobeShape};
 
 /// a_f and a_b are clamped to this before A_b, Δ_b, σ_b: the closed forms diverge as a_f → 1 (PHYSICS.md anchors).
@@ -23,8 +25,10 @@ pub const MAX_ATTENUATION: f32 = 0.99;
 pub const MAX_BACKSCATTER_SHIFT: f32 = FRAC_PI_6;
 /// σ_b is clamped to 1 rad (as alShaders).
 pub const MAX_BACKSCATTER_WIDTH: f32 = 1.0;
-/// Nodes of the Gauss rule over a Marschner lobe (in θ_h) for the hemisphere integrals.
-const LOBE_NODES: usize = 33;
+/// Gauss–Legendre nodes over a Marschner lobe (in θ_h) for the hemisphere integrals.
+const LOBE_NODES: usize = 24;
+/// The lobe integral covers ±5 standard deviations (the Gaussian's mass beyond is 6e-7).
+const LOBE_SPAN: f32 = 5.0;
 
 /// Table resolution.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,9 +49,16 @@ impl Default for TableDims {
 }
 
 impl TableDims {
-    /// θ of node k.
+    /// θ of node k (radians).
     pub fn theta_at(&self, k: usize) -> f32 {
-        -MAX_INCLINATION + 2.0 * MAX_INCLINATION * k as f32 / (self.theta - 1) as f32
+        let u = -1.0 + 2.0 * k as f32 / (self.theta - 1) as f32;
+        MAX_INCLINATION * (FRAC_PI_2 * u).sin()
+    }
+
+    /// Fractional node index of θ (inverse of [`TableDims::theta_at`]), clamped to the table.
+    pub fn theta_index(&self, theta: f32) -> f32 {
+        let u = (theta / MAX_INCLINATION).clamp(-1.0, 1.0).asin() / FRAC_PI_2;
+        (0.5 * (u + 1.0) * (self.theta - 1) as f32).clamp(0.0, (self.theta - 1) as f32)
     }
 
     /// φ of node j.
@@ -116,7 +127,7 @@ fn weighted(weights: &[Vec3; N_LOBES], values: impl Fn(usize) -> f32) -> Vec3 {
 
 /// Linear interpolation in a table over the θ axis.
 pub fn lerp_theta(dims: &TableDims, values: &[Vec3], theta: f32) -> Vec3 {
-    let t = ((theta + MAX_INCLINATION) / (2.0 * MAX_INCLINATION) * (dims.theta - 1) as f32).clamp(0.0, (dims.theta - 1) as f32);
+    let t = dims.theta_index(theta);
     let k = (t.floor() as usize).min(dims.theta - 2);
     let f = t - k as f32;
     values[k] * (1.0 - f) + values[k + 1] * f
@@ -128,7 +139,7 @@ pub fn lerp_theta_phi(dims: &TableDims, values: &[Vec3], theta: f32, phi: f32) -
     let j = (u.floor() as usize).min(dims.phi - 2);
     let g = u - j as f32;
     let row = |k: usize| values[k * dims.phi + j] * (1.0 - g) + values[k * dims.phi + j + 1] * g;
-    let t = ((theta + MAX_INCLINATION) / (2.0 * MAX_INCLINATION) * (dims.theta - 1) as f32).clamp(0.0, (dims.theta - 1) as f32);
+    let t = dims.theta_index(theta);
     let k = (t.floor() as usize).min(dims.theta - 2);
     let f = t - k as f32;
     row(k) * (1.0 - f) + row(k + 1) * f
@@ -137,7 +148,7 @@ pub fn lerp_theta_phi(dims: &TableDims, values: &[Vec3], theta: f32, phi: f32) -
 /// Far-field N_p on the (θ, φ) grid; θ nodes are symmetric and N_p depends on cos θ only, so half is mirrored.
 fn bake_azimuthal(fiber: &Fiber, dims: &TableDims) -> [Vec<Vec3>; N_LOBES] {
     let phis: Vec<f32> = (0..dims.phi).map(|j| dims.phi_at(j)).collect();
-    let h = crate::fiber::quadrature::gauss_legendre(dims.h);
+    let h = gauss_legendre(dims.h);
     let mut out: [Vec<Vec3>; N_LOBES] = std::array::from_fn(|_| vec![Vec3::ZERO; dims.theta * dims.phi]);
     for k in dims.theta / 2..dims.theta {
         let rows = fiber.azimuthal(dims.theta_at(k), &phis, &h);
@@ -175,21 +186,30 @@ fn antiderivative(cum: &[Vec3], dphi: f32, t: f32) -> Vec3 {
 
 /// Where each lobe's longitudinal weight lies, for the hemisphere integrals at view inclination `theta_o`:
 /// (azimuthal inclination, weight) pairs with Σ weight·N_p^front = lobe p's share of a_f.
-fn longitudinal_nodes(fiber: &Fiber, p: usize, theta_o: f32, gauss: &[crate::fiber::quadrature::Node]) -> Vec<(f32, f32)> {
+fn longitudinal_nodes(fiber: &Fiber, p: usize, theta_o: f32, gauss: &[Node]) -> Vec<(f32, f32)> {
     match fiber {
         // ∫ M_p cos θ_i dθ_i = 1 exactly and N_p is taken at θ_o.
         Fiber::Chiang(_) => vec![(theta_o, 1.0)],
-        // ∫ ½g(θ_h − α_p) N_p(θ_d) cos²θ_i / cos²θ_d dθ_i with θ_h = α_p + β_p t: ½g dθ_i = φ(t) dt.
+        // ∫ ½g(θ_h − α_p) N_p(θ_d) cos²θ_i / cos²θ_d dθ_i with θ_h = α_p + β_p t: ½g dθ_i = φ(t) dt. The t range is
+        // cut where θ_i leaves [−π/2, π/2] and the Gauss rule is laid on what is left, so the integral is smooth
+        // in θ_o (nodes do not drop out one by one as the lobe slides past ±90°).
         Fiber::Marschner(m) => {
             let LobeShape { alpha, beta2 } = m.lobes[p];
+            let beta = beta2.sqrt();
+            let t_of = |theta_i: f32| (0.5 * (theta_i + theta_o) - alpha) / beta;
+            let (lo, hi) = (t_of(-FRAC_PI_2).max(-LOBE_SPAN), t_of(FRAC_PI_2).min(LOBE_SPAN));
+            if hi <= lo {
+                return Vec::new();
+            }
+            let normal = |t: f32| (-0.5 * t * t).exp() / (2.0 * PI).sqrt();
             gauss
                 .iter()
-                .filter_map(|n| {
-                    let theta_i = 2.0 * (alpha + beta2.sqrt() * n.x) - theta_o;
-                    (theta_i.abs() < FRAC_PI_2).then(|| {
-                        let theta_d = 0.5 * (theta_o - theta_i);
-                        (theta_d, n.w * theta_i.cos().powi(2) / theta_d.cos().powi(2))
-                    })
+                .map(|n| {
+                    let t = lo + (hi - lo) * 0.5 * (n.x + 1.0);
+                    let theta_i = 2.0 * (alpha + beta * t) - theta_o;
+                    let theta_d = 0.5 * (theta_o - theta_i);
+                    let w = 0.5 * (hi - lo) * n.w * normal(t);
+                    (theta_d, w * theta_i.cos().powi(2) / theta_d.cos().powi(2))
                 })
                 .collect()
         }
@@ -219,7 +239,7 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
         }
     }
     let shapes = fiber.lobe_shapes();
-    let gauss = standard_normal(LOBE_NODES);
+    let gauss = gauss_legendre(LOBE_NODES);
     let mut t = DualTables {
         dims,
         fiber: fiber.clone(),
@@ -249,6 +269,10 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
             }
         }
         let (af, ab): (Vec3, Vec3) = (wf.iter().sum(), wb.iter().sum());
+        // Energy bound: Marschner's lobes are not normalised near grazing (a_b reaches 1.007 at 89.5° for the
+        // paper's lightest σ_a); where a_f + a_b > 1 both are scaled down so no fibre returns more than it gets.
+        let excess = (af + ab).max(Vec3::ONE);
+        let (af, ab) = (af / excess, ab / excess);
         t.a_f.push(af);
         t.a_b.push(ab);
         t.alpha_f.push(weighted(&wf, |p| shapes[p].alpha));

@@ -76,7 +76,7 @@ pub enum AzimuthalKernel {
         /// Scale s, radians.
         s: f32,
     },
-    /// Gaussian of standard deviation w wrapped on the circle (three images; exact to 1e-7 for w < 1.2).
+    /// Gaussian of standard deviation w wrapped on the circle (the nearest image only; exact to 1e-6 for w < 1).
     Gaussian {
         /// Standard deviation, radians.
         w: f32,
@@ -90,15 +90,30 @@ fn logistic_cdf(x: f32, s: f32) -> f32 {
 impl AzimuthalKernel {
     /// Density at the wrapped offset `x` from the lobe centre, 1/radian.
     pub fn pdf(self, x: f32) -> f32 {
+        self.unnormalised(x) * self.normalisation()
+    }
+
+    /// 1/∫ over (−π, π] of [`AzimuthalKernel::unnormalised`] (the logistic's trimming; 1/(w√2π) for the Gaussian).
+    pub fn normalisation(self) -> f32 {
+        match self {
+            Self::Logistic { s } => 1.0 / (s * (logistic_cdf(PI, s) - logistic_cdf(-PI, s))),
+            Self::Gaussian { w } => 1.0 / (w * TAU.sqrt()),
+        }
+    }
+
+    /// The kernel's shape at the wrapped offset `x`, without its normalisation (one exp; the Gaussian's
+    /// images at ±2π only where they are not negligible, within 6 widths of ±π).
+    pub fn unnormalised(self, x: f32) -> f32 {
         let x = wrap_angle(x);
         match self {
             Self::Logistic { s } => {
                 let e = (-x.abs() / s).exp();
-                e / (s * (1.0 + e) * (1.0 + e)) / (logistic_cdf(PI, s) - logistic_cdf(-PI, s))
+                e / ((1.0 + e) * (1.0 + e))
             }
             Self::Gaussian { w } => {
                 let g = |y: f32| (-0.5 * (y / w) * (y / w)).exp();
-                (g(x) + g(x - TAU) + g(x + TAU)) / (w * TAU.sqrt())
+                let image = if PI - x.abs() < 6.0 * w { g(TAU - x.abs()) } else { 0.0 };
+                g(x) + image
             }
         }
     }
@@ -132,13 +147,14 @@ pub fn far_field(
     h_nodes: &[Node],
 ) -> [Vec<Vec3>; N_LOBES] {
     let mut out: [Vec<Vec3>; N_LOBES] = std::array::from_fn(|_| vec![Vec3::ZERO; phis.len()]);
+    let norm = kernel.normalisation();
     for node in h_nodes {
         let cs = CrossSection::new(theta, node.x, eta, sigma_a);
         let wh = 0.5 * node.w;
         for p in 0..3 {
-            let (a, centre) = (cs.attenuation[p] * wh, cs.phi(p));
+            let (a, centre) = (cs.attenuation[p] * (wh * norm), cs.phi(p));
             for (o, &phi) in out[p].iter_mut().zip(phis) {
-                *o += a * kernel.pdf(phi - centre);
+                *o += a * kernel.unnormalised(phi - centre);
             }
         }
         let residual = cs.attenuation[3] * wh / TAU;

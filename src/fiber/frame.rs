@@ -2,7 +2,7 @@
 //!
 //! Directions point away from the fibre (ω_i towards the light, ω_o towards the viewer). With the unit
 //! tangent u: sin θ = ω·u, θ ∈ [−π/2, π/2] (positive towards the tip); φ is the azimuth around u.
-//! φ = φ_i − φ_o wrapped to (−π, π] (pbrt's sign): φ = 0 is backscattering towards the light,
+//! φ = φ_i − φ_o wrapped to [−π, π] (pbrt's sign): φ = 0 is backscattering towards the light,
 //! |φ| > π/2 is the forward half. θ_h = (θ_i + θ_o)/2, θ_d = (θ_o − θ_i)/2 (Marschner 2003).
 
 use glam::Vec3;
@@ -16,7 +16,7 @@ pub const MAX_INCLINATION: f32 = 89.5 * PI / 180.0;
 pub struct FiberDir {
     /// Inclination θ to the normal plane, radians, clamped to ±[`MAX_INCLINATION`].
     pub theta: f32,
-    /// Azimuth φ around the tangent, radians, in (−π, π].
+    /// Azimuth φ around the tangent, radians, in [−π, π].
     pub phi: f32,
 }
 
@@ -79,7 +79,7 @@ pub struct FiberAngles {
     pub theta_i: f32,
     /// View inclination θ_o, radians.
     pub theta_o: f32,
-    /// Relative azimuth φ = φ_i − φ_o, radians in (−π, π].
+    /// Relative azimuth φ = φ_i − φ_o, radians in [−π, π].
     pub phi: f32,
 }
 
@@ -111,10 +111,9 @@ impl FiberAngles {
     }
 }
 
-/// Wraps an angle to (−π, π].
+/// Wraps an angle to [−π, π] (±π both stand for the same direction).
 pub fn wrap_angle(a: f32) -> f32 {
-    let r = (a + PI).rem_euclid(TAU) - PI;
-    if r <= -PI { r + TAU } else { r }
+    a - TAU * (a / TAU).round()
 }
 
 #[cfg(test)]
@@ -140,8 +139,7 @@ mod tests {
     fn wrap_is_in_range() {
         for k in -20..20 {
             let w = wrap_angle(k as f32 * 0.77);
-            assert!(w > -PI - 1e-6 && w <= PI + 1e-6);
+            assert!(w.abs() <= PI + 1e-6 && ((w - k as f32 * 0.77) / TAU).fract().abs().min(1.0 - ((w - k as f32 * 0.77) / TAU).fract().abs()) < 1e-4);
         }
-        assert!((wrap_angle(-PI) - PI).abs() < 1e-6);
     }
 }

@@ -1,0 +1,193 @@
+//! Dual-scattering tables: energy, resolution, closed-form accuracy, and stability where methods break.
+
+use glam::Vec3;
+use hair_lookdev::dual::series;
+use hair_lookdev::dual::tables::{MAX_BACKSCATTER_SHIFT, MAX_BACKSCATTER_WIDTH, lerp_theta};
+use hair_lookdev::dual::{DualTables, ShadowPath, TableDims, Terms, bake_tables, shade};
+use hair_lookdev::fiber::frame::FiberAngles;
+use hair_lookdev::fiber::{Absorption, ChiangLobes, FiberModel, FiberParams, MarschnerLobes};
+use std::f32::consts::{FRAC_PI_2, PI};
+
+fn chiang(sigma_a: Vec3, beta: f32) -> FiberParams {
+    FiberParams {
+        model: FiberModel::Chiang(ChiangLobes { beta_m: beta, beta_n: beta, alpha_deg: 2.0 }),
+        absorption: Absorption::SigmaA(sigma_a),
+        ..FiberParams::default()
+    }
+}
+
+fn marschner(sigma_a: Vec3, beta_r_deg: f32) -> FiberParams {
+    FiberParams {
+        model: FiberModel::Marschner(MarschnerLobes {
+            alpha_r_deg: -5.0,
+            alpha_tt_deg: None,
+            alpha_trt_deg: None,
+            beta_r_deg,
+            beta_tt_deg: None,
+            beta_trt_deg: None,
+            azimuthal_width_deg: 10.0,
+        }),
+        absorption: Absorption::SigmaA(sigma_a),
+        ..FiberParams::default()
+    }
+}
+
+#[test]
+fn lossless_chiang_splits_all_energy_between_front_and_back() {
+    let t = bake_tables(&chiang(Vec3::ZERO, 0.3), TableDims::default());
+    for k in 0..t.dims.theta {
+        let sum = t.a_f[k] + t.a_b[k];
+        assert!((sum - Vec3::ONE).abs().max_element() < 0.01, "θ {}°: a_f + a_b = {sum}", t.dims.theta_at(k).to_degrees());
+    }
+}
+
+#[test]
+fn paper_a1_plus_a3_truncation_error() {
+    let rel = |af: f64, ab: f64| (series::a1(af, ab) + series::a3(af, ab)) / series::all_orders(af, ab) - 1.0;
+    // a_f 0.9, a_b 0.05: about −1 %.
+    let e = rel(0.9, 0.05);
+    assert!((-0.012..-0.008).contains(&e), "A1+A3 error at 0.9/0.05: {e}");
+    // Blow-up regime: near-lossless fibres (a_b = 1 − a_f) lose 38–52 %.
+    for af in [0.6, 0.7, 0.8, 0.9] {
+        let e = rel(af, 1.0 - af);
+        assert!((-0.53..-0.37).contains(&e), "near-lossless a_f {af}: {e}");
+    }
+}
+
+/// Largest relative difference between the default bake and a 4× finer one, interpolated at the fine nodes,
+/// for |θ| ≤ 80° and in the grazing band beyond; and the mean relative error of shading.
+fn interpolation_error(params: &FiberParams) -> (f32, f32, f32) {
+    let coarse = bake_tables(params, TableDims::default());
+    let d = TableDims::default();
+    let fine = bake_tables(params, TableDims { theta: 4 * d.theta, phi: 4 * d.phi, h: 4 * d.h });
+    let (mut table_err, mut grazing_err) = (0.0f32, 0.0f32);
+    for k in 0..fine.dims.theta {
+        let theta = fine.dims.theta_at(k);
+        for (c, f) in [(&coarse.a_f, &fine.a_f), (&coarse.a_b, &fine.a_b), (&coarse.a_b_paper, &fine.a_b_paper)] {
+            let diff = ((lerp_theta(&coarse.dims, c, theta) - f[k]).abs() / f[k].max(Vec3::splat(1e-3))).max_element();
+            let band = if theta.abs() <= 80f32.to_radians() { &mut table_err } else { &mut grazing_err };
+            *band = band.max(diff);
+        }
+    }
+    // Shading over a grid of directions, in and out of shadow: mean relative error.
+    let (mut num, mut den) = (0.0f32, 0.0f32);
+    for i in 0..24 {
+        for j in 0..24 {
+            for &n in &[0.0, 3.0] {
+                let a = FiberAngles { theta_i: -1.3 + 2.6 * i as f32 / 23.0, theta_o: 0.4 - 0.6 * j as f32 / 23.0, phi: -PI + 2.0 * PI * j as f32 / 23.0 };
+                let (x, y) = (shade(&coarse, a, ShadowPath::Count { n }, Terms::DUAL), shade(&fine, a, ShadowPath::Count { n }, Terms::DUAL));
+                num += (x - y).abs().element_sum();
+                den += y.element_sum();
+            }
+        }
+    }
+    (table_err, grazing_err, num / den)
+}
+
+#[test]
+fn default_resolution_is_close_to_a_four_times_finer_bake() {
+    // Measured (table max for |θ| ≤ 85°, grazing band, shading mean): reported in the README.
+    for params in [chiang(Vec3::new(0.2, 0.3, 0.5), 0.3), FiberParams::default(), marschner(Vec3::new(0.03, 0.07, 0.15), 5.0)] {
+        let (table, grazing, shading) = interpolation_error(&params);
+        assert!(table < 0.025, "{:?}: table interpolation error {table}", params.model);
+        // Beyond 80° Marschner's lobes are clipped at θ_i = ±90° and A_b amplifies a_f's error 2/(1 − a_f²)-fold.
+        assert!(grazing < 0.15, "{:?}: grazing-band interpolation error {grazing}", params.model);
+        assert!(shading < 0.01, "{:?}: shading mean relative error {shading}", params.model);
+        println!("{:?}: table {table:.4}, grazing {grazing:.4}, shading {shading:.4}", params.model);
+    }
+}
+
+fn assert_sane(t: &DualTables, what: &str) {
+    let nonneg = |v: &[Vec3], name: &str| {
+        for (k, x) in v.iter().enumerate() {
+            assert!(x.is_finite() && x.min_element() >= 0.0, "{what}: {name}[{k}] = {x}");
+        }
+    };
+    for (v, name) in [(&t.a_f, "a_f"), (&t.a_b, "a_b"), (&t.beta_f2, "beta_f2"), (&t.beta_b2, "beta_b2"), (&t.a_b_paper, "A_b"), (&t.a_b_all_orders, "A_b_all"), (&t.sigma_b2, "sigma_b2")] {
+        nonneg(v, name);
+    }
+    for p in 0..4 {
+        nonneg(&t.azimuthal[p], "N");
+        nonneg(&t.azimuthal_global[p], "N^G");
+    }
+    for k in 0..t.dims.theta {
+        assert!(t.alpha_f[k].is_finite() && t.alpha_b[k].is_finite(), "{what}: α");
+        assert!(t.a_b_paper[k].max_element() <= 1.0 && t.a_b_all_orders[k].max_element() <= 1.0, "{what}: A_b clamp");
+        assert!(t.delta_b[k].abs().max_element() <= MAX_BACKSCATTER_SHIFT + 1e-6, "{what}: Δ_b clamp");
+        assert!(t.sigma_b2[k].max_element().sqrt() <= MAX_BACKSCATTER_WIDTH + 1e-6, "{what}: σ_b clamp");
+    }
+    let near_pole = FRAC_PI_2 - 0.1f32.to_radians();
+    let thetas = [-near_pole, -1.2, -0.3, 0.0, 0.5, 1.4, near_pole];
+    for &ti in &thetas {
+        for &to in &thetas {
+            for &phi in &[0.0, 0.7, 2.0, PI] {
+                for path in [ShadowPath::Count { n: 0.0 }, ShadowPath::Count { n: 0.5 }, ShadowPath::Count { n: 40.0 }, ShadowPath::Accumulated { n: 5.0, neg_ln_af: Vec3::splat(0.4), sigma_f2: 0.1 }] {
+                    for terms in [Terms::DUAL, Terms::SINGLE, Terms { all_orders: true, ..Terms::DUAL }] {
+                        let f = shade(t, FiberAngles { theta_i: ti, theta_o: to, phi }, path, terms);
+                        assert!(f.is_finite() && f.min_element() >= 0.0, "{what}: shade({ti}, {to}, {phi}, {path:?}) = {f}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn stable_where_methods_break() {
+    let small = TableDims { theta: 32, phi: 32, h: 16 };
+    let cases = [
+        ("chiang lossless", chiang(Vec3::ZERO, 0.3)),
+        ("chiang σ_a 1e-4", chiang(Vec3::splat(1e-4), 0.3)),
+        ("chiang tiny β", chiang(Vec3::new(0.2, 0.3, 0.5), 0.01)),
+        ("chiang rough", chiang(Vec3::new(0.2, 0.3, 0.5), 1.0)),
+        ("marschner lossless", marschner(Vec3::ZERO, 7.5)),
+        ("marschner β 0.5°", marschner(Vec3::new(0.15, 0.2, 0.3), 0.5)),
+        ("marschner black", marschner(Vec3::splat(20.0), 7.5)),
+    ];
+    for (what, params) in &cases {
+        params.validate().unwrap();
+        assert_sane(&bake_tables(params, small), what);
+        assert_sane(&bake_tables(params, TableDims::default()), what);
+    }
+}
+
+#[test]
+fn closed_forms_stay_finite_and_clamped_as_a_f_tends_to_one() {
+    for af in [0.9f64, 0.99, 0.999, 0.9999] {
+        let ab = 1.0 - af;
+        let clamped = af.min(0.99);
+        let a_b = series::a1(clamped, ab) + series::a3(clamped, ab);
+        let shift = series::shift_paper(clamped, ab, 0.05, -0.1);
+        let spread = series::spread_paper(clamped, ab, 0.01, 0.02, 0.7);
+        assert!(a_b.is_finite() && (0.0..=1.0).contains(&a_b) && shift.is_finite() && spread.is_finite(), "a_f {af}");
+        assert!(series::all_orders(af, ab).is_finite() && series::all_orders(af, ab) <= af + 1e-9);
+    }
+}
+
+#[test]
+fn backscatter_lobe_carries_the_energy_a_b() {
+    // ∫ f_back cos θ_i dω_i = A_b: the normalisation derived in `dual::shading` (the printed form gives 4 A_b).
+    // Narrow lobes, so the cos²θ_i / cos²θ_d factor of the form stays near 1 (wide ones lose up to ~30 % to it).
+    let params = chiang(Vec3::new(0.1, 0.15, 0.25), 0.1);
+    let t = bake_tables(&params, TableDims::default());
+    let local = Terms { local_backscatter: true, global_forward: false, all_orders: false };
+    let theta_o = 0.3f32;
+    let q = hair_lookdev::fiber::quadrature::gauss_legendre(200);
+    let mut e = Vec3::ZERO;
+    for n in &q {
+        let ti = n.x * FRAC_PI_2;
+        for j in 0..90 {
+            let phi = -PI + 2.0 * PI * (j as f32 + 0.5) / 90.0;
+            let a = FiberAngles { theta_i: ti, theta_o, phi };
+            let back = shade(&t, a, ShadowPath::Count { n: 0.0 }, local) - shade(&t, a, ShadowPath::Count { n: 0.0 }, Terms::SINGLE);
+            e += back * (n.w * FRAC_PI_2 * 2.0 * PI / 90.0 * ti.cos().powi(2));
+        }
+    }
+    // First order in the lobe width: A_b and the cos² factor taken at the lobe's peak θ_h = Δ_b(θ_d).
+    let delta = lerp_theta(&t.dims, &t.delta_b, theta_o);
+    let expect = Vec3::from_array(std::array::from_fn(|c| {
+        let (theta_i, theta_d) = (2.0 * delta[c] - theta_o, theta_o - delta[c]);
+        t.d_b * lerp_theta(&t.dims, &t.a_b_paper, theta_d)[c] * (theta_i.cos() / theta_d.cos()).powi(2)
+    }));
+    assert!(((e - expect) / expect).abs().max_element() < 0.05, "∫ d_b f_back cos = {e}, d_b A_b = {expect}");
+}
