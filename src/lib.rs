@@ -5,6 +5,7 @@
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod dual;
 pub mod fiber;
 pub mod scene;
 pub mod strands;

@@ -1,3 +1,4 @@
-//! Command-line subcommands as library functions (the binary's clap `Subcommand` wires them in).
+//! Command-line subcommands, as library functions so tests can call them.
 
 pub mod groom;
+pub mod tables;
