@@ -15,11 +15,14 @@ struct Cli {
 enum Command {
     /// Bake a fibre's dual-scattering tables and print them (CSV).
     Tables(cli::tables::TablesArgs),
+    /// Inspect or convert a groom (.hair, glTF, *.groom.ron or the groom of a *.scene.ron).
+    Groom(cli::groom::GroomArgs),
 }
 
 fn main() -> std::process::ExitCode {
     let result = match Cli::parse().command {
         Command::Tables(args) => cli::tables::run(&args).map_err(|e| e.to_string()),
+        Command::Groom(args) => cli::groom::run(&args).map_err(|e| e.to_string()),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

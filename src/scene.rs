@@ -115,7 +115,7 @@ pub enum Light {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RenderSettings {
-    /// Deep-opacity-map layers, [1, 16] (paper: 3; 4 fill an RGBA target).
+    /// Deep-opacity-map layers, [1, 8] (paper: 3; 4 fill an RGBA target, 8 two).
     pub deep_opacity_layers: u32,
     /// θ samples of the dual-scattering tables, [8, 1024].
     pub theta_samples: usize,
@@ -262,8 +262,8 @@ impl Scene {
         }
         check_rgb("background", self.background)?;
         let r = &self.render;
-        if !(1..=16).contains(&r.deep_opacity_layers) {
-            return Err(field("render.deep_opacity_layers", r.deep_opacity_layers, "must be in [1, 16]"));
+        if !(1..=8).contains(&r.deep_opacity_layers) {
+            return Err(field("render.deep_opacity_layers", r.deep_opacity_layers, "must be in [1, 8]"));
         }
         if !(8..=1024).contains(&r.theta_samples) {
             return Err(field("render.theta_samples", r.theta_samples, "must be in [8, 1024]"));

@@ -55,7 +55,7 @@ pub enum ShadowPath {
 }
 
 /// Which terms to include (the shader defs of the material).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Terms {
     /// Local multiple scattering: d_b f_back.
     pub local_backscatter: bool,
