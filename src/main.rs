@@ -17,12 +17,15 @@ enum Command {
     Tables(cli::tables::TablesArgs),
     /// Inspect or convert a groom (.hair, glTF, *.groom.ron or the groom of a *.scene.ron).
     Groom(cli::groom::GroomArgs),
+    /// Render a scene with the real-time renderer, offscreen, and write PNG (and EXR).
+    Render(cli::render::RenderArgs),
 }
 
 fn main() -> std::process::ExitCode {
     let result = match Cli::parse().command {
         Command::Tables(args) => cli::tables::run(&args).map_err(|e| e.to_string()),
         Command::Groom(args) => cli::groom::run(&args).map_err(|e| e.to_string()),
+        Command::Render(args) => cli::render::run(&args).map_err(|e| e.to_string()),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

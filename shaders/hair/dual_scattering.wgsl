@@ -1,0 +1,120 @@
+#define_import_path hair::dual_scattering
+
+// The GPU twin of `dual::shading::shade` and the table look-ups of `dual::tables`.
+// Shader defs: DUAL_LOCAL_BACKSCATTER, DUAL_GLOBAL_FORWARD, DUAL_ALL_ORDERS (the `Terms` switches).
+
+#import hair::types::{PI, MAX_INCLINATION, MIN_VARIANCE, HairUniform}
+#import hair::fiber::{Angles, gaussian, longitudinal, cos_factor, azimuthal_inclination, wrap_angle}
+
+@group(#{MATERIAL_BIND_GROUP}) @binding(0) var<uniform> hair: HairUniform;
+// `render::luts::pack_tables`: rows over θ (a_f, β_f² channel mean, A_b paper, A_b all orders, Δ_b, σ_b²),
+// then N_p and N^G_p, each [lobe][θ][φ].
+@group(#{MATERIAL_BIND_GROUP}) @binding(1) var<storage, read> tables: array<vec4<f32>>;
+
+const ROW_A_F: u32 = 0u;
+const ROW_BETA_F_SQ: u32 = 1u;
+const ROW_A_B_PAPER: u32 = 2u;
+const ROW_A_B_ALL: u32 = 3u;
+const ROW_DELTA_B: u32 = 4u;
+const ROW_SIGMA_B_SQ: u32 = 5u;
+const THETA_ROWS: u32 = 6u;
+
+// TableDims::theta_index
+fn theta_index(theta: f32) -> f32 {
+    let u = asin(clamp(theta / MAX_INCLINATION, -1.0, 1.0)) / (0.5 * PI);
+    return clamp(0.5 * (u + 1.0) * f32(hair.n_theta - 1u), 0.0, f32(hair.n_theta - 1u));
+}
+
+// tables::lerp_theta on row `row`.
+fn lerp_theta(row: u32, theta: f32) -> vec3<f32> {
+    let t = theta_index(theta);
+    let k = min(u32(floor(t)), hair.n_theta - 2u);
+    let f = t - f32(k);
+    let base = row * hair.n_theta;
+    return mix(tables[base + k].xyz, tables[base + k + 1u].xyz, f);
+}
+
+// tables::lerp_theta_phi on the 2D table starting at `base`.
+fn lerp_theta_phi(base: u32, theta: f32, phi: f32) -> vec3<f32> {
+    let np = hair.n_phi;
+    let u = clamp(abs(wrap_angle(phi)) / PI * f32(np - 1u), 0.0, f32(np - 1u));
+    let j = min(u32(floor(u)), np - 2u);
+    let g = u - f32(j);
+    let t = theta_index(theta);
+    let k = min(u32(floor(t)), hair.n_theta - 2u);
+    let f = t - f32(k);
+    let row_lo = mix(tables[base + k * np + j].xyz, tables[base + k * np + j + 1u].xyz, g);
+    let row_hi = mix(tables[base + (k + 1u) * np + j].xyz, tables[base + (k + 1u) * np + j + 1u].xyz, g);
+    return mix(row_lo, row_hi, f);
+}
+
+fn azimuthal_base(p: u32) -> u32 {
+    return THETA_ROWS * hair.n_theta + p * hair.n_theta * hair.n_phi;
+}
+
+fn azimuthal_global_base(p: u32) -> u32 {
+    return azimuthal_base(4u) + p * hair.n_theta * hair.n_phi;
+}
+
+// Fiber::eval_with with N_p from the table: the fibre itself, f_s^dir.
+fn fiber_direct(a: Angles) -> vec3<f32> {
+    let theta_n = azimuthal_inclination(hair.model, a);
+    var sum = vec3<f32>(0.0);
+    for (var p = 0u; p < 4u; p++) {
+        let m = longitudinal(hair.model, p, hair.lobe_alpha[p], hair.lobe_beta_sq[p], hair.chiang_v[p], hair.chiang_tilt, a);
+        sum += m * lerp_theta_phi(azimuthal_base(p), theta_n, a.phi);
+    }
+    return sum * cos_factor(hair.model, a);
+}
+
+// shading::backscatter: f_back with extra variance `spread`.
+fn backscatter(a: Angles, spread: f32) -> vec3<f32> {
+    let theta_d = 0.5 * (a.theta_o - a.theta_i);
+#ifdef DUAL_ALL_ORDERS
+    let ab = lerp_theta(ROW_A_B_ALL, theta_d);
+#else
+    let ab = lerp_theta(ROW_A_B_PAPER, theta_d);
+#endif
+    let delta = lerp_theta(ROW_DELTA_B, theta_d);
+    let var_b = lerp_theta(ROW_SIGMA_B_SQ, theta_d);
+    let th = 0.5 * (a.theta_i + a.theta_o);
+    let g = vec3<f32>(
+        gaussian(th - delta.x, max(var_b.x + spread, MIN_VARIANCE)),
+        gaussian(th - delta.y, max(var_b.y + spread, MIN_VARIANCE)),
+        gaussian(th - delta.z, max(var_b.z + spread, MIN_VARIANCE)),
+    );
+    let c = cos(theta_d);
+    return ab * g / (4.0 * PI * c * c);
+}
+
+// shading::shade with ShadowPath::Count { n }: F = F_direct + F_scatter, RGB, 1/sr.
+fn shade(a: Angles, n: f32) -> vec3<f32> {
+    let af = max(lerp_theta(ROW_A_F, a.theta_i), vec3<f32>(1e-6));
+    let nn = max(n, 0.0);
+    let neg_ln = -log(af) * nn;
+    let sigma_f_sq = nn * lerp_theta(ROW_BETA_F_SQ, a.theta_i).x;
+    let s = clamp(n, 0.0, 1.0);
+    let tf = hair.d_f * exp(-neg_ln);
+    var local_back = vec3<f32>(0.0);
+#ifdef DUAL_LOCAL_BACKSCATTER
+    local_back = hair.d_b * backscatter(a, 0.0);
+#endif
+    var f = (1.0 - s) * (fiber_direct(a) + local_back);
+#ifdef DUAL_GLOBAL_FORWARD
+    if s > 0.0 {
+        let theta_n = azimuthal_inclination(hair.model, a);
+        var spread = vec3<f32>(0.0);
+        for (var p = 0u; p < 4u; p++) {
+            let m = 0.5 * gaussian(0.5 * (a.theta_i + a.theta_o) - hair.lobe_alpha[p], max(hair.lobe_beta_sq[p] + sigma_f_sq, MIN_VARIANCE));
+            spread += m * lerp_theta_phi(azimuthal_global_base(p), theta_n, a.phi);
+        }
+        spread *= cos_factor(hair.model, a);
+        var back = vec3<f32>(0.0);
+#ifdef DUAL_LOCAL_BACKSCATTER
+        back = hair.d_b * backscatter(a, sigma_f_sq);
+#endif
+        f += s * tf * (spread + back);
+    }
+#endif
+    return f;
+}

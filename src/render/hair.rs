@@ -1,0 +1,131 @@
+//! The hair in the Bevy world: spawning the groom (material view plus deep-opacity proxies) and keeping the
+//! hair material in step with the tables, the lights and the maps.
+
+use bevy::asset::RenderAssetUsages;
+use bevy::prelude::*;
+use bevy::render::storage::ShaderBuffer;
+
+use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, DomLayersMaterial, HairBounds, HairLight, float_target, spawn_maps};
+use super::luts::{CurrentTables, HairLook, LobeConstants, tables_buffer};
+use super::material::{GpuLight, HairMaterial, HairMaterialKey, HairUniform, MAX_LIGHTS};
+use crate::strands::Strands;
+use crate::strands::ribbons::{ribbon_mesh, ribbons};
+
+/// The hair's material (one groom per app).
+#[derive(Resource, Clone)]
+pub struct HairMaterialHandle(pub Handle<HairMaterial>);
+
+/// Marks the main-view hair entity.
+#[derive(Component)]
+pub struct HairGroom;
+
+/// Spawns a groom with its lights: the hair mesh with [`HairMaterial`], and for each shadow-casting light
+/// (at most [`MAX_LIGHTS`]) its deep opacity maps, cameras and proxies. Returns the hair entity.
+#[allow(clippy::too_many_arguments)]
+pub fn spawn_hair(
+    commands: &mut Commands,
+    meshes: &mut Assets<Mesh>,
+    images: &mut Assets<Image>,
+    hair_materials: &mut Assets<HairMaterial>,
+    depth_materials: &mut Assets<DomDepthMaterial>,
+    layer_materials: &mut Assets<DomLayersMaterial>,
+    strands: &Strands,
+    lights: &[HairLight],
+    settings: &DeepOpacitySettings,
+) -> Entity {
+    let (min, max) = strands.bounds();
+    commands.insert_resource(HairBounds { min, max });
+    let mesh = meshes.add(ribbon_mesh(&ribbons(strands), RenderAssetUsages::RENDER_WORLD));
+    let placeholder = images.add(float_target(2, 1));
+    let mut material = HairMaterial {
+        uniform: HairUniform::default(),
+        tables: Handle::default(),
+        dom_depth_0: placeholder.clone(),
+        dom_layers_0: placeholder.clone(),
+        dom_depth_1: placeholder.clone(),
+        dom_layers_1: placeholder,
+        key: HairMaterialKey::default(),
+    };
+    for (slot, light) in lights.iter().take(MAX_LIGHTS).enumerate() {
+        let mut entity = commands.spawn(light.clone());
+        if light.deep_opacity {
+            let maps = spawn_maps(entity.commands_mut(), images, depth_materials, layer_materials, &mesh, slot, settings);
+            let (depth, layers) = (maps.depth.clone(), maps.layers.clone());
+            if slot == 0 {
+                (material.dom_depth_0, material.dom_layers_0) = (depth, layers);
+            } else {
+                (material.dom_depth_1, material.dom_layers_1) = (depth, layers);
+            }
+            entity.insert(maps);
+        }
+    }
+    let handle = hair_materials.add(material);
+    commands.insert_resource(HairMaterialHandle(handle.clone()));
+    commands.spawn((Mesh3d(mesh), MeshMaterial3d(handle), HairGroom)).id()
+}
+
+/// The material's uniform for the current tables, lights and maps.
+pub fn hair_uniform(
+    tables: &crate::dual::DualTables,
+    lights: &[(HairLight, Option<Mat4>)],
+    settings: &DeepOpacitySettings,
+) -> HairUniform {
+    let lobes = LobeConstants::of(&tables.fiber);
+    let (lo, hi) = settings.ends();
+    let mut gpu = [GpuLight::default(); MAX_LIGHTS];
+    for (g, (light, clip)) in gpu.iter_mut().zip(lights) {
+        *g = GpuLight {
+            clip_from_world: clip.unwrap_or(Mat4::IDENTITY),
+            direction: light.direction.normalize_or(Vec3::Y).extend(if clip.is_some() { 1.0 } else { 0.0 }),
+            irradiance: light.irradiance.extend(0.0),
+        };
+    }
+    HairUniform {
+        lobe_alpha: lobes.alpha,
+        lobe_beta_sq: lobes.beta2,
+        chiang_v: lobes.chiang_v,
+        layer_ends_lo: lo,
+        layer_ends_hi: hi,
+        model: lobes.model,
+        chiang_tilt: lobes.chiang_tilt,
+        d_f: tables.d_f,
+        d_b: tables.d_b,
+        n_theta: tables.dims.theta as u32,
+        n_phi: tables.dims.phi as u32,
+        light_count: lights.len().min(MAX_LIGHTS) as u32,
+        dom_layers: settings.layers,
+        lights: gpu,
+    }
+}
+
+/// Writes the hair material when the tables, lights, maps, settings or terms changed (compared first, so an
+/// unchanged material is never marked modified).
+#[allow(clippy::too_many_arguments)]
+pub fn update_material(
+    handle: Option<Res<HairMaterialHandle>>,
+    tables: Option<Res<CurrentTables>>,
+    look: Res<HairLook>,
+    settings: Res<DeepOpacitySettings>,
+    lights: Query<(&HairLight, Option<&DeepOpacityMaps>)>,
+    mut materials: ResMut<Assets<HairMaterial>>,
+    mut buffers: ResMut<Assets<ShaderBuffer>>,
+) {
+    let (Some(handle), Some(tables)) = (handle, tables) else { return };
+    let mut slots: Vec<(usize, HairLight, Option<Mat4>)> =
+        lights.iter().map(|(l, m)| (m.map_or(usize::MAX, |m| m.slot), l.clone(), m.map(|m| m.clip_from_world))).collect();
+    slots.sort_by_key(|s| s.0);
+    let list: Vec<(HairLight, Option<Mat4>)> = slots.into_iter().map(|(_, l, c)| (l, c)).collect();
+    let uniform = hair_uniform(&tables.0, &list, &settings);
+    let key = HairMaterialKey { terms: look.terms, ..materials.get(&handle.0).map(|m| m.key).unwrap_or_default() };
+    let Some(current) = materials.get(&handle.0) else { return };
+    let new_tables = tables.is_changed() || current.tables == Handle::default();
+    if current.uniform == uniform && current.key == key && !new_tables {
+        return;
+    }
+    let tables_handle = if new_tables { buffers.add(tables_buffer(&tables.0)) } else { current.tables.clone() };
+    if let Some(mut m) = materials.get_mut(&handle.0) {
+        m.uniform = uniform;
+        m.key = key;
+        m.tables = tables_handle;
+    }
+}

@@ -1,0 +1,253 @@
+//! Headless rendering of a scene: offscreen camera, readback, linear float (PFM) and tonemapped PNG output.
+//! The same camera and lights as the CPU reference renderers read from the `*.scene.ron`.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use bevy::app::ScheduleRunnerPlugin;
+use bevy::camera::{Hdr, RenderTarget};
+use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
+use bevy::prelude::*;
+use bevy::render::gpu_readback::{Readback, ReadbackComplete};
+use bevy::render::render_resource::{TextureFormat, TextureUsages};
+use bevy::window::ExitCondition;
+use bevy::winit::WinitPlugin;
+use image::ImageEncoder;
+use thiserror::Error;
+
+use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, DomLayersMaterial, HairLight, PipelinesSettled};
+use super::hair::{HairMaterialHandle, spawn_hair};
+use super::luts::{CurrentTables, HairLook};
+use super::material::HairMaterial;
+use super::HairRenderPlugin;
+use crate::dual::{TableDims, Terms};
+use crate::scene::{Light, Scene, SceneError};
+use crate::strands::Strands;
+
+/// Frames with every pipeline compiled before the image is read back.
+const SETTLED_FRAMES: u32 = 8;
+/// Give up after this many frames (pipelines that never compile, a lost device).
+const MAX_FRAMES: u32 = 5000;
+
+/// A linear-radiance image read back from the GPU, row-major from the top, RGBA.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Capture {
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+    /// Pixels.
+    pub pixels: Vec<[f32; 4]>,
+}
+
+/// Why a headless render failed.
+#[derive(Debug, Error)]
+pub enum RenderError {
+    /// The scene or what it refers to.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// Nothing came back within [`MAX_FRAMES`] frames.
+    #[error("no image after {MAX_FRAMES} frames (no GPU adapter, or pipelines that never compiled)")]
+    NoImage,
+    /// Writing an output file.
+    #[error("{path}: {message}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+}
+
+/// What to render.
+#[derive(Clone, Debug)]
+pub struct RenderRequest {
+    /// The groom.
+    pub strands: Strands,
+    /// The look.
+    pub look: HairLook,
+    /// Lights (directional; point lights are not drawn by the real-time path yet).
+    pub lights: Vec<HairLight>,
+    /// Camera: eye, target, up, vertical fov (degrees), resolution.
+    pub camera: crate::scene::CameraDesc,
+    /// Background radiance, linear RGB.
+    pub background: Vec3,
+    /// Deep-opacity settings.
+    pub deep_opacity: DeepOpacitySettings,
+    /// Output (θ_i, θ_o, φ, n) of light 0 instead of radiance.
+    pub debug_inputs: bool,
+}
+
+impl RenderRequest {
+    /// The request a scene file describes (its directional lights, its look, its table resolution).
+    pub fn from_scene(path: &Path) -> Result<Self, SceneError> {
+        let scene = Scene::load(path)?;
+        let strands = scene.strands(path)?;
+        let fiber = scene.fiber_params(path)?;
+        let lights = scene
+            .lights
+            .iter()
+            .filter_map(|l| match l {
+                Light::Directional { direction, irradiance } => {
+                    Some(HairLight { direction: -direction.normalize(), irradiance: *irradiance, deep_opacity: true })
+                }
+                Light::Point { .. } => None,
+            })
+            .collect();
+        let dims = TableDims { theta: scene.render.theta_samples, ..TableDims::default() };
+        let deep_opacity = DeepOpacitySettings { layers: scene.render.deep_opacity_layers, ..default() };
+        Ok(Self {
+            strands,
+            look: HairLook { fiber, terms: Terms::DUAL, dims },
+            lights,
+            camera: scene.camera.clone(),
+            background: scene.background,
+            deep_opacity,
+            debug_inputs: false,
+        })
+    }
+}
+
+#[derive(Resource)]
+struct Pending {
+    request: RenderRequest,
+    target: Handle<Image>,
+    settled_frames: u32,
+    frames: u32,
+    asked: bool,
+    result: Arc<Mutex<Option<Capture>>>,
+}
+
+/// Renders offscreen and returns the linear image (blocks until done).
+pub fn render(request: RenderRequest) -> Result<Capture, RenderError> {
+    let result = Arc::new(Mutex::new(None));
+    let mut app = App::new();
+    app.add_plugins(
+        DefaultPlugins
+            .set(WindowPlugin { primary_window: None, exit_condition: ExitCondition::DontExit, ..default() })
+            .disable::<WinitPlugin>(),
+    )
+    .add_plugins(ScheduleRunnerPlugin::run_loop(Duration::ZERO))
+    .add_plugins(HairRenderPlugin)
+    .insert_resource(request.look.clone())
+    .insert_resource(request.deep_opacity.clone())
+    .insert_resource(ClearColor(Color::linear_rgb(request.background.x, request.background.y, request.background.z)));
+    let (w, h) = request.camera.resolution;
+    let mut target = Image::new_target_texture(w, h, TextureFormat::Rgba32Float, None);
+    target.texture_descriptor.usage |= TextureUsages::COPY_SRC;
+    let target = app.world_mut().resource_mut::<Assets<Image>>().add(target);
+    app.insert_resource(Pending { request, target, settled_frames: 0, frames: 0, asked: false, result: result.clone() })
+        .add_systems(Startup, setup)
+        .add_systems(Last, drive);
+    app.run();
+    let capture = result.lock().map_err(|_| RenderError::NoImage)?.take();
+    capture.ok_or(RenderError::NoImage)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn setup(
+    mut commands: Commands,
+    pending: Res<Pending>,
+    settings: Res<DeepOpacitySettings>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut images: ResMut<Assets<Image>>,
+    mut hair: ResMut<Assets<HairMaterial>>,
+    mut depth: ResMut<Assets<DomDepthMaterial>>,
+    mut layers: ResMut<Assets<DomLayersMaterial>>,
+) {
+    let r = &pending.request;
+    spawn_hair(&mut commands, &mut meshes, &mut images, &mut hair, &mut depth, &mut layers, &r.strands, &r.lights, &settings);
+    if r.debug_inputs {
+        commands.queue(|world: &mut World| {
+            let handle = world.resource::<HairMaterialHandle>().0.clone();
+            if let Some(mut m) = world.resource_mut::<Assets<HairMaterial>>().get_mut(&handle) {
+                m.key.debug_inputs = true;
+            }
+        });
+    }
+    let c = &r.camera;
+    let (w, h) = c.resolution;
+    commands.spawn((
+        Camera3d::default(),
+        Camera { order: 0, ..default() },
+        RenderTarget::Image(pending.target.clone().into()),
+        Hdr,
+        Msaa::Off,
+        Tonemapping::None,
+        DebandDither::Disabled,
+        Projection::Perspective(PerspectiveProjection { fov: c.fov_y_deg.to_radians(), aspect_ratio: w as f32 / h as f32, ..default() }),
+        Transform::from_translation(c.position).looking_at(c.target, c.up),
+    ));
+}
+
+/// Waits until the tables are in, the maps are drawn and every pipeline has compiled, then reads back once.
+fn drive(
+    mut commands: Commands,
+    mut pending: ResMut<Pending>,
+    settled: Res<PipelinesSettled>,
+    tables: Option<Res<CurrentTables>>,
+    maps: Query<&DeepOpacityMaps>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    pending.frames += 1;
+    if pending.result.lock().is_ok_and(|r| r.is_some()) || pending.frames > MAX_FRAMES {
+        exit.write(AppExit::Success);
+        return;
+    }
+    let ready = tables.is_some() && maps.iter().all(|m| m.frames_left == 0) && settled.0.load(Ordering::Relaxed);
+    pending.settled_frames = if ready { pending.settled_frames + 1 } else { 0 };
+    if pending.asked || pending.settled_frames < SETTLED_FRAMES {
+        return;
+    }
+    pending.asked = true;
+    let (w, h) = pending.request.camera.resolution;
+    let slot = pending.result.clone();
+    commands.spawn(Readback::texture(pending.target.clone())).observe(move |event: On<ReadbackComplete>, mut commands: Commands| {
+        let row = (w as usize * 16).div_ceil(256) * 256;
+        let pixels = (0..h as usize)
+            .flat_map(|y| {
+                let bytes = &event.data[y * row..y * row + w as usize * 16];
+                bytes.chunks_exact(16).map(|p| std::array::from_fn(|c| f32::from_le_bytes(p[4 * c..4 * c + 4].try_into().unwrap())))
+            })
+            .collect();
+        if let Ok(mut r) = slot.lock() {
+            *r = Some(Capture { width: w, height: h, pixels });
+        }
+        commands.entity(event.entity).despawn();
+    });
+}
+
+/// Writes linear radiance as OpenEXR (RGBA 32-bit float).
+pub fn write_exr(capture: &Capture, path: &Path) -> Result<(), RenderError> {
+    let data: Vec<u8> = capture.pixels.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
+    let mut exr = std::io::Cursor::new(Vec::new());
+    image::codecs::openexr::OpenExrEncoder::new(&mut exr)
+        .write_image(&data, capture.width, capture.height, image::ExtendedColorType::Rgba32F)
+        .map_err(|e| RenderError::Write { path: path.to_owned(), message: e.to_string() })?;
+    write_atomically(path, exr.get_ref())
+}
+
+/// Writes a PNG: exposure 1, Reinhard tonemap, sRGB encoding.
+pub fn write_png(capture: &Capture, path: &Path) -> Result<(), RenderError> {
+    let srgb = |x: f32| {
+        let t = (x / (1.0 + x)).clamp(0.0, 1.0);
+        let s = if t <= 0.0031308 { 12.92 * t } else { 1.055 * t.powf(1.0 / 2.4) - 0.055 };
+        (s * 255.0 + 0.5) as u8
+    };
+    let data: Vec<u8> = capture.pixels.iter().flat_map(|p| [srgb(p[0]), srgb(p[1]), srgb(p[2]), 255]).collect();
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(&data, capture.width, capture.height, image::ExtendedColorType::Rgba8)
+        .map_err(|e| RenderError::Write { path: path.to_owned(), message: e.to_string() })?;
+    write_atomically(path, &png)
+}
+
+/// Writes through a temporary file and a rename, so a failed write never leaves a half file behind.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
+    let err = |e: std::io::Error| RenderError::Write { path: path.to_owned(), message: e.to_string() };
+    let tmp = path.with_extension("tmp-write");
+    std::fs::write(&tmp, bytes).map_err(err)?;
+    std::fs::rename(&tmp, path).map_err(err)
+}

@@ -1,0 +1,172 @@
+//! `HairMaterial`: the dual-scattering Bevy material. Its uniform mirrors `shaders/hair/types.wgsl`.
+
+use bevy::mesh::MeshVertexBufferLayoutRef;
+use bevy::pbr::{MaterialPipeline, MaterialPipelineKey};
+use bevy::prelude::*;
+use bevy::render::render_resource::{AsBindGroup, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError};
+use bevy::render::storage::ShaderBuffer;
+use bevy::shader::ShaderRef;
+
+use super::shaders;
+use crate::dual::Terms;
+use crate::strands::ribbons::{ATTRIBUTE_HAIR_SIDE_WIDTH, ATTRIBUTE_HAIR_TANGENT};
+
+/// Lights the material shades with (each with its own deep opacity maps).
+pub const MAX_LIGHTS: usize = 2;
+
+/// One light as the shader sees it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ShaderType)]
+pub struct GpuLight {
+    /// World → the light's orthographic clip space (deep opacity look-ups).
+    pub clip_from_world: Mat4,
+    /// xyz: unit direction towards the light; w: 1 when the light has deep opacity maps.
+    pub direction: Vec4,
+    /// rgb: irradiance, W/m².
+    pub irradiance: Vec4,
+}
+
+/// The material's uniform block (layout: `HairUniform` in `shaders/hair/types.wgsl`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, ShaderType)]
+pub struct HairUniform {
+    /// α_p (θ_h convention), radians.
+    pub lobe_alpha: Vec4,
+    /// β_p², radians².
+    pub lobe_beta_sq: Vec4,
+    /// Chiang's v_p.
+    pub chiang_v: Vec4,
+    /// Cumulative far ends of layers 1–4, scene units past the first hair.
+    pub layer_ends_lo: Vec4,
+    /// Cumulative far ends of layers 5–8.
+    pub layer_ends_hi: Vec4,
+    /// 0 Marschner, 1 Chiang.
+    pub model: u32,
+    /// Chiang scale tilt, radians.
+    pub chiang_tilt: f32,
+    /// Forward density factor.
+    pub d_f: f32,
+    /// Backward density factor.
+    pub d_b: f32,
+    /// Table samples over θ.
+    pub n_theta: u32,
+    /// Table samples over φ.
+    pub n_phi: u32,
+    /// Lights in use (≤ [`MAX_LIGHTS`]).
+    pub light_count: u32,
+    /// Deep-opacity layers in use (1–8).
+    pub dom_layers: u32,
+    /// The lights.
+    pub lights: [GpuLight; MAX_LIGHTS],
+}
+
+/// Shader-def switches of the material.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct HairMaterialKey {
+    /// The shading terms.
+    pub terms: Terms,
+    /// Output (θ_i, θ_o, φ, n) of light 0 instead of radiance.
+    pub debug_inputs: bool,
+}
+
+impl Default for HairMaterialKey {
+    fn default() -> Self {
+        Self { terms: Terms::DUAL, debug_inputs: false }
+    }
+}
+
+impl HairMaterialKey {
+    /// The WGSL shader defs for this key.
+    pub fn shader_defs(&self) -> Vec<&'static str> {
+        let mut defs = Vec::new();
+        if self.terms.local_backscatter {
+            defs.push("DUAL_LOCAL_BACKSCATTER");
+        }
+        if self.terms.global_forward {
+            defs.push("DUAL_GLOBAL_FORWARD");
+        }
+        if self.terms.all_orders {
+            defs.push("DUAL_ALL_ORDERS");
+        }
+        if self.debug_inputs {
+            defs.push("HAIR_DEBUG_INPUTS");
+        }
+        defs
+    }
+}
+
+/// Dual-scattering hair: tables in a storage buffer, deep opacity maps as textures.
+#[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
+#[bind_group_data(HairMaterialKey)]
+pub struct HairMaterial {
+    /// Lobe constants, lights, layers.
+    #[uniform(0)]
+    pub uniform: HairUniform,
+    /// `luts::pack_tables` output.
+    #[storage(1, read_only)]
+    pub tables: Handle<ShaderBuffer>,
+    /// Light 0: nearest hair depth.
+    #[texture(2)]
+    pub dom_depth_0: Handle<Image>,
+    /// Light 0: per-layer counts (layers 1–4 left half, 5–8 right half).
+    #[texture(3)]
+    pub dom_layers_0: Handle<Image>,
+    /// Light 1: nearest hair depth.
+    #[texture(4)]
+    pub dom_depth_1: Handle<Image>,
+    /// Light 1: per-layer counts.
+    #[texture(5)]
+    pub dom_layers_1: Handle<Image>,
+    /// Shader defs.
+    pub key: HairMaterialKey,
+}
+
+impl From<&HairMaterial> for HairMaterialKey {
+    fn from(m: &HairMaterial) -> Self {
+        m.key
+    }
+}
+
+/// Sets the ribbon vertex layout (position, tangent, side/width at locations 0–2) on a hair pipeline.
+pub fn ribbon_vertex_layout(
+    descriptor: &mut RenderPipelineDescriptor,
+    layout: &MeshVertexBufferLayoutRef,
+) -> Result<(), SpecializedMeshPipelineError> {
+    let vertex_layout = layout.0.get_layout(&[
+        Mesh::ATTRIBUTE_POSITION.at_shader_location(0),
+        ATTRIBUTE_HAIR_TANGENT.at_shader_location(1),
+        ATTRIBUTE_HAIR_SIDE_WIDTH.at_shader_location(2),
+    ])?;
+    descriptor.vertex.buffers = vec![vertex_layout];
+    Ok(())
+}
+
+impl Material for HairMaterial {
+    fn vertex_shader() -> ShaderRef {
+        shaders::HAIR_MATERIAL.into()
+    }
+
+    fn fragment_shader() -> ShaderRef {
+        shaders::HAIR_MATERIAL.into()
+    }
+
+    fn enable_prepass() -> bool {
+        false
+    }
+
+    fn enable_shadows() -> bool {
+        false
+    }
+
+    fn specialize(
+        _pipeline: &MaterialPipeline,
+        descriptor: &mut RenderPipelineDescriptor,
+        layout: &MeshVertexBufferLayoutRef,
+        key: MaterialPipelineKey<Self>,
+    ) -> Result<(), SpecializedMeshPipelineError> {
+        ribbon_vertex_layout(descriptor, layout)?;
+        descriptor.primitive.cull_mode = None;
+        if let Some(fragment) = descriptor.fragment.as_mut() {
+            fragment.shader_defs.extend(key.bind_group_data.shader_defs().into_iter().map(Into::into));
+        }
+        Ok(())
+    }
+}
