@@ -133,7 +133,7 @@ pub fn render(request: RenderRequest) -> Result<Capture, RenderError> {
     .add_plugins(HairRenderPlugin)
     .insert_resource(request.look.clone())
     .insert_resource(request.deep_opacity.clone())
-    .insert_resource(ClearColor(Color::linear_rgb(request.background.x, request.background.y, request.background.z)));
+    .insert_resource(ClearColor(Color::linear_rgba(request.background.x, request.background.y, request.background.z, 0.0)));
     let (w, h) = request.camera.resolution;
     let mut target = Image::new_target_texture(w, h, TextureFormat::Rgba32Float, None);
     target.texture_descriptor.usage |= TextureUsages::COPY_SRC;

@@ -1,0 +1,60 @@
+//! Every WGSL library without Bevy imports, composed and validated by naga under every shader-def combination
+//! the material ships (the Bevy-facing entry shaders are compiled for real by `tests/gpu_twin.rs`).
+
+use std::collections::HashMap;
+
+use hair_lookdev::render::shaders::LIBRARY;
+use naga_oil::compose::{ComposableModuleDescriptor, Composer, NagaModuleDescriptor, ShaderDefValue};
+
+/// Library modules with no Bevy imports (ribbon.wgsl needs Bevy's view and mesh bindings).
+const PURE: [&str; 4] = ["shaders/hair/types.wgsl", "shaders/hair/fiber.wgsl", "shaders/hair/dual_scattering.wgsl", "shaders/hair/deep_opacity.wgsl"];
+
+/// A fragment entry point that calls everything the material calls.
+const ENTRY: &str = r#"
+#import hair::fiber::fiber_angles
+#import hair::dual_scattering::shade
+#import hair::deep_opacity::hair_count
+
+@fragment
+fn main(@location(0) p: vec3<f32>, @location(1) t: vec3<f32>) -> @location(0) vec4<f32> {
+    let a = fiber_angles(t, vec3<f32>(0.0, 1.0, 0.0), normalize(p));
+    return vec4<f32>(shade(a, hair_count(0u, p) + hair_count(1u, p)), 1.0);
+}
+"#;
+
+#[test]
+fn every_library_and_def_combination_validates() {
+    let defs = ["DUAL_LOCAL_BACKSCATTER", "DUAL_GLOBAL_FORWARD", "DUAL_ALL_ORDERS", "HAIR_DEBUG_INPUTS"];
+    for mask in 0..(1u32 << defs.len()) {
+        let mut shader_defs: HashMap<String, ShaderDefValue> =
+            defs.iter().enumerate().filter(|(i, _)| mask & (1 << i) != 0).map(|(_, d)| (d.to_string(), ShaderDefValue::Bool(true))).collect();
+        shader_defs.insert("MATERIAL_BIND_GROUP".into(), ShaderDefValue::UInt(3));
+        let mut composer = Composer::default();
+        for (path, source) in LIBRARY.iter().filter(|(p, _)| PURE.contains(p)) {
+            let added = composer.add_composable_module(ComposableModuleDescriptor {
+                source,
+                file_path: path,
+                shader_defs: shader_defs.clone(),
+                ..Default::default()
+            });
+            if let Err(e) = added {
+                panic!("{path} (defs {mask:04b}): {}", e.emit_to_string(&composer));
+            }
+        }
+        let made = composer.make_naga_module(NagaModuleDescriptor { source: ENTRY, file_path: "entry.wgsl", shader_defs, ..Default::default() });
+        let module = match made {
+            Ok(m) => m,
+            Err(e) => panic!("entry (defs {mask:04b}): {}", e.emit_to_string(&composer)),
+        };
+        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("validation (defs {mask:04b}): {e:?}"));
+    }
+}
+
+#[test]
+fn the_library_lists_every_shader_file() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/hair");
+    let on_disk = std::fs::read_dir(dir).unwrap().count();
+    assert_eq!(on_disk, LIBRARY.len(), "every file in shaders/hair/ is registered in render::shaders::LIBRARY");
+}
