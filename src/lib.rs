@@ -4,9 +4,12 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod app;
 pub mod cli;
 pub mod dual;
 pub mod fiber;
+pub mod presets;
 pub mod render;
 pub mod scene;
 pub mod strands;
+pub mod ui;

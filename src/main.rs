@@ -1,18 +1,29 @@
-//! hair-lookdev command line: parse the subcommand and hand over to the library.
+//! hair-lookdev command line: the lookdev window by default, or a subcommand; the work is in the library.
+
+use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
-use hair_lookdev::cli;
+use hair_lookdev::{app, cli};
 
 /// Real-time hair look development with dual scattering.
 #[derive(Parser)]
 #[command(version, about)]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Open the lookdev window (the default): the embedded default scene, or `--scene`.
+    Gui {
+        /// Scene file (`*.scene.ron`).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Self-test: write a screenshot, change β as the slider does, write a second one, exit.
+        #[arg(long, num_args = 2, value_names = ["BEFORE", "AFTER"])]
+        screenshot_test: Option<Vec<PathBuf>>,
+    },
     /// Bake a fibre's dual-scattering tables and print them (CSV).
     Tables(cli::tables::TablesArgs),
     /// Inspect or convert a groom (.hair, glTF, *.groom.ron or the groom of a *.scene.ron).
@@ -22,7 +33,12 @@ enum Command {
 }
 
 fn main() -> std::process::ExitCode {
-    let result = match Cli::parse().command {
+    let command = Cli::parse().command.unwrap_or(Command::Gui { scene: None, screenshot_test: None });
+    let result = match command {
+        Command::Gui { scene, screenshot_test } => {
+            let screenshot_test = screenshot_test.map(|v| (v[0].clone(), v[1].clone()));
+            app::run(app::AppOptions { scene, screenshot_test }).map_err(|e| e.to_string())
+        }
         Command::Tables(args) => cli::tables::run(&args).map_err(|e| e.to_string()),
         Command::Groom(args) => cli::groom::run(&args).map_err(|e| e.to_string()),
         Command::Render(args) => cli::render::run(&args).map_err(|e| e.to_string()),

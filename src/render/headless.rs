@@ -24,7 +24,7 @@ use super::material::HairMaterial;
 use super::HairRenderPlugin;
 use crate::dual::{TableDims, Terms};
 use crate::scene::{Light, Scene, SceneError};
-use crate::strands::Strands;
+use crate::strands::{GroomFormat, Strands};
 
 /// Frames with every pipeline compiled before the image is read back.
 const SETTLED_FRAMES: u32 = 8;
@@ -84,8 +84,20 @@ impl RenderRequest {
     /// The request a scene file describes (its directional lights, its look, its table resolution).
     pub fn from_scene(path: &Path) -> Result<Self, SceneError> {
         let scene = Scene::load(path)?;
-        let strands = scene.strands(path)?;
-        let fiber = scene.fiber_params(path)?;
+        Ok(Self::new(&scene, scene.strands(path)?, scene.fiber_params(path)?))
+    }
+
+    /// The shipped default scene, groom and look, embedded in the binary (needs no files).
+    pub fn embedded_default() -> Self {
+        let scene = Scene::from_ron(DEFAULT_SCENE.as_bytes(), Path::new("default.scene.ron")).expect("the embedded scene is valid");
+        let strands = crate::strands::parse(GroomFormat::GroomRon, Path::new("default.groom.ron"), DEFAULT_GROOM.as_bytes())
+            .expect("the embedded groom is valid");
+        let fiber = crate::presets::shipped("blond").expect("the embedded look is valid");
+        Self::new(&scene, strands, fiber)
+    }
+
+    /// A request from a scene with its strands and look resolved.
+    pub fn new(scene: &Scene, strands: Strands, fiber: crate::fiber::FiberParams) -> Self {
         let lights = scene
             .lights
             .iter()
@@ -98,7 +110,7 @@ impl RenderRequest {
             .collect();
         let dims = TableDims { theta: scene.render.theta_samples, ..TableDims::default() };
         let deep_opacity = DeepOpacitySettings { layers: scene.render.deep_opacity_layers, ..default() };
-        Ok(Self {
+        Self {
             strands,
             look: HairLook { fiber, terms: Terms::DUAL, dims },
             lights,
@@ -106,9 +118,14 @@ impl RenderRequest {
             background: scene.background,
             deep_opacity,
             debug_inputs: false,
-        })
+        }
     }
 }
+
+/// The default scene, embedded.
+pub const DEFAULT_SCENE: &str = include_str!("../../assets/scenes/default.scene.ron");
+/// The default groom recipe, embedded.
+pub const DEFAULT_GROOM: &str = include_str!("../../assets/grooms/default.groom.ron");
 
 #[derive(Resource)]
 struct Pending {

@@ -1,0 +1,236 @@
+//! The lookdev window: the scene's groom re-lit live, an orbiting camera, orbiting lights and the egui panel.
+//! `run` with no scene opens the embedded default groom and look.
+
+use std::path::PathBuf;
+
+use bevy::camera::Hdr;
+use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
+use bevy::prelude::*;
+use bevy::render::view::screenshot::{Screenshot, save_to_disk};
+use bevy_egui::input::EguiWantsInput;
+use bevy_egui::{EguiGlobalSettings, EguiPlugin, EguiPrimaryContextPass, PrimaryEguiContext};
+
+use crate::render::HairRenderPlugin;
+use crate::render::deep_opacity::{DeepOpacitySettings, DomDepthMaterial, DomLayersMaterial, HairLight};
+use crate::render::hair::spawn_hair;
+use crate::render::headless::{RenderError, RenderRequest};
+use crate::render::material::HairMaterial;
+use crate::ui::{self, LookEditor};
+
+/// How to start the app.
+#[derive(Clone, Debug, Default)]
+pub struct AppOptions {
+    /// Scene to open; the embedded default when `None`.
+    pub scene: Option<PathBuf>,
+    /// Self-test: screenshot, change β_R as the slider does, screenshot again, exit.
+    pub screenshot_test: Option<(PathBuf, PathBuf)>,
+}
+
+/// The orbiting camera.
+#[derive(Resource, Clone, Debug, PartialEq)]
+pub struct ViewRig {
+    /// Point orbited, scene units.
+    pub target: Vec3,
+    /// Distance from the target, scene units.
+    pub distance: f32,
+    /// Azimuth about +y, degrees.
+    pub azimuth_deg: f32,
+    /// Elevation above the horizontal, degrees.
+    pub elevation_deg: f32,
+    /// Vertical field of view, degrees.
+    pub fov_y_deg: f32,
+}
+
+/// One light as the panel edits it: angles and intensity of a [`HairLight`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightControl {
+    /// Azimuth of the direction towards the light about +y, degrees.
+    pub azimuth_deg: f32,
+    /// Elevation of the direction towards the light, degrees.
+    pub elevation_deg: f32,
+    /// Irradiance colour (linear RGB) times intensity is the light's irradiance.
+    pub color: Vec3,
+    /// Intensity, W/m² for a white colour.
+    pub intensity: f32,
+}
+
+/// The lights as the panel edits them.
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct LightRig(pub Vec<LightControl>);
+
+fn from_angles(azimuth_deg: f32, elevation_deg: f32) -> Vec3 {
+    let (a, e) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
+    Vec3::new(e.cos() * a.sin(), e.sin(), e.cos() * a.cos())
+}
+
+impl LightControl {
+    /// The control for a light.
+    pub fn of(light: &HairLight) -> Self {
+        let d = light.direction.normalize();
+        let intensity = light.irradiance.max_element().max(1e-6);
+        Self {
+            azimuth_deg: d.x.atan2(d.z).to_degrees(),
+            elevation_deg: d.y.clamp(-1.0, 1.0).asin().to_degrees(),
+            color: light.irradiance / intensity,
+            intensity,
+        }
+    }
+
+    /// Direction towards the light and irradiance.
+    pub fn apply(&self, light: &mut HairLight) {
+        let direction = from_angles(self.azimuth_deg, self.elevation_deg);
+        let irradiance = self.color * self.intensity;
+        // Only a real change touches the component, so the deep opacity maps rebuild only then.
+        if light.direction.distance(direction) > 1e-6 || light.irradiance != irradiance {
+            light.direction = direction;
+            light.irradiance = irradiance;
+        }
+    }
+}
+
+#[derive(Resource)]
+struct StartupRequest(RenderRequest);
+
+#[derive(Resource)]
+struct ScreenshotTest {
+    before: PathBuf,
+    after: PathBuf,
+    frame: u32,
+}
+
+/// Opens the window and runs until it is closed.
+pub fn run(options: AppOptions) -> Result<(), RenderError> {
+    let request = match &options.scene {
+        Some(path) => RenderRequest::from_scene(path)?,
+        None => RenderRequest::embedded_default(),
+    };
+    let c = &request.camera;
+    let offset = c.position - c.target;
+    let rig = ViewRig {
+        target: c.target,
+        distance: offset.length(),
+        azimuth_deg: offset.x.atan2(offset.z).to_degrees(),
+        elevation_deg: (offset.y / offset.length()).asin().to_degrees(),
+        fov_y_deg: c.fov_y_deg,
+    };
+    let lights = LightRig(request.lights.iter().map(LightControl::of).collect());
+    let mut app = App::new();
+    app.add_plugins(DefaultPlugins.set(WindowPlugin {
+        primary_window: Some(Window { title: "hair-lookdev".into(), resolution: (1280, 800).into(), ..default() }),
+        ..default()
+    }))
+    .add_plugins(EguiPlugin::default())
+    .insert_resource(EguiGlobalSettings { auto_create_primary_context: false, ..default() })
+    .add_plugins(HairRenderPlugin)
+    .insert_resource(request.look.clone())
+    .insert_resource(request.deep_opacity.clone())
+    .insert_resource(LookEditor::new(&request.look.fiber))
+    .insert_resource(ClearColor(Color::linear_rgb(request.background.x, request.background.y, request.background.z)))
+    .insert_resource(rig)
+    .insert_resource(lights)
+    .insert_resource(StartupRequest(request))
+    .add_systems(Startup, setup)
+    .add_systems(Update, (orbit_with_mouse, apply_view, apply_lights))
+    .add_systems(EguiPrimaryContextPass, ui::panel);
+    if let Some((before, after)) = options.screenshot_test {
+        app.insert_resource(ScreenshotTest { before, after, frame: 0 }).add_systems(Update, screenshot_test);
+    }
+    app.run();
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn setup(
+    mut commands: Commands,
+    start: Res<StartupRequest>,
+    settings: Res<DeepOpacitySettings>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut images: ResMut<Assets<Image>>,
+    mut hair: ResMut<Assets<HairMaterial>>,
+    mut depth: ResMut<Assets<DomDepthMaterial>>,
+    mut layers: ResMut<Assets<DomLayersMaterial>>,
+) {
+    let r = &start.0;
+    commands.insert_resource(ui::GroomStats { strands: r.strands.strand_count(), segments: r.strands.segment_count() });
+    spawn_hair(&mut commands, &mut meshes, &mut images, &mut hair, &mut depth, &mut layers, &r.strands, &r.lights, &settings);
+    commands.spawn((Camera3d::default(), Camera { order: 0, ..default() }, Hdr, Msaa::Off, PrimaryEguiContext, Transform::default()));
+}
+
+/// Left drag orbits, the wheel zooms (not while the pointer is over the panel).
+fn orbit_with_mouse(
+    buttons: Res<ButtonInput<MouseButton>>,
+    motion: Res<AccumulatedMouseMotion>,
+    scroll: Res<AccumulatedMouseScroll>,
+    egui: Option<Res<EguiWantsInput>>,
+    mut rig: ResMut<ViewRig>,
+) {
+    if egui.is_some_and(|e| e.wants_any_pointer_input()) {
+        return;
+    }
+    if buttons.pressed(MouseButton::Left) && motion.delta != Vec2::ZERO {
+        rig.azimuth_deg -= 0.3 * motion.delta.x;
+        rig.elevation_deg = (rig.elevation_deg + 0.3 * motion.delta.y).clamp(-85.0, 85.0);
+    }
+    if scroll.delta.y != 0.0 {
+        rig.distance = (rig.distance * (1.0 - 0.1 * scroll.delta.y)).clamp(0.05, 50.0);
+    }
+}
+
+fn apply_view(rig: Res<ViewRig>, mut camera: Query<(&mut Transform, &mut Projection), With<PrimaryEguiContext>>) {
+    if !rig.is_changed() {
+        return;
+    }
+    for (mut t, mut p) in &mut camera {
+        let eye = rig.target + rig.distance * from_angles(rig.azimuth_deg, rig.elevation_deg);
+        *t = Transform::from_translation(eye).looking_at(rig.target, Vec3::Y);
+        if let Projection::Perspective(pp) = p.as_mut() {
+            pp.fov = rig.fov_y_deg.to_radians();
+        }
+    }
+}
+
+fn apply_lights(rig: Res<LightRig>, mut lights: Query<&mut HairLight>) {
+    if !rig.is_changed() {
+        return;
+    }
+    for (control, mut light) in rig.0.iter().zip(&mut lights) {
+        // Compare on a copy: writing through `Mut` would mark the light changed and rebuild its maps.
+        let mut edited = light.clone();
+        control.apply(&mut edited);
+        light.set_if_neq(edited);
+    }
+}
+
+/// Screenshot, then a β_R change through the panel's own path, screenshot again, exit.
+fn screenshot_test(
+    mut commands: Commands,
+    mut test: ResMut<ScreenshotTest>,
+    mut editor: ResMut<LookEditor>,
+    mut look: ResMut<crate::render::luts::HairLook>,
+    bakes: Res<crate::render::luts::TableBakes>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    test.frame += 1;
+    match test.frame {
+        240 => {
+            commands.spawn(Screenshot::primary_window()).observe(save_to_disk(test.before.clone()));
+        }
+        260 => {
+            if let crate::fiber::FiberModel::Marschner(m) = &mut editor.draft.model {
+                m.beta_r_deg = 2.0;
+            }
+            if let crate::fiber::FiberModel::Chiang(c) = &mut editor.draft.model {
+                c.beta_m = 0.1;
+            }
+            editor.commit(&mut look);
+        }
+        f if f > 280 && bakes.finished >= 2 && test.frame < 100_000 => {
+            commands.spawn(Screenshot::primary_window()).observe(save_to_disk(test.after.clone()));
+            test.frame = 100_000;
+        }
+        f if f > 100_060 => {
+            exit.write(AppExit::Success);
+        }
+        _ => {}
+    }
+}

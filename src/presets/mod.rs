@@ -1,0 +1,79 @@
+//! Looks as RON presets: the shipped ones (embedded, so the app runs from anywhere), loading into the
+//! current look without touching it on error, and saving through a temporary file and a rename.
+
+use std::path::{Path, PathBuf};
+
+use crate::fiber::{FiberFileError, FiberParams};
+
+/// The shipped looks, embedded: (name, RON text).
+pub const SHIPPED: [(&str, &str); 9] = [
+    ("blond", include_str!("../../assets/presets/blond.fiber.ron")),
+    ("brown", include_str!("../../assets/presets/brown.fiber.ron")),
+    ("black", include_str!("../../assets/presets/black.fiber.ron")),
+    ("platinum", include_str!("../../assets/presets/platinum.fiber.ron")),
+    ("white", include_str!("../../assets/presets/white.fiber.ron")),
+    ("paper_a1", include_str!("../../assets/presets/paper_a1.fiber.ron")),
+    ("paper_a2", include_str!("../../assets/presets/paper_a2.fiber.ron")),
+    ("paper_a3", include_str!("../../assets/presets/paper_a3.fiber.ron")),
+    ("paper_a4", include_str!("../../assets/presets/paper_a4.fiber.ron")),
+];
+
+/// A shipped look by name.
+pub fn shipped(name: &str) -> Option<FiberParams> {
+    SHIPPED.iter().find(|(n, _)| *n == name).and_then(|(n, text)| FiberParams::from_ron(text, Path::new(&format!("{n}.fiber.ron"))).ok())
+}
+
+/// Loads a preset into `current`; on any error `current` is left exactly as it was.
+pub fn load_into(path: &Path, current: &mut FiberParams) -> Result<(), FiberFileError> {
+    *current = FiberParams::load(path)?;
+    Ok(())
+}
+
+/// Saves a look (validated first) through `<path>.tmp` and a rename, so a failure never leaves a half file
+/// and never replaces a good one with garbage.
+pub fn save(path: &Path, look: &FiberParams) -> Result<(), FiberFileError> {
+    let invalid = |error| FiberFileError::Invalid { path: path.to_owned(), error };
+    look.validate().map_err(invalid)?;
+    let io = |source| FiberFileError::Io { path: path.to_owned(), source };
+    let tmp: PathBuf = path.with_extension("ron.tmp");
+    std::fs::write(&tmp, look.to_ron()).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_shipped_preset_parses() {
+        for (name, _) in SHIPPED {
+            assert!(shipped(name).is_some(), "{name}");
+        }
+    }
+
+    #[test]
+    fn round_trip_and_bad_presets_change_nothing() {
+        let dir = std::env::temp_dir().join(format!("hair-lookdev-presets-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("mine.fiber.ron");
+        let look = shipped("brown").unwrap();
+        save(&path, &look).unwrap();
+        let mut loaded = FiberParams::default();
+        load_into(&path, &mut loaded).unwrap();
+        assert_eq!(loaded, look);
+        // A NaN in a preset: an error naming the field, and the current look untouched.
+        let bad = dir.join("bad.fiber.ron");
+        std::fs::write(&bad, look.to_ron().replace("beta_m: 0.3", "beta_m: NaN")).unwrap();
+        let before = loaded.clone();
+        let e = load_into(&bad, &mut loaded).unwrap_err().to_string();
+        assert!(e.contains("model.beta_m") && e.contains("bad.fiber.ron"), "{e}");
+        assert_eq!(loaded, before);
+        // Saving an invalid look fails and leaves the good file as it was.
+        let mut invalid = look.clone();
+        invalid.d_b = f32::NAN;
+        assert!(save(&path, &invalid).is_err());
+        let mut again = FiberParams::default();
+        load_into(&path, &mut again).unwrap();
+        assert_eq!(again, look);
+    }
+}

@@ -1,0 +1,251 @@
+//! The lookdev panel (egui). Sliders edit a draft of the look; a valid draft that differs from the current
+//! look is committed once (so a drag of n steps bakes at most n times, and an idle frame bakes nothing).
+
+use std::path::PathBuf;
+
+use bevy::prelude::*;
+use bevy_egui::{EguiContexts, egui};
+use glam::Vec3;
+
+use crate::app::LightRig;
+use crate::dual::Terms;
+use crate::fiber::{Absorption, ChiangLobes, FiberModel, FiberParams, MarschnerLobes};
+use crate::presets;
+use crate::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySettings};
+use crate::render::luts::{HairLook, TableBakes};
+
+/// Strand and segment counts for the stats line.
+#[derive(Resource, Clone, Copy, Debug, Default)]
+pub struct GroomStats {
+    /// Strands drawn.
+    pub strands: usize,
+    /// Segments drawn.
+    pub segments: usize,
+}
+
+/// What the panel edits before it reaches the look.
+#[derive(Resource, Clone, Debug)]
+pub struct LookEditor {
+    /// The fibre as the sliders show it.
+    pub draft: FiberParams,
+    /// The last problem to show (a bad preset, a failed save).
+    pub message: Option<String>,
+    /// Path for "Save as".
+    pub save_path: String,
+    /// Path for "Load".
+    pub load_path: String,
+}
+
+impl LookEditor {
+    /// An editor showing `fiber`.
+    pub fn new(fiber: &FiberParams) -> Self {
+        Self { draft: fiber.clone(), message: None, save_path: "my_look.fiber.ron".into(), load_path: String::new() }
+    }
+
+    /// Commits the draft to the look if it is valid and differs; an invalid draft is reported, not applied.
+    pub fn commit(&mut self, look: &mut HairLook) {
+        match self.draft.validate() {
+            Ok(()) if look.fiber != self.draft => look.fiber = self.draft.clone(),
+            Ok(()) => {}
+            Err(e) => self.message = Some(e.to_string()),
+        }
+    }
+}
+
+fn slider(ui: &mut egui::Ui, label: &str, value: &mut f32, range: std::ops::RangeInclusive<f32>) -> bool {
+    ui.add(egui::Slider::new(value, range).text(label)).changed()
+}
+
+fn rgb(ui: &mut egui::Ui, label: &str, v: &mut Vec3, range: std::ops::RangeInclusive<f32>) -> bool {
+    let mut changed = false;
+    ui.label(label);
+    for (name, x) in ["r", "g", "b"].iter().zip([&mut v.x, &mut v.y, &mut v.z]) {
+        changed |= slider(ui, name, x, range.clone());
+    }
+    changed
+}
+
+/// Linked TT/TRT value: `None` follows the Marschner relation, a checkbox frees it.
+fn linked(ui: &mut egui::Ui, label: &str, value: &mut Option<f32>, derived: f32, range: std::ops::RangeInclusive<f32>) -> bool {
+    let mut free = value.is_some();
+    let mut changed = ui.checkbox(&mut free, format!("free {label}")).changed();
+    if free {
+        let v = value.get_or_insert(derived);
+        changed |= slider(ui, label, v, range);
+    } else {
+        *value = None;
+    }
+    changed
+}
+
+fn fibre_controls(ui: &mut egui::Ui, f: &mut FiberParams) -> bool {
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        let marschner = matches!(f.model, FiberModel::Marschner(_));
+        if ui.selectable_label(marschner, "Marschner").clicked() && !marschner {
+            f.model = FiberParams::default().model;
+            changed = true;
+        }
+        if ui.selectable_label(!marschner, "Chiang").clicked() && marschner {
+            f.model = FiberModel::Chiang(ChiangLobes::default());
+            changed = true;
+        }
+    });
+    match &mut f.model {
+        FiberModel::Marschner(m) => {
+            let MarschnerLobes { alpha_r_deg, beta_r_deg, .. } = m.clone();
+            changed |= slider(ui, "α_R (°)", &mut m.alpha_r_deg, -15.0..=5.0);
+            changed |= linked(ui, "α_TT (°)", &mut m.alpha_tt_deg, -0.5 * alpha_r_deg, -15.0..=15.0);
+            changed |= linked(ui, "α_TRT (°)", &mut m.alpha_trt_deg, -1.5 * alpha_r_deg, -20.0..=20.0);
+            changed |= slider(ui, "β_R (°)", &mut m.beta_r_deg, 0.5..=30.0);
+            changed |= linked(ui, "β_TT (°)", &mut m.beta_tt_deg, 0.5 * beta_r_deg, 0.5..=30.0);
+            changed |= linked(ui, "β_TRT (°)", &mut m.beta_trt_deg, 2.0 * beta_r_deg, 0.5..=60.0);
+            changed |= slider(ui, "azimuthal width (°)", &mut m.azimuthal_width_deg, 1.0..=40.0);
+        }
+        FiberModel::Chiang(c) => {
+            changed |= slider(ui, "β_m", &mut c.beta_m, 0.02..=1.0);
+            changed |= slider(ui, "β_n", &mut c.beta_n, 0.02..=1.0);
+            changed |= slider(ui, "α (°)", &mut c.alpha_deg, -10.0..=10.0);
+        }
+    }
+    ui.separator();
+    ui.horizontal(|ui| {
+        let kinds: [(&str, Absorption); 3] = [
+            ("σ_a", Absorption::SigmaA(f.sigma_a())),
+            ("melanin", Absorption::Melanin { eumelanin: 0.3, pheomelanin: 0.0 }),
+            ("colour", Absorption::Color(Vec3::new(0.8, 0.6, 0.35))),
+        ];
+        for (name, default) in kinds {
+            let on = std::mem::discriminant(&f.absorption) == std::mem::discriminant(&default);
+            if ui.selectable_label(on, name).clicked() && !on {
+                f.absorption = default;
+                changed = true;
+            }
+        }
+    });
+    match &mut f.absorption {
+        Absorption::SigmaA(s) => changed |= rgb(ui, "σ_a per unit radius", s, 0.0..=4.0),
+        Absorption::Melanin { eumelanin, pheomelanin } => {
+            changed |= slider(ui, "eumelanin", eumelanin, 0.0..=10.0);
+            changed |= slider(ui, "pheomelanin", pheomelanin, 0.0..=4.0);
+        }
+        Absorption::Color(c) => {
+            let mut rgb = c.to_array();
+            changed |= ui.color_edit_button_rgb(&mut rgb).changed();
+            *c = Vec3::from_array(rgb).max(Vec3::splat(0.01));
+        }
+    }
+    changed |= slider(ui, "η", &mut f.eta, 1.01..=2.0);
+    changed |= slider(ui, "d_f", &mut f.d_f, 0.0..=1.0);
+    changed |= slider(ui, "d_b", &mut f.d_b, 0.0..=1.0);
+    changed
+}
+
+fn preset_controls(ui: &mut egui::Ui, editor: &mut LookEditor) -> bool {
+    let mut changed = false;
+    ui.horizontal_wrapped(|ui| {
+        for (name, _) in presets::SHIPPED {
+            if ui.button(name).clicked()
+                && let Some(p) = presets::shipped(name)
+            {
+                editor.draft = p;
+                changed = true;
+            }
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.text_edit_singleline(&mut editor.load_path);
+        if ui.button("Load").clicked() {
+            let mut draft = editor.draft.clone();
+            match presets::load_into(&PathBuf::from(&editor.load_path), &mut draft) {
+                Ok(()) => {
+                    editor.draft = draft;
+                    editor.message = None;
+                    changed = true;
+                }
+                Err(e) => editor.message = Some(e.to_string()),
+            }
+        }
+    });
+    ui.horizontal(|ui| {
+        ui.text_edit_singleline(&mut editor.save_path);
+        if ui.button("Save as").clicked() {
+            editor.message = presets::save(&PathBuf::from(&editor.save_path), &editor.draft)
+                .err()
+                .map(|e| e.to_string())
+                .or_else(|| Some(format!("saved {}", editor.save_path)));
+        }
+    });
+    changed
+}
+
+/// The side panel: look, terms, deep opacity, lights, presets and the stats line.
+#[allow(clippy::too_many_arguments)]
+pub fn panel(
+    mut contexts: EguiContexts,
+    mut editor: ResMut<LookEditor>,
+    mut look: ResMut<HairLook>,
+    mut settings: ResMut<DeepOpacitySettings>,
+    mut lights: ResMut<LightRig>,
+    bakes: Res<TableBakes>,
+    rebuilds: Res<DeepOpacityRebuilds>,
+    stats: Option<Res<GroomStats>>,
+    time: Res<Time>,
+) -> Result {
+    let ctx = contexts.ctx_mut()?;
+    let mut draft_changed = false;
+    let mut terms = look.terms;
+    let mut layers = settings.layers;
+    let mut rig = lights.0.clone();
+    let mut root = egui::Ui::new(ctx.clone(), "lookdev_root".into(), egui::UiBuilder::new().layer_id(egui::LayerId::background()).max_rect(ctx.viewport_rect()));
+    egui::Panel::left("lookdev").resizable(true).show(&mut root, |ui| {
+        egui::ScrollArea::vertical().show(ui, |ui| {
+            ui.heading("Fibre");
+            draft_changed |= fibre_controls(ui, &mut editor.draft);
+            ui.heading("Terms");
+            ui.checkbox(&mut terms.local_backscatter, "local backscatter (d_b f_back)");
+            ui.checkbox(&mut terms.global_forward, "global forward scattering");
+            ui.checkbox(&mut terms.all_orders, "A_b over all orders");
+            if ui.button("single scattering only").clicked() {
+                terms = Terms::SINGLE;
+            }
+            ui.heading("Deep opacity");
+            ui.add(egui::Slider::new(&mut layers, 1..=8).text("layers"));
+            ui.heading("Lights");
+            for (k, l) in rig.iter_mut().enumerate() {
+                ui.label(format!("light {k}"));
+                slider(ui, "azimuth (°)", &mut l.azimuth_deg, -180.0..=180.0);
+                slider(ui, "elevation (°)", &mut l.elevation_deg, -89.0..=89.0);
+                slider(ui, "intensity (W/m²)", &mut l.intensity, 0.0..=20.0);
+            }
+            ui.heading("Presets");
+            draft_changed |= preset_controls(ui, &mut editor);
+            if let Some(m) = &editor.message {
+                ui.colored_label(egui::Color32::from_rgb(230, 160, 60), m);
+            }
+            ui.separator();
+            let s = stats.as_deref().copied().unwrap_or_default();
+            ui.label(format!(
+                "frame {:.1} ms · bake {:.1} ms ({} bakes) · deep-opacity rebuilds {} · {} strands, {} segments",
+                time.delta_secs() * 1e3,
+                bakes.last_ms,
+                bakes.finished,
+                rebuilds.count,
+                s.strands,
+                s.segments
+            ));
+        });
+    });
+    if draft_changed {
+        editor.message = None;
+        editor.commit(&mut look);
+    }
+    if terms != look.terms {
+        look.terms = terms;
+    }
+    if layers != settings.layers {
+        settings.layers = layers;
+    }
+    lights.set_if_neq(LightRig(rig));
+    Ok(())
+}
