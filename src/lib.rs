@@ -7,5 +7,6 @@
 pub mod cli;
 pub mod dual;
 pub mod fiber;
+pub mod reference;
 pub mod scene;
 pub mod strands;

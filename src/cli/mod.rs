@@ -1,4 +1,7 @@
 //! Command-line subcommands, as library functions so tests can call them.
 
+pub mod compare;
+pub mod export;
 pub mod groom;
+pub mod reference;
 pub mod tables;

@@ -1,0 +1,186 @@
+//! `hair-lookdev reference --scene <file> --method path|dual|single [--spp N] --out <file.pfm>`: render a
+//! scene on the CPU with the path-traced ground truth or an offline twin. Writes the linear image (PFM),
+//! a tonemapped `<out>.png` and the hair mask `<out>.mask.png` after every pass (intermediate images),
+//! shows a progress bar on stderr and prints `key: value` statistics (wall time, rays, Mrays/s).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use thiserror::Error;
+
+use crate::dual::Terms;
+use crate::reference::image::{ImageError, write_mask_png};
+use crate::reference::mitsuba::ExportError;
+use crate::reference::offline_dual::{BackscatterNorm, OfflineDual};
+use crate::reference::tracer::{PathTracer, UnsupportedFiber};
+use crate::reference::{Integrator, ReferenceScene, Rendered, render};
+use crate::scene::SceneError;
+
+/// Which renderer.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Path-traced ground truth (full fibre BCSDF at every hit, NEE, roulette after `--rr-depth`).
+    Path,
+    /// The paper's offline dual scattering (traced shadow rays, per-fibre T_f and σ_f²).
+    Dual,
+    /// Single scattering with hard shadows through the hair.
+    Single,
+}
+
+/// Arguments of `reference`.
+#[derive(clap::Args, Clone, Debug, PartialEq)]
+pub struct ReferenceArgs {
+    /// Scene to render (`*.scene.ron`).
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// Rendering method.
+    #[arg(long, value_enum, default_value = "path")]
+    pub method: Method,
+    /// Samples per pixel; default the scene's `render.reference_samples`.
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Random seed (renders are deterministic for a seed).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output image, linear float PFM (`.pfm`).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Progressive passes (an intermediate image after each).
+    #[arg(long, default_value_t = 8)]
+    pub passes: u32,
+    /// Path tracer: the background is seen by camera rays only and does not light the hair (as dual/single).
+    #[arg(long)]
+    pub no_environment: bool,
+    /// Path tracer: bounces before Russian roulette may end a path.
+    #[arg(long, default_value_t = 32)]
+    pub rr_depth: u32,
+    /// Dual: the paper's printed f_back normalisation (2/π, and π in F_scatter) instead of the derived 1/(4π).
+    #[arg(long)]
+    pub printed_backscatter: bool,
+}
+
+/// Why `reference`, `compare` or `export` failed; each names its file.
+#[derive(Debug, Error)]
+pub enum ReferenceCliError {
+    /// The scene could not be loaded.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The fibre cannot be path traced.
+    #[error("{path}: {source}")]
+    Fiber {
+        /// The scene.
+        path: PathBuf,
+        /// Why.
+        source: UnsupportedFiber,
+    },
+    /// An image could not be read or written.
+    #[error(transparent)]
+    Image(#[from] ImageError),
+    /// Output must be PFM.
+    #[error("{0}: write linear output as .pfm (EXR needs a dependency this crate does not carry)")]
+    Format(PathBuf),
+    /// The images cannot be compared.
+    #[error("{path}: {source}")]
+    Metrics {
+        /// The reference image.
+        path: PathBuf,
+        /// Why.
+        source: crate::reference::metrics::MetricsError,
+    },
+    /// The Mitsuba export failed.
+    #[error(transparent)]
+    Export(#[from] ExportError),
+    /// Stdout could not be written.
+    #[error("<stdout>: {0}")]
+    Stdout(std::io::Error),
+}
+
+/// `<out>` with its extension replaced by `suffix` (e.g. `x.pfm` → `x.mask.png`).
+pub fn sidecar(out: &Path, suffix: &str) -> PathBuf {
+    out.with_extension(suffix)
+}
+
+/// Writes the PFM, the tonemapped PNG and the mask of a render.
+pub fn write_outputs(r: &Rendered, out: &Path) -> Result<(), ImageError> {
+    r.image.write_pfm(out)?;
+    r.image.write_png(&sidecar(out, "png"))?;
+    write_mask_png(
+        &sidecar(out, "mask.png"),
+        r.image.width,
+        r.image.height,
+        &r.coverage,
+    )
+}
+
+/// The integrator `args` ask for.
+pub fn integrator(
+    args: &ReferenceArgs,
+    scene: &ReferenceScene,
+) -> Result<Box<dyn Integrator>, ReferenceCliError> {
+    let norm = if args.printed_backscatter {
+        BackscatterNorm::Printed
+    } else {
+        BackscatterNorm::Derived
+    };
+    Ok(match args.method {
+        Method::Path => Box::new(
+            PathTracer::new(&scene.fiber)
+                .map_err(|source| ReferenceCliError::Fiber {
+                    path: args.scene.clone(),
+                    source,
+                })?
+                .rr_depth(args.rr_depth)
+                .environment(!args.no_environment),
+        ),
+        Method::Dual => Box::new(OfflineDual::new(scene, Terms::DUAL).backscatter_norm(norm)),
+        Method::Single => Box::new(OfflineDual::new(scene, Terms::SINGLE)),
+    })
+}
+
+/// Runs `reference`, printing statistics to stdout.
+pub fn run(args: &ReferenceArgs) -> Result<(), ReferenceCliError> {
+    run_to(args, &mut std::io::stdout().lock())
+}
+
+/// Runs `reference`, printing `key: value` statistics to `out` (progress goes to stderr).
+pub fn run_to(args: &ReferenceArgs, out: &mut dyn Write) -> Result<(), ReferenceCliError> {
+    if args
+        .out
+        .extension()
+        .is_none_or(|e| !e.eq_ignore_ascii_case("pfm"))
+    {
+        return Err(ReferenceCliError::Format(args.out.clone()));
+    }
+    let start = Instant::now();
+    let scene = ReferenceScene::load(&args.scene)?;
+    let build = start.elapsed().as_secs_f64();
+    let method = integrator(args, &scene)?;
+    let spp = args.spp.unwrap_or(scene.settings.reference_samples).max(1);
+    let mut failed = None;
+    let r = render(&scene, method.as_ref(), spp, args.seed, args.passes, |r| {
+        let done = r.spp as f64 / spp as f64;
+        let bar: String = (0..30)
+            .map(|i| if (i as f64) < 30.0 * done { '#' } else { '.' })
+            .collect();
+        eprint!("\r[{bar}] {}/{spp} spp {:.1} s", r.spp, r.seconds);
+        if let Err(e) = write_outputs(r, &args.out) {
+            failed.get_or_insert(e);
+        }
+    });
+    eprintln!();
+    if let Some(e) = failed {
+        return Err(e.into());
+    }
+    let text = format!(
+        "method: {:?}\nsegments: {}\nload_and_build_s: {build:.3}\nwall_s: {:.3}\nspp: {}\nrays: {}\nmrays_per_s: {:.3}\n",
+        args.method,
+        scene.bvh.segments.len(),
+        r.seconds,
+        r.spp,
+        r.rays,
+        r.rays as f64 / r.seconds.max(1e-9) / 1e6
+    );
+    out.write_all(text.as_bytes())
+        .map_err(ReferenceCliError::Stdout)
+}

@@ -1,0 +1,250 @@
+//! CPU reference renderers (pure Rust + rayon): the path-traced ground truth and the offline twins
+//! (the paper's offline dual scattering, single scattering with hard shadows), the error metrics,
+//! and the Mitsuba 3 exporter used to validate the ground truth itself.
+//!
+//! Every method renders the same [`ReferenceScene`] through [`render`]: a progressive, deterministic driver
+//! in which sample k of pixel p draws from its own random stream `SplitMix64::stream(seed, p, k)`, so that
+//! the image is bit-identical whatever the thread count and however the samples are split into passes.
+
+pub mod bvh;
+pub mod image;
+pub mod metrics;
+pub mod mitsuba;
+pub mod offline_dual;
+pub mod tracer;
+
+use std::path::Path;
+use std::time::Instant;
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use crate::fiber::FiberParams;
+use crate::scene::{CameraDesc, Light, Scene, SceneError};
+use crate::strands::Strands;
+use crate::strands::groom::SplitMix64;
+use bvh::{Ray, SegmentBvh};
+use image::Image;
+
+/// A pinhole camera ready to generate rays.
+#[derive(Clone, Copy, Debug)]
+pub struct Camera {
+    /// Eye position, scene units.
+    pub origin: Vec3,
+    forward: Vec3,
+    right: Vec3,
+    up: Vec3,
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+}
+
+impl Camera {
+    /// From a scene camera: `right = forward × up`, image y downwards, vertical field of view.
+    pub fn new(c: &CameraDesc) -> Self {
+        let forward = (c.target - c.position).normalize();
+        let right = forward.cross(c.up).normalize();
+        let up = right.cross(forward);
+        let tan = (0.5 * c.fov_y_deg.to_radians()).tan();
+        let (width, height) = c.resolution;
+        let aspect = width as f32 / height as f32;
+        Self {
+            origin: c.position,
+            forward,
+            right: right * tan * aspect,
+            up: up * tan,
+            width,
+            height,
+        }
+    }
+
+    /// The ray through image point (x, y) in pixels from the top-left corner (pixel centres at +0.5).
+    pub fn ray(&self, x: f32, y: f32) -> Ray {
+        let sx = 2.0 * x / self.width as f32 - 1.0;
+        let sy = 1.0 - 2.0 * y / self.height as f32;
+        Ray {
+            origin: self.origin,
+            dir: (self.forward + sx * self.right + sy * self.up).normalize(),
+        }
+    }
+}
+
+/// Everything a reference renderer needs from a scene file: camera, fibre BVH, lights, look.
+#[derive(Clone, Debug)]
+pub struct ReferenceScene {
+    /// The camera.
+    pub camera: Camera,
+    /// The fibres.
+    pub bvh: SegmentBvh,
+    /// The lights.
+    pub lights: Vec<Light>,
+    /// Background radiance, W/(m²·sr), RGB: seen by camera rays that miss, and lighting the hair from every
+    /// direction in the path tracer.
+    pub background: Vec3,
+    /// The fibre look.
+    pub fiber: FiberParams,
+    /// The scene's quality settings (default sample count, table size).
+    pub settings: crate::scene::RenderSettings,
+}
+
+impl ReferenceScene {
+    /// Loads a `*.scene.ron` with its groom and fibre preset and builds the BVH.
+    pub fn load(path: &Path) -> Result<Self, SceneError> {
+        let scene = Scene::load(path)?;
+        let strands = scene.strands(path)?;
+        let fiber = scene.fiber_params(path)?;
+        Ok(Self::new(&scene, &strands, fiber))
+    }
+
+    /// From an already loaded scene, its strands and fibre parameters.
+    pub fn new(scene: &Scene, strands: &Strands, fiber: FiberParams) -> Self {
+        Self {
+            camera: Camera::new(&scene.camera),
+            bvh: SegmentBvh::new(strands),
+            lights: scene.lights.clone(),
+            background: scene.background,
+            fiber,
+            settings: scene.render.clone(),
+        }
+    }
+}
+
+/// Light arriving at `p` from one light, ignoring occlusion: (unit direction towards the light, distance to
+/// it (∞ for directional), irradiance on a surface facing it, W/m²).
+pub fn light_sample(light: &Light, p: Vec3) -> (Vec3, f32, Vec3) {
+    match light {
+        Light::Directional {
+            direction,
+            irradiance,
+        } => (-direction.normalize(), f32::INFINITY, *irradiance),
+        Light::Point {
+            position,
+            intensity,
+        } => {
+            let d = *position - p;
+            let r2 = d.length_squared().max(1e-12);
+            (d / r2.sqrt(), r2.sqrt(), *intensity / r2)
+        }
+    }
+}
+
+/// One camera-ray estimate.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Estimate {
+    /// Radiance along the ray, W/(m²·sr), RGB.
+    pub radiance: Vec3,
+    /// Whether the camera ray hit a fibre (for the coverage mask).
+    pub hit: bool,
+    /// Rays traced for it (camera, bounce and shadow rays), for Mrays/s.
+    pub rays: u64,
+}
+
+/// A rendering method: the radiance estimate along one camera ray.
+pub trait Integrator: Sync {
+    /// Estimates the radiance arriving along `ray`, drawing random numbers from `rng` only.
+    fn estimate(&self, scene: &ReferenceScene, ray: &Ray, rng: &mut SplitMix64) -> Estimate;
+}
+
+/// A finished (or intermediate) render.
+#[derive(Clone, Debug)]
+pub struct Rendered {
+    /// Mean radiance per pixel.
+    pub image: Image,
+    /// Fraction of camera rays that hit a fibre, per pixel (the hair mask).
+    pub coverage: Vec<f32>,
+    /// Samples per pixel so far.
+    pub spp: u32,
+    /// Rays traced so far.
+    pub rays: u64,
+    /// Wall time so far, seconds (BVH build excluded).
+    pub seconds: f64,
+}
+
+/// Renders `spp` samples per pixel progressively in `passes` passes (≥ 1); `after_pass` sees each
+/// intermediate result (progress bars, intermediate images). Deterministic for a seed.
+pub fn render(
+    scene: &ReferenceScene,
+    method: &dyn Integrator,
+    spp: u32,
+    seed: u64,
+    passes: u32,
+    mut after_pass: impl FnMut(&Rendered),
+) -> Rendered {
+    let cam = scene.camera;
+    let n = (cam.width * cam.height) as usize;
+    let mut sum = vec![(Vec3::ZERO, 0u32); n];
+    let (mut rays, start) = (0u64, Instant::now());
+    let passes = passes.clamp(1, spp.max(1));
+    let mut out = Rendered {
+        image: Image::new(cam.width, cam.height),
+        coverage: vec![0.0; n],
+        spp: 0,
+        rays: 0,
+        seconds: 0.0,
+    };
+    for pass in 0..passes {
+        let (k0, k1) = (spp * pass / passes, spp * (pass + 1) / passes);
+        rays += sum
+            .par_chunks_mut(cam.width as usize)
+            .enumerate()
+            .map(|(y, row)| {
+                let mut rays = 0;
+                for (x, (acc, hits)) in row.iter_mut().enumerate() {
+                    let pixel = (y * cam.width as usize + x) as u64;
+                    for k in k0..k1 {
+                        let mut rng = SplitMix64::stream(seed, pixel, k as u64);
+                        let ray = cam.ray(x as f32 + rng.f32(), y as f32 + rng.f32());
+                        let e = method.estimate(scene, &ray, &mut rng);
+                        *acc += e.radiance;
+                        *hits += e.hit as u32;
+                        rays += e.rays;
+                    }
+                }
+                rays
+            })
+            .sum::<u64>();
+        out.spp = k1;
+        for (i, (acc, hits)) in sum.iter().enumerate() {
+            out.image.pixels[i] = *acc / k1 as f32;
+            out.coverage[i] = *hits as f32 / k1 as f32;
+        }
+        (out.rays, out.seconds) = (rays, start.elapsed().as_secs_f64());
+        after_pass(&out);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn camera_centre_ray_looks_at_the_target() {
+        let desc = CameraDesc {
+            position: Vec3::new(0.0, 0.0, -1.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_deg: 90.0,
+            resolution: (200, 100),
+        };
+        let cam = Camera::new(&desc);
+        assert!((cam.ray(100.0, 50.0).dir - Vec3::Z).length() < 1e-6);
+        // Top edge is 45° up; the right edge is to the camera's right (forward × up = -x here).
+        assert!((cam.ray(100.0, 0.0).dir - Vec3::new(0.0, 1.0, 1.0).normalize()).length() < 1e-6);
+        assert!(cam.ray(200.0, 50.0).dir.x < 0.0);
+        assert!(
+            (light_sample(
+                &Light::Point {
+                    position: Vec3::X * 2.0,
+                    intensity: Vec3::ONE
+                },
+                Vec3::ZERO
+            )
+            .2
+            .x - 0.25)
+                .abs()
+                < 1e-6
+        );
+    }
+}

@@ -1,0 +1,199 @@
+//! The ground truth checked on small scenes: white furnace, 1/√spp convergence, determinism, single
+//! scattering as the path tracer's first bounce, and the CLI round trip (render → compare → export).
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+use hair_lookdev::cli::compare::{CompareArgs, metrics};
+use hair_lookdev::cli::reference::{Method, ReferenceArgs, run_to};
+use hair_lookdev::dual::Terms;
+use hair_lookdev::reference::metrics::compare;
+use hair_lookdev::reference::offline_dual::OfflineDual;
+use hair_lookdev::reference::tracer::PathTracer;
+use hair_lookdev::reference::{Integrator, ReferenceScene, Rendered, render};
+use hair_lookdev::scene::Scene;
+
+/// A small dense groom (1 mm thick fibres so that a 32–64 px image has hair mass) seen from behind.
+fn scene_ron(sigma_a: &str, lights: &str, background: &str, res: u32) -> String {
+    format!(
+        "(groom: Procedural((seed: 2, style: Wavy(amplitude: 0.004, wavelength: 0.05), strands: 500, points_per_strand: 12,
+                  length: 0.12, radius: 5e-4, tip_radius_scale: 1.0,
+                  scalp: (center: (0, 0, 0), radius: 0.03, axis: (0, 1, -0.35), cap_angle_deg: 95))),
+          fiber: Inline((model: Chiang((beta_m: 0.3, beta_n: 0.3, alpha_deg: 2.0)), absorption: SigmaA({sigma_a}))),
+          camera: (position: (0, -0.03, -0.3), target: (0, -0.03, 0), fov_y_deg: 35, resolution: ({res}, {res})),
+          lights: [{lights}], background: {background})"
+    )
+}
+
+fn load(ron: &str) -> ReferenceScene {
+    let path = Path::new("test.scene.ron");
+    let scene = Scene::from_ron(ron.as_bytes(), path).unwrap();
+    let strands = scene.strands(path).unwrap();
+    ReferenceScene::new(&scene, &strands, scene.fiber_params(path).unwrap())
+}
+
+fn blond(res: u32) -> ReferenceScene {
+    load(&scene_ron(
+        "(0.13, 0.21, 0.41)",
+        "Directional(direction: (-0.25, -0.35, 1.0), irradiance: (3, 3, 3))",
+        "(0.02, 0.02, 0.025)",
+        res,
+    ))
+}
+
+fn go(scene: &ReferenceScene, m: &dyn Integrator, spp: u32, seed: u64) -> Rendered {
+    render(scene, m, spp, seed, 1, |_| {})
+}
+
+#[test]
+fn white_furnace_renders_the_background() {
+    let scene = load(&scene_ron("(0, 0, 0)", "", "(1, 1, 1)", 32));
+    let r = go(&scene, &PathTracer::new(&scene.fiber).unwrap(), 32, 1);
+    let hair: Vec<_> = (0..r.coverage.len())
+        .filter(|&i| r.coverage[i] >= 0.5)
+        .collect();
+    assert!(hair.len() > 100, "hair pixels: {}", hair.len());
+    let mean: Vec3 = hair.iter().map(|&i| r.image.pixels[i]).sum::<Vec3>() / hair.len() as f32;
+    assert!(
+        (mean - Vec3::ONE).abs().max_element() < 0.02,
+        "furnace mean {mean}"
+    );
+}
+
+/// Below ~16 spp the error of this scene is dominated by rare bright paths (heavy tails, under-sampled by a
+/// single image), so the slope is measured between 16 and 256 spp, the squared error averaged over two seeds.
+#[test]
+fn error_falls_as_one_over_sqrt_spp() {
+    let scene = blond(16);
+    let tracer = PathTracer::new(&scene.fiber).unwrap();
+    let truth = go(&scene, &tracer, 4096, 99);
+    let err: Vec<f32> = [16, 256]
+        .iter()
+        .map(|&spp| {
+            let sq: f32 = (1..=2)
+                .map(|seed| {
+                    compare(
+                        &go(&scene, &tracer, spp, seed).image,
+                        &truth.image,
+                        &truth.coverage,
+                    )
+                    .unwrap()
+                    .rel_rmse_overall
+                    .powi(2)
+                })
+                .sum();
+            (sq / 2.0).sqrt()
+        })
+        .collect();
+    let slope = (err[1] / err[0]).ln() / 16f32.ln();
+    assert!((slope + 0.5).abs() < 0.1, "errors {err:?}, slope {slope}");
+}
+
+#[test]
+fn renders_are_deterministic_and_independent_of_passes() {
+    let scene = blond(16);
+    let tracer = PathTracer::new(&scene.fiber).unwrap();
+    let a = go(&scene, &tracer, 6, 5);
+    let b = render(&scene, &tracer, 6, 5, 4, |_| {});
+    assert_eq!(a.image, b.image);
+    assert_ne!(a.image, go(&scene, &tracer, 6, 6).image);
+}
+
+/// Single scattering (far field from the tables, hard shadows) is the expectation of the path tracer's first
+/// bounce without environment light (near field at a uniformly distributed h): same image, up to noise.
+#[test]
+fn single_scattering_is_the_first_bounce() {
+    let scene = blond(24);
+    let first = PathTracer::new(&scene.fiber)
+        .unwrap()
+        .max_depth(1)
+        .environment(false);
+    let path = go(&scene, &first, 64, 3);
+    let single = go(&scene, &OfflineDual::new(&scene, Terms::SINGLE), 64, 3);
+    let m = compare(&single.image, &path.image, &path.coverage).unwrap();
+    assert!(m.bias_overall.abs() < 0.03, "bias {}", m.bias_overall);
+    let dual = go(&scene, &OfflineDual::new(&scene, Terms::DUAL), 16, 3);
+    assert!(
+        compare(&dual.image, &path.image, &path.coverage)
+            .unwrap()
+            .bias_overall
+            > 0.0,
+        "dual adds light"
+    );
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hair-lookdev-reference-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn cli_renders_compares_and_exports() {
+    let scene = scratch("s.scene.ron");
+    std::fs::write(
+        &scene,
+        scene_ron(
+            "(0.5, 0.8, 1.4)",
+            "Directional(direction: (0, 0, 1), irradiance: (2, 2, 2))",
+            "(0, 0, 0)",
+            16,
+        ),
+    )
+    .unwrap();
+    let args = |method, out: &str| ReferenceArgs {
+        scene: scene.clone(),
+        method,
+        spp: Some(2),
+        seed: 1,
+        out: scratch(out),
+        passes: 2,
+        no_environment: false,
+        rr_depth: 32,
+        printed_backscatter: false,
+    };
+    let mut text = Vec::new();
+    for (m, out) in [
+        (Method::Path, "p.pfm"),
+        (Method::Dual, "d.pfm"),
+        (Method::Single, "s.pfm"),
+    ] {
+        run_to(&args(m, out), &mut text).unwrap();
+        assert!(
+            scratch(out).with_extension("png").exists()
+                && scratch(out).with_extension("mask.png").exists()
+        );
+    }
+    let text = String::from_utf8(text).unwrap();
+    assert!(
+        text.contains("mrays_per_s: ") && text.contains("method: Dual"),
+        "{text}"
+    );
+    assert!(
+        run_to(&args(Method::Path, "p.exr"), &mut Vec::new()).is_err(),
+        "EXR is refused with a message"
+    );
+    let cmp = CompareArgs {
+        a: scratch("d.pfm"),
+        b: scratch("p.pfm"),
+        mask: None,
+        diff: Some(scratch("diff.png")),
+        range: 0.5,
+    };
+    let m = metrics(&cmp).unwrap();
+    assert!(m.pixels > 0 && m.rel_rmse_overall.is_finite() && scratch("diff.png").exists());
+    let export = hair_lookdev::cli::export::ExportArgs {
+        mitsuba: true,
+        scene,
+        out: scratch("m.xml"),
+        spp: Some(4),
+    };
+    hair_lookdev::cli::export::run(&export).unwrap();
+    assert!(
+        std::fs::read_to_string(scratch("m.curves.txt"))
+            .unwrap()
+            .lines()
+            .count()
+            > 500 * 12
+    );
+}
