@@ -49,15 +49,10 @@ fn go(scene: &ReferenceScene, m: &dyn Integrator, spp: u32, seed: u64) -> Render
 fn white_furnace_renders_the_background() {
     let scene = load(&scene_ron("(0, 0, 0)", "", "(1, 1, 1)", 32));
     let r = go(&scene, &PathTracer::new(&scene.fiber).unwrap(), 32, 1);
-    let hair: Vec<_> = (0..r.coverage.len())
-        .filter(|&i| r.coverage[i] >= 0.5)
-        .collect();
+    let hair: Vec<_> = (0..r.coverage.len()).filter(|&i| r.coverage[i] >= 0.5).collect();
     assert!(hair.len() > 100, "hair pixels: {}", hair.len());
     let mean: Vec3 = hair.iter().map(|&i| r.image.pixels[i]).sum::<Vec3>() / hair.len() as f32;
-    assert!(
-        (mean - Vec3::ONE).abs().max_element() < 0.02,
-        "furnace mean {mean}"
-    );
+    assert!((mean - Vec3::ONE).abs().max_element() < 0.02, "furnace mean {mean}");
 }
 
 /// Below ~16 spp the error of this scene is dominated by rare bright paths (heavy tails, under-sampled by a
@@ -72,14 +67,10 @@ fn error_falls_as_one_over_sqrt_spp() {
         .map(|&spp| {
             let sq: f32 = (1..=2)
                 .map(|seed| {
-                    compare(
-                        &go(&scene, &tracer, spp, seed).image,
-                        &truth.image,
-                        &truth.coverage,
-                    )
-                    .unwrap()
-                    .rel_rmse_overall
-                    .powi(2)
+                    compare(&go(&scene, &tracer, spp, seed).image, &truth.image, &truth.coverage)
+                        .unwrap()
+                        .rel_rmse_overall
+                        .powi(2)
                 })
                 .sum();
             (sq / 2.0).sqrt()
@@ -104,20 +95,14 @@ fn renders_are_deterministic_and_independent_of_passes() {
 #[test]
 fn single_scattering_is_the_first_bounce() {
     let scene = blond(24);
-    let first = PathTracer::new(&scene.fiber)
-        .unwrap()
-        .max_depth(1)
-        .environment(false);
+    let first = PathTracer::new(&scene.fiber).unwrap().max_depth(1).environment(false);
     let path = go(&scene, &first, 64, 3);
     let single = go(&scene, &OfflineDual::new(&scene, Terms::SINGLE), 64, 3);
     let m = compare(&single.image, &path.image, &path.coverage).unwrap();
     assert!(m.bias_overall.abs() < 0.03, "bias {}", m.bias_overall);
     let dual = go(&scene, &OfflineDual::new(&scene, Terms::DUAL), 16, 3);
     assert!(
-        compare(&dual.image, &path.image, &path.coverage)
-            .unwrap()
-            .bias_overall
-            > 0.0,
+        compare(&dual.image, &path.image, &path.coverage).unwrap().bias_overall > 0.0,
         "dual adds light"
     );
 }
@@ -159,10 +144,7 @@ fn cli_renders_compares_and_exports() {
         (Method::Single, "s.pfm"),
     ] {
         run_to(&args(m, out), &mut text).unwrap();
-        assert!(
-            scratch(out).with_extension("png").exists()
-                && scratch(out).with_extension("mask.png").exists()
-        );
+        assert!(scratch(out).with_extension("png").exists() && scratch(out).with_extension("mask.png").exists());
     }
     let text = String::from_utf8(text).unwrap();
     assert!(

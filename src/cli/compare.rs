@@ -67,6 +67,5 @@ pub fn run_to(args: &CompareArgs, out: &mut dyn Write) -> Result<(), ReferenceCl
         m.bias_overall,
         rgb(m.bias)
     );
-    out.write_all(text.as_bytes())
-        .map_err(ReferenceCliError::Stdout)
+    out.write_all(text.as_bytes()).map_err(ReferenceCliError::Stdout)
 }

@@ -105,19 +105,11 @@ pub fn sidecar(out: &Path, suffix: &str) -> PathBuf {
 pub fn write_outputs(r: &Rendered, out: &Path) -> Result<(), ImageError> {
     r.image.write_pfm(out)?;
     r.image.write_png(&sidecar(out, "png"))?;
-    write_mask_png(
-        &sidecar(out, "mask.png"),
-        r.image.width,
-        r.image.height,
-        &r.coverage,
-    )
+    write_mask_png(&sidecar(out, "mask.png"), r.image.width, r.image.height, &r.coverage)
 }
 
 /// The integrator `args` ask for.
-pub fn integrator(
-    args: &ReferenceArgs,
-    scene: &ReferenceScene,
-) -> Result<Box<dyn Integrator>, ReferenceCliError> {
+pub fn integrator(args: &ReferenceArgs, scene: &ReferenceScene) -> Result<Box<dyn Integrator>, ReferenceCliError> {
     let norm = if args.printed_backscatter {
         BackscatterNorm::Printed
     } else {
@@ -145,11 +137,7 @@ pub fn run(args: &ReferenceArgs) -> Result<(), ReferenceCliError> {
 
 /// Runs `reference`, printing `key: value` statistics to `out` (progress goes to stderr).
 pub fn run_to(args: &ReferenceArgs, out: &mut dyn Write) -> Result<(), ReferenceCliError> {
-    if args
-        .out
-        .extension()
-        .is_none_or(|e| !e.eq_ignore_ascii_case("pfm"))
-    {
+    if args.out.extension().is_none_or(|e| !e.eq_ignore_ascii_case("pfm")) {
         return Err(ReferenceCliError::Format(args.out.clone()));
     }
     let start = Instant::now();
@@ -181,6 +169,5 @@ pub fn run_to(args: &ReferenceArgs, out: &mut dyn Write) -> Result<(), Reference
         r.rays,
         r.rays as f64 / r.seconds.max(1e-9) / 1e6
     );
-    out.write_all(text.as_bytes())
-        .map_err(ReferenceCliError::Stdout)
+    out.write_all(text.as_bytes()).map_err(ReferenceCliError::Stdout)
 }

@@ -83,12 +83,7 @@ fn closest_approach(ray: &Ray, seg: &Segment) -> (f32, f32, f32, Vec3) {
 }
 
 /// The ribbon-facing-the-ray hit of one segment in (t_min, t_max), if any.
-pub fn intersect_segment(
-    ray: &Ray,
-    seg: &Segment,
-    t_min: f32,
-    t_max: f32,
-) -> Option<(f32, Vec3, f32)> {
+pub fn intersect_segment(ray: &Ray, seg: &Segment, t_min: f32, t_max: f32) -> Option<(f32, Vec3, f32)> {
     let (t, d2, r, q) = closest_approach(ray, seg);
     (t > t_min && t < t_max && d2 <= r * r).then_some((t, q, r))
 }
@@ -123,20 +118,8 @@ struct Prim {
 
 fn union(prims: &[Prim]) -> (Vec3, Vec3, Vec3, Vec3) {
     prims.iter().fold(
-        (
-            Vec3::INFINITY,
-            Vec3::NEG_INFINITY,
-            Vec3::INFINITY,
-            Vec3::NEG_INFINITY,
-        ),
-        |(a, b, c, d), p| {
-            (
-                a.min(p.min),
-                b.max(p.max),
-                c.min(p.centroid),
-                d.max(p.centroid),
-            )
-        },
+        (Vec3::INFINITY, Vec3::NEG_INFINITY, Vec3::INFINITY, Vec3::NEG_INFINITY),
+        |(a, b, c, d), p| (a.min(p.min), b.max(p.max), c.min(p.centroid), d.max(p.centroid)),
     )
 }
 
@@ -299,14 +282,19 @@ impl SegmentBvh {
             return;
         }
         let inv = ray.dir.recip();
-        let mut stack = [0u32; STACK];
+        let Some(near) = slab(&self.nodes[0], ray.origin, inv, t_max) else {
+            return;
+        };
+        let mut stack = [(0u32, 0.0f32); STACK];
+        stack[0] = (0, near);
         let mut top = 1;
         while top > 0 {
             top -= 1;
-            let n = &self.nodes[stack[top] as usize];
-            if slab(n, ray.origin, inv, t_max).is_none() {
+            let (at, near) = stack[top];
+            if near > t_max {
                 continue;
             }
+            let n = &self.nodes[at as usize];
             if n.count > 0 {
                 for i in n.index..n.index + n.count {
                     match visit(i, t_max) {
@@ -316,22 +304,20 @@ impl SegmentBvh {
                 }
                 continue;
             }
-            let (l, r) = (stack[top] + 1, n.index);
-            let dl = slab(&self.nodes[l as usize], ray.origin, inv, t_max);
-            let dr = slab(&self.nodes[r as usize], ray.origin, inv, t_max);
-            let mut push = |i: u32| {
+            let (l, r) = (at + 1, n.index);
+            let dl = slab(&self.nodes[l as usize], ray.origin, inv, t_max).map(|d| (l, d));
+            let dr = slab(&self.nodes[r as usize], ray.origin, inv, t_max).map(|d| (r, d));
+            // Push the farther child first so that the nearer one is visited next.
+            let (first, second) = match (dl, dr) {
+                (Some(a), Some(b)) if a.1 > b.1 => (Some(a), Some(b)),
+                (a, b) => (b, a),
+            };
+            for child in [first, second].into_iter().flatten() {
                 if top < STACK {
-                    stack[top] = i;
+                    stack[top] = child;
                     top += 1;
                 }
-            };
-            match (dl, dr) {
-                (Some(a), Some(b)) if a <= b => (push(r), push(l)),
-                (Some(_), Some(_)) => (push(l), push(r)),
-                (Some(_), None) => (push(l), ()),
-                (None, Some(_)) => (push(r), ()),
-                (None, None) => ((), ()),
-            };
+            }
         }
     }
 
@@ -340,9 +326,7 @@ impl SegmentBvh {
         let mut best: Option<Hit> = None;
         self.traverse(ray, t_max, |i, t_max| {
             if i != skip {
-                if let Some((t, q, r)) =
-                    intersect_segment(ray, &self.segments[i as usize], 0.0, t_max)
-                {
+                if let Some((t, q, r)) = intersect_segment(ray, &self.segments[i as usize], 0.0, t_max) {
                     let frame = self.frame(i, ray.dir);
                     best = Some(Hit {
                         t,
@@ -361,24 +345,16 @@ impl SegmentBvh {
     pub fn occluded(&self, ray: &Ray, t_max: f32, skip: u32) -> bool {
         let mut hit = false;
         self.traverse(ray, t_max, |i, t_max| {
-            hit = i != skip
-                && intersect_segment(ray, &self.segments[i as usize], 0.0, t_max).is_some();
+            hit = i != skip && intersect_segment(ray, &self.segments[i as usize], 0.0, t_max).is_some();
             (!hit).then_some(t_max)
         });
         hit
     }
 
     /// Calls `crossed(segment)` for every segment other than `skip` that the ray passes through in (0, t_max).
-    pub fn for_each_crossing(
-        &self,
-        ray: &Ray,
-        t_max: f32,
-        skip: u32,
-        mut crossed: impl FnMut(u32),
-    ) {
+    pub fn for_each_crossing(&self, ray: &Ray, t_max: f32, skip: u32, mut crossed: impl FnMut(u32)) {
         self.traverse(ray, t_max, |i, t_max| {
-            if i != skip && intersect_segment(ray, &self.segments[i as usize], 0.0, t_max).is_some()
-            {
+            if i != skip && intersect_segment(ray, &self.segments[i as usize], 0.0, t_max).is_some() {
                 crossed(i);
             }
             Some(t_max)
@@ -460,10 +436,7 @@ mod tests {
         let hit = bvh.intersect(&ray, 10.0, NO_SEGMENT).unwrap();
         assert!((hit.t - 5.0).abs() < 1e-5 && (hit.h.abs() - 0.5).abs() < 1e-4);
         let frame = bvh.frame(0, ray.dir);
-        assert!(
-            (frame.w - Vec3::Z).length() < 1e-6,
-            "local z faces the viewer"
-        );
+        assert!((frame.w - Vec3::Z).length() < 1e-6, "local z faces the viewer");
         assert!(bvh.intersect(&ray, 10.0, 0).is_none(), "skipped");
         let miss = Ray {
             origin: Vec3::new(0.11, 0.0, 5.0),

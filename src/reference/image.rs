@@ -68,13 +68,7 @@ pub fn tonemap(x: Vec3) -> [u8; 3] {
     [f(x.x), f(x.y), f(x.z)]
 }
 
-fn write_png8(
-    path: &Path,
-    width: u32,
-    height: u32,
-    color: png::ColorType,
-    data: &[u8],
-) -> Result<(), ImageError> {
+fn write_png8(path: &Path, width: u32, height: u32, color: png::ColorType, data: &[u8]) -> Result<(), ImageError> {
     let file = std::fs::File::create(path).map_err(io(path))?;
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
     enc.set_color(color);
@@ -89,12 +83,7 @@ fn write_png8(
 }
 
 /// Writes a coverage mask (fractions in [0, 1], row-major) as an 8-bit grey PNG.
-pub fn write_mask_png(
-    path: &Path,
-    width: u32,
-    height: u32,
-    coverage: &[f32],
-) -> Result<(), ImageError> {
+pub fn write_mask_png(path: &Path, width: u32, height: u32, coverage: &[f32]) -> Result<(), ImageError> {
     let data: Vec<u8> = coverage
         .iter()
         .map(|c| (c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
@@ -118,19 +107,14 @@ pub fn read_mask_png(path: &Path) -> Result<(u32, u32, Vec<f32>), ImageError> {
         .read_info()
         .map_err(|e| bad(e.to_string()))?;
     let mut buf = vec![0; reader.output_buffer_size().unwrap_or(0)];
-    let info = reader
-        .next_frame(&mut buf)
-        .map_err(|e| bad(e.to_string()))?;
+    let info = reader.next_frame(&mut buf).map_err(|e| bad(e.to_string()))?;
     if info.color_type != png::ColorType::Grayscale || info.bit_depth != png::BitDepth::Eight {
         return Err(bad("mask must be 8-bit grey".into()));
     }
     Ok((
         info.width,
         info.height,
-        buf[..info.buffer_size()]
-            .iter()
-            .map(|&b| b as f32 / 255.0)
-            .collect(),
+        buf[..info.buffer_size()].iter().map(|&b| b as f32 / 255.0).collect(),
     ))
 }
 
@@ -191,12 +175,7 @@ impl Image {
             return Err(bad("pixel data shorter than width × height × 3 floats"));
         }
         let float = |i: usize| {
-            let b = [
-                data[4 * i],
-                data[4 * i + 1],
-                data[4 * i + 2],
-                data[4 * i + 3],
-            ];
+            let b = [data[4 * i], data[4 * i + 1], data[4 * i + 2], data[4 * i + 3]];
             if scale < 0.0 {
                 f32::from_le_bytes(b)
             } else {
@@ -210,11 +189,7 @@ impl Image {
                 pixels.push(Vec3::new(float(i), float(i + 1), float(i + 2)));
             }
         }
-        Ok(Self {
-            width,
-            height,
-            pixels,
-        })
+        Ok(Self { width, height, pixels })
     }
 
     /// Writes the tonemapped ([`tonemap`]) image as an 8-bit RGB PNG.

@@ -55,16 +55,9 @@ pub enum MetricsError {
 pub fn compare(test: &Image, reference: &Image, coverage: &[f32]) -> Result<Metrics, MetricsError> {
     let (a, b) = (test, reference);
     if (a.width, a.height) != (b.width, b.height) || coverage.len() != b.pixels.len() {
-        return Err(MetricsError::Size(
-            a.width,
-            a.height,
-            b.width,
-            b.height,
-            coverage.len(),
-        ));
+        return Err(MetricsError::Size(a.width, a.height, b.width, b.height, coverage.len()));
     }
-    let (mut n, mut sq, mut abs, mut diff, mut sum) =
-        (0usize, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO);
+    let (mut n, mut sq, mut abs, mut diff, mut sum) = (0usize, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO);
     for ((pa, pb), _) in a
         .pixels
         .iter()
@@ -102,23 +95,16 @@ pub fn difference_image(test: &Image, reference: &Image, coverage: &[f32], range
     let hair = |i: usize| coverage[i] >= MASK_THRESHOLD;
     let (sum, n) = (0..coverage.len())
         .filter(|&i| hair(i))
-        .fold((0.0, 0), |(s, n), i| {
-            (s + luminance(reference.pixels[i]), n + 1)
-        });
+        .fold((0.0, 0), |(s, n), i| (s + luminance(reference.pixels[i]), n + 1));
     let mean = if n > 0 { sum / n as f32 } else { 1.0 };
     (0..coverage.len())
         .flat_map(|i| {
             if !hair(i) {
                 return [40, 40, 40];
             }
-            let d = ((luminance(test.pixels[i]) - luminance(reference.pixels[i])) / (mean * range))
-                .clamp(-1.0, 1.0);
+            let d = ((luminance(test.pixels[i]) - luminance(reference.pixels[i])) / (mean * range)).clamp(-1.0, 1.0);
             let fade = ((1.0 - d.abs()) * 255.0 + 0.5) as u8;
-            if d >= 0.0 {
-                [255, fade, fade]
-            } else {
-                [fade, fade, 255]
-            }
+            if d >= 0.0 { [255, fade, fade] } else { [fade, fade, 255] }
         })
         .collect()
 }
@@ -166,11 +152,7 @@ mod tests {
         let img = difference_image(&a, &b, &mask, 0.5);
         assert_eq!(
             (&img[0..3], &img[3..6], &img[9..12]),
-            (
-                &[255, 153, 153][..],
-                &[153, 153, 255][..],
-                &[40, 40, 40][..]
-            )
+            (&[255, 153, 153][..], &[153, 153, 255][..], &[40, 40, 40][..])
         );
     }
 }

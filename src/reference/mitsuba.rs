@@ -40,12 +40,7 @@ fn v3(v: Vec3) -> String {
 
 /// The scene XML, referring to the curve file `curves` (a path relative to the XML) and rendering `spp`
 /// samples per pixel.
-pub fn scene_xml(
-    scene: &Scene,
-    fiber: &FiberParams,
-    curves: &str,
-    spp: u32,
-) -> Result<String, ExportError> {
+pub fn scene_xml(scene: &Scene, fiber: &FiberParams, curves: &str, spp: u32) -> Result<String, ExportError> {
     let FiberModel::Chiang(lobes) = &fiber.model else {
         return Err(ExportError::Model);
     };
@@ -98,19 +93,13 @@ pub fn scene_xml(
     let _ = writeln!(x, "  </shape>");
     for light in &scene.lights {
         let _ = match light {
-            Light::Directional {
-                direction,
-                irradiance,
-            } => writeln!(
+            Light::Directional { direction, irradiance } => writeln!(
                 x,
                 "  <emitter type=\"directional\"><vector name=\"direction\" value=\"{}\"/><rgb name=\"irradiance\" value=\"{}\"/></emitter>",
                 v3(direction.normalize()),
                 v3(*irradiance)
             ),
-            Light::Point {
-                position,
-                intensity,
-            } => writeln!(
+            Light::Point { position, intensity } => writeln!(
                 x,
                 "  <emitter type=\"point\"><point name=\"position\" value=\"{}\"/><rgb name=\"intensity\" value=\"{}\"/></emitter>",
                 v3(*position),
@@ -174,10 +163,7 @@ mod tests {
 
     #[test]
     fn xml_names_every_part_and_curves_separate_strands() {
-        let src = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/assets/scenes/blond_side.scene.ron"
-        );
+        let src = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes/blond_side.scene.ron");
         let scene = Scene::load(Path::new(src)).unwrap();
         let fiber = scene.fiber_params(Path::new(src)).unwrap();
         let xml = scene_xml(&scene, &fiber, "c.txt", 16).unwrap();
@@ -190,8 +176,7 @@ mod tests {
         ] {
             assert!(xml.contains(needle), "{needle}\n{xml}");
         }
-        let strands =
-            Strands::from_polylines([&[Vec3::ZERO, Vec3::X][..], &[Vec3::Y, Vec3::Z]], 0.5);
+        let strands = Strands::from_polylines([&[Vec3::ZERO, Vec3::X][..], &[Vec3::Y, Vec3::Z]], 0.5);
         assert_eq!(
             curves_text(&strands),
             "0 0 0 0.5\n1 0 0 0.5\n\n0 1 0 0.5\n0 0 1 0.5\n\n"

@@ -114,14 +114,8 @@ impl ReferenceScene {
 /// it (∞ for directional), irradiance on a surface facing it, W/m²).
 pub fn light_sample(light: &Light, p: Vec3) -> (Vec3, f32, Vec3) {
     match light {
-        Light::Directional {
-            direction,
-            irradiance,
-        } => (-direction.normalize(), f32::INFINITY, *irradiance),
-        Light::Point {
-            position,
-            intensity,
-        } => {
+        Light::Directional { direction, irradiance } => (-direction.normalize(), f32::INFINITY, *irradiance),
+        Light::Point { position, intensity } => {
             let d = *position - p;
             let r2 = d.length_squared().max(1e-12);
             (d / r2.sqrt(), r2.sqrt(), *intensity / r2)

@@ -77,16 +77,10 @@ impl OfflineDual {
                 .clamp(-1.0, 1.0)
                 .asin();
             n += 1.0;
-            neg_ln_af -= lerp_theta(&t.dims, &t.a_f, theta)
-                .max(Vec3::splat(1e-6))
-                .ln();
+            neg_ln_af -= lerp_theta(&t.dims, &t.a_f, theta).max(Vec3::splat(1e-6)).ln();
             sigma_f2 += lerp_theta(&t.dims, &t.beta_f2, theta).element_sum() / 3.0;
         });
-        ShadowPath::Accumulated {
-            n,
-            neg_ln_af,
-            sigma_f2,
-        }
+        ShadowPath::Accumulated { n, neg_ln_af, sigma_f2 }
     }
 
     /// F for one light: the chosen terms, with f_back rescaled for [`BackscatterNorm::Printed`]. The shading is
@@ -106,11 +100,7 @@ impl OfflineDual {
             },
         );
         let behind = matches!(path, ShadowPath::Accumulated { n, .. } if n > 0.0);
-        let k = if behind {
-            8.0 * std::f32::consts::PI
-        } else {
-            8.0
-        };
+        let k = if behind { 8.0 * std::f32::consts::PI } else { 8.0 };
         without + k * (f - without)
     }
 }

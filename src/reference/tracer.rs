@@ -31,9 +31,7 @@ pub struct PathTracer {
 
 /// The fibre model has no sampling routine in the tracer.
 #[derive(Debug, thiserror::Error)]
-#[error(
-    "the path tracer needs a Chiang fibre (`model: Chiang(..)`); {0} has no importance sampling here"
-)]
+#[error("the path tracer needs a Chiang fibre (`model: Chiang(..)`); {0} has no importance sampling here")]
 pub struct UnsupportedFiber(&'static str);
 
 impl PathTracer {
@@ -92,12 +90,9 @@ impl Integrator for PathTracer {
             for light in &scene.lights {
                 let (wi, dist, irradiance) = light_sample(light, p);
                 rays += 1;
-                if irradiance != Vec3::ZERO
-                    && !bvh.occluded(&Ray { origin: p, dir: wi }, dist, hit.segment)
-                {
+                if irradiance != Vec3::ZERO && !bvh.occluded(&Ray { origin: p, dir: wi }, dist, hit.segment) {
                     let wi = FiberDir::from_local(frame.to_local(wi));
-                    radiance +=
-                        beta * self.fiber.eval_near(hit.h, wi, wo) * wi.theta.cos() * irradiance;
+                    radiance += beta * self.fiber.eval_near(hit.h, wi, wo) * wi.theta.cos() * irradiance;
                 }
             }
             let s = self
