@@ -10,6 +10,7 @@ pub mod dual;
 pub mod fiber;
 pub mod presets;
 pub mod render;
+pub mod reference;
 pub mod scene;
 pub mod strands;
 pub mod ui;

@@ -1,5 +1,8 @@
 //! Command-line subcommands, as library functions so tests can call them.
 
+pub mod compare;
+pub mod export;
 pub mod groom;
 pub mod render;
+pub mod reference;
 pub mod tables;
