@@ -1,0 +1,148 @@
+//! Headless ECS tests of the lookdev logic (no renderer): bakes happen once per edit and never while idle,
+//! deep opacity maps rebuild once per light move, presets load and save without harming the current look.
+
+use std::time::{Duration, Instant};
+
+use bevy::asset::AssetPlugin;
+use bevy::prelude::*;
+use hair_lookdev::fiber::{FiberModel, FiberParams};
+use hair_lookdev::presets;
+use hair_lookdev::render::LookPlugin;
+use hair_lookdev::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySettings, DomDepthMaterial, DomLayersMaterial, HairLight};
+use hair_lookdev::render::hair::{HairMaterialHandle, spawn_hair};
+use hair_lookdev::render::luts::{HairLook, LobeConstants, TableBakes};
+use hair_lookdev::render::material::HairMaterial;
+use hair_lookdev::strands::Strands;
+use hair_lookdev::ui::LookEditor;
+
+fn app() -> App {
+    let mut app = App::new();
+    app.add_plugins((MinimalPlugins, AssetPlugin::default(), LookPlugin));
+    let strands = Strands::from_polylines([&[Vec3::ZERO, Vec3::new(0.0, -0.1, 0.0), Vec3::new(0.01, -0.2, 0.0)][..]], 4e-5);
+    let lights = vec![
+        HairLight { direction: Vec3::Z, irradiance: Vec3::ONE, deep_opacity: true },
+        HairLight { direction: Vec3::X, irradiance: Vec3::ONE, deep_opacity: true },
+    ];
+    app.add_systems(Startup, move |mut commands: Commands, mut meshes: ResMut<Assets<Mesh>>, mut images: ResMut<Assets<Image>>, mut hair: ResMut<Assets<HairMaterial>>, mut depth: ResMut<Assets<DomDepthMaterial>>, mut layers: ResMut<Assets<DomLayersMaterial>>, settings: Res<DeepOpacitySettings>| {
+        spawn_hair(&mut commands, &mut meshes, &mut images, &mut hair, &mut depth, &mut layers, &strands, &lights, &settings);
+    });
+    app
+}
+
+/// Updates until `done` holds (bakes run on the async compute pool), at most 10 s.
+fn update_until(app: &mut App, done: impl Fn(&World) -> bool) {
+    let start = Instant::now();
+    while !done(app.world()) {
+        assert!(start.elapsed() < Duration::from_secs(10), "timed out");
+        app.update();
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+fn bakes(app: &App) -> TableBakes {
+    *app.world().resource::<TableBakes>()
+}
+
+fn rebuilds(app: &App) -> u64 {
+    app.world().resource::<DeepOpacityRebuilds>().count
+}
+
+#[test]
+fn one_bake_per_edit_and_the_tables_reach_the_material() {
+    let mut app = app();
+    update_until(&mut app, |w| w.resource::<TableBakes>().finished == 1);
+    for _ in 0..20 {
+        app.update();
+    }
+    assert_eq!(bakes(&app).started, 1, "no bake while nothing changes");
+    let mut fiber = app.world().resource::<HairLook>().fiber.clone();
+    if let FiberModel::Marschner(m) = &mut fiber.model {
+        m.alpha_r_deg = -9.0;
+    }
+    app.world_mut().resource_mut::<HairLook>().fiber = fiber.clone();
+    update_until(&mut app, |w| w.resource::<TableBakes>().finished == 2);
+    for _ in 0..20 {
+        app.update();
+    }
+    assert_eq!(bakes(&app).started, 2, "exactly one bake for one edit");
+    let handle = app.world().resource::<HairMaterialHandle>().0.clone();
+    let material = app.world().resource::<Assets<HairMaterial>>().get(&handle).unwrap().clone();
+    let expect = LobeConstants::of(&hair_lookdev::fiber::Fiber::new(&fiber));
+    assert_eq!(material.uniform.lobe_alpha, expect.alpha, "the new tables' lobes reach the material");
+    assert!(app.world().resource::<Assets<bevy::render::storage::ShaderBuffer>>().get(&material.tables).is_some());
+}
+
+#[test]
+fn a_drag_of_sixty_steps_bakes_at_most_sixty_times() {
+    let mut app = app();
+    update_until(&mut app, |w| w.resource::<TableBakes>().finished == 1);
+    let mut editor = LookEditor::new(&app.world().resource::<HairLook>().fiber);
+    for step in 0..60 {
+        if let FiberModel::Marschner(m) = &mut editor.draft.model {
+            m.beta_r_deg = 5.0 + 0.1 * step as f32;
+        }
+        let mut look = app.world().resource::<HairLook>().clone();
+        editor.commit(&mut look);
+        app.world_mut().insert_resource(look);
+        app.update();
+    }
+    let last = app.world().resource::<HairLook>().fiber.clone();
+    update_until(&mut app, |w| w.resource::<TableBakes>().started == w.resource::<TableBakes>().finished);
+    for _ in 0..10 {
+        app.update();
+    }
+    update_until(&mut app, |w| w.resource::<TableBakes>().started == w.resource::<TableBakes>().finished);
+    let b = bakes(&app);
+    assert!(b.started <= 61 && b.started >= 2, "bakes {b:?}");
+    // The last edit always lands: the final tables are for the final slider position.
+    let tables = app.world().resource::<hair_lookdev::render::luts::CurrentTables>().0.clone();
+    assert_eq!(tables.fiber.lobe_shapes(), hair_lookdev::fiber::Fiber::new(&last).lobe_shapes());
+}
+
+#[test]
+fn moving_a_light_rebuilds_its_maps_exactly_once() {
+    let mut app = app();
+    app.update();
+    app.update();
+    let initial = rebuilds(&app);
+    assert_eq!(initial, 2, "each light's maps are built once at start");
+    for _ in 0..10 {
+        app.update();
+    }
+    assert_eq!(rebuilds(&app), initial, "no rebuild while nothing moves");
+    let mut q = app.world_mut().query::<&mut HairLight>();
+    let mut first = q.iter_mut(app.world_mut()).next().unwrap();
+    first.direction = Vec3::new(0.0, 0.6, 0.8);
+    for _ in 0..10 {
+        app.update();
+    }
+    assert_eq!(rebuilds(&app), initial + 1, "one light moved: one rebuild");
+    app.world_mut().resource_mut::<DeepOpacitySettings>().layers = 6;
+    app.update();
+    assert_eq!(rebuilds(&app), initial + 3, "a settings change rebuilds every light");
+}
+
+#[test]
+fn presets_load_into_the_look_and_bad_ones_change_nothing() {
+    let dir = std::env::temp_dir().join(format!("hair-lookdev-ecs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut app = app();
+    app.update();
+    // Good preset → the editor's draft → the look.
+    let good = dir.join("brown.fiber.ron");
+    presets::save(&good, &presets::shipped("brown").unwrap()).unwrap();
+    let mut editor = LookEditor::new(&app.world().resource::<HairLook>().fiber);
+    presets::load_into(&good, &mut editor.draft).unwrap();
+    let mut look = app.world().resource::<HairLook>().clone();
+    editor.commit(&mut look);
+    assert_eq!(look.fiber, presets::shipped("brown").unwrap());
+    app.world_mut().insert_resource(look.clone());
+    // Bad preset: error, and neither the draft nor the look moves.
+    let bad = dir.join("bad.fiber.ron");
+    std::fs::write(&bad, "(model: Chiang((beta_m: -1.0)), absorption: SigmaA((0.1, 0.1, 0.1)))").unwrap();
+    let before: FiberParams = editor.draft.clone();
+    assert!(presets::load_into(&bad, &mut editor.draft).is_err());
+    assert_eq!(editor.draft, before);
+    app.update();
+    assert_eq!(app.world().resource::<HairLook>().fiber, look.fiber);
+}
