@@ -95,7 +95,10 @@ struct StartupRequest(RenderRequest);
 struct ScreenshotTest {
     before: PathBuf,
     after: PathBuf,
+    /// Frames since everything was drawn (or since the last step).
     frame: u32,
+    /// 0: waiting for the first image, 1: waiting for the new tables, 2: waiting for the files.
+    phase: u8,
 }
 
 /// Opens the window and runs until it is closed.
@@ -114,9 +117,11 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
         fov_y_deg: c.fov_y_deg,
     };
     let lights = LightRig(request.lights.iter().map(LightControl::of).collect());
+    // The scene's image plus room for the panel.
+    let window_size = (request.camera.resolution.0 + 360, request.camera.resolution.1.max(600));
     let mut app = App::new();
     app.add_plugins(DefaultPlugins.set(WindowPlugin {
-        primary_window: Some(Window { title: "hair-lookdev".into(), resolution: (1280, 800).into(), ..default() }),
+        primary_window: Some(Window { title: "hair-lookdev".into(), resolution: window_size.into(), ..default() }),
         ..default()
     }))
     .add_plugins(EguiPlugin::default())
@@ -133,7 +138,7 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
     .add_systems(Update, (orbit_with_mouse, apply_view, apply_lights))
     .add_systems(EguiPrimaryContextPass, ui::panel);
     if let Some((before, after)) = options.screenshot_test {
-        app.insert_resource(ScreenshotTest { before, after, frame: 0 }).add_systems(Update, screenshot_test);
+        app.insert_resource(ScreenshotTest { before, after, frame: 0, phase: 0 }).add_systems(Update, screenshot_test);
     }
     app.run();
     Ok(())
@@ -201,21 +206,26 @@ fn apply_lights(rig: Res<LightRig>, mut lights: Query<&mut HairLight>) {
     }
 }
 
-/// Screenshot, then a β_R change through the panel's own path, screenshot again, exit.
+/// Screenshot once everything is drawn, then a β change through the panel's own path, screenshot again, exit.
+#[allow(clippy::too_many_arguments)]
 fn screenshot_test(
     mut commands: Commands,
     mut test: ResMut<ScreenshotTest>,
     mut editor: ResMut<LookEditor>,
     mut look: ResMut<crate::render::luts::HairLook>,
     bakes: Res<crate::render::luts::TableBakes>,
+    settled: Res<crate::render::deep_opacity::PipelinesSettled>,
+    maps: Query<&crate::render::deep_opacity::DeepOpacityMaps>,
     mut exit: MessageWriter<AppExit>,
 ) {
-    test.frame += 1;
-    match test.frame {
-        240 => {
+    let drawn = settled.0.load(std::sync::atomic::Ordering::Relaxed) && maps.iter().all(|m| m.frames_left == 0);
+    test.frame = if drawn || test.phase == 2 { test.frame + 1 } else { 0 };
+    if test.frame < 20 {
+        return;
+    }
+    match test.phase {
+        0 if bakes.finished >= 1 => {
             commands.spawn(Screenshot::primary_window()).observe(save_to_disk(test.before.clone()));
-        }
-        260 => {
             if let crate::fiber::FiberModel::Marschner(m) = &mut editor.draft.model {
                 m.beta_r_deg = 2.0;
             }
@@ -223,12 +233,13 @@ fn screenshot_test(
                 c.beta_m = 0.1;
             }
             editor.commit(&mut look);
+            (test.phase, test.frame) = (1, 0);
         }
-        f if f > 280 && bakes.finished >= 2 && test.frame < 100_000 => {
+        1 if bakes.finished >= 2 => {
             commands.spawn(Screenshot::primary_window()).observe(save_to_disk(test.after.clone()));
-            test.frame = 100_000;
+            (test.phase, test.frame) = (2, 0);
         }
-        f if f > 100_060 => {
+        2 if test.frame > 60 => {
             exit.write(AppExit::Success);
         }
         _ => {}
