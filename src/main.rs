@@ -30,6 +30,8 @@ enum Command {
     Groom(cli::groom::GroomArgs),
     /// Render a scene with the real-time renderer, offscreen, and write PNG (and EXR).
     Render(cli::render::RenderArgs),
+    /// Frame costs of the real-time renderer: dual vs single scattering, rebuild vs depth pass.
+    Bench(cli::bench::BenchArgs),
     /// Render a scene on the CPU: path-traced ground truth, offline dual or single scattering.
     Reference(cli::reference::ReferenceArgs),
     /// Error of one render against a reference over hair pixels.
@@ -48,6 +50,7 @@ fn main() -> std::process::ExitCode {
         Command::Tables(args) => cli::tables::run(&args).map_err(|e| e.to_string()),
         Command::Groom(args) => cli::groom::run(&args).map_err(|e| e.to_string()),
         Command::Render(args) => cli::render::run(&args).map_err(|e| e.to_string()),
+        Command::Bench(args) => cli::bench::run(&args).map_err(|e| e.to_string()),
         Command::Reference(args) => cli::reference::run(&args).map_err(|e| e.to_string()),
         Command::Compare(args) => cli::compare::run(&args).map_err(|e| e.to_string()),
         Command::Export(args) => cli::export::run(&args).map_err(|e| e.to_string()),

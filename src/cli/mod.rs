@@ -1,5 +1,6 @@
 //! Command-line subcommands, as library functions so tests can call them.
 
+pub mod bench;
 pub mod compare;
 pub mod export;
 pub mod groom;

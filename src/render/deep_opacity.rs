@@ -318,9 +318,11 @@ pub fn request_rebuilds(
         let (transform, size, clip_from_world) = light_view(light.direction, *bounds);
         maps.clip_from_world = clip_from_world;
         maps.frames_left = SETTLE_FRAMES;
-        for &entity in &maps.cameras {
+        // The right half (layers 5–8) is drawn only when more than four layers are in use.
+        let in_use = if settings.layers > 4 { 3 } else { 2 };
+        for (k, &entity) in maps.cameras.iter().enumerate() {
             if let Ok((mut camera, mut t, mut projection)) = cameras.get_mut(entity) {
-                camera.is_active = true;
+                camera.is_active = k < in_use;
                 *t = transform;
                 if let Projection::Orthographic(o) = projection.as_mut() {
                     o.scaling_mode = ScalingMode::Fixed { width: size, height: size };

@@ -137,16 +137,14 @@ struct Pending {
     result: Arc<Mutex<Option<Capture>>>,
 }
 
-/// Renders offscreen and returns the linear image (blocks until done).
-pub fn render(request: RenderRequest) -> Result<Capture, RenderError> {
-    let result = Arc::new(Mutex::new(None));
+/// The headless app for a request, rendering into a new Rgba32Float image (returned with it).
+pub fn headless_app(request: RenderRequest, result: Arc<Mutex<Option<Capture>>>) -> App {
     let mut app = App::new();
     app.add_plugins(
         DefaultPlugins
             .set(WindowPlugin { primary_window: None, exit_condition: ExitCondition::DontExit, ..default() })
             .disable::<WinitPlugin>(),
     )
-    .add_plugins(ScheduleRunnerPlugin::run_loop(Duration::ZERO))
     .add_plugins(HairRenderPlugin)
     .insert_resource(request.look.clone())
     .insert_resource(request.deep_opacity.clone())
@@ -155,12 +153,26 @@ pub fn render(request: RenderRequest) -> Result<Capture, RenderError> {
     let mut target = Image::new_target_texture(w, h, TextureFormat::Rgba32Float, None);
     target.texture_descriptor.usage |= TextureUsages::COPY_SRC;
     let target = app.world_mut().resource_mut::<Assets<Image>>().add(target);
-    app.insert_resource(Pending { request, target, settled_frames: 0, frames: 0, asked: false, result: result.clone() })
-        .add_systems(Startup, setup)
-        .add_systems(Last, drive);
+    app.insert_resource(Pending { request, target, settled_frames: 0, frames: 0, asked: false, result }).add_systems(Startup, setup);
+    app
+}
+
+/// Renders offscreen and returns the linear image (blocks until done).
+pub fn render(request: RenderRequest) -> Result<Capture, RenderError> {
+    let result = Arc::new(Mutex::new(None));
+    let mut app = headless_app(request, result.clone());
+    app.add_plugins(ScheduleRunnerPlugin::run_loop(Duration::ZERO)).add_systems(Last, drive);
     app.run();
     let capture = result.lock().map_err(|_| RenderError::NoImage)?.take();
     capture.ok_or(RenderError::NoImage)
+}
+
+/// True once the tables are in, the maps are drawn and every pipeline has compiled.
+pub fn everything_drawn(world: &mut World) -> bool {
+    let settled = world.resource::<PipelinesSettled>().0.load(Ordering::Relaxed);
+    let tables = world.contains_resource::<CurrentTables>();
+    let mut maps = world.query::<&DeepOpacityMaps>();
+    settled && tables && maps.iter(world).all(|m| m.frames_left == 0)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -199,29 +211,23 @@ fn setup(
     ));
 }
 
-/// Waits until the tables are in, the maps are drawn and every pipeline has compiled, then reads back once.
-fn drive(
-    mut commands: Commands,
-    mut pending: ResMut<Pending>,
-    settled: Res<PipelinesSettled>,
-    tables: Option<Res<CurrentTables>>,
-    maps: Query<&DeepOpacityMaps>,
-    mut exit: MessageWriter<AppExit>,
-) {
+/// Waits until everything is drawn ([`everything_drawn`]) for a few frames, then reads back once.
+fn drive(world: &mut World) {
+    let ready = everything_drawn(world);
+    let mut pending = world.resource_mut::<Pending>();
     pending.frames += 1;
     if pending.result.lock().is_ok_and(|r| r.is_some()) || pending.frames > MAX_FRAMES {
-        exit.write(AppExit::Success);
+        world.write_message(AppExit::Success);
         return;
     }
-    let ready = tables.is_some() && maps.iter().all(|m| m.frames_left == 0) && settled.0.load(Ordering::Relaxed);
     pending.settled_frames = if ready { pending.settled_frames + 1 } else { 0 };
     if pending.asked || pending.settled_frames < SETTLED_FRAMES {
         return;
     }
     pending.asked = true;
     let (w, h) = pending.request.camera.resolution;
-    let slot = pending.result.clone();
-    commands.spawn(Readback::texture(pending.target.clone())).observe(move |event: On<ReadbackComplete>, mut commands: Commands| {
+    let (slot, target) = (pending.result.clone(), pending.target.clone());
+    world.spawn(Readback::texture(target)).observe(move |event: On<ReadbackComplete>, mut commands: Commands| {
         let row = (w as usize * 16).div_ceil(256) * 256;
         let pixels = (0..h as usize)
             .flat_map(|y| {

@@ -2,6 +2,7 @@
 //! headless capture. [`LookPlugin`] holds the render-free logic (bakes, rebuild decisions, material updates)
 //! and runs under `MinimalPlugins`; [`HairRenderPlugin`] adds the materials and the render-world hooks.
 
+pub mod bench;
 pub mod deep_opacity;
 pub mod hair;
 pub mod headless;

@@ -1,0 +1,38 @@
+//! `hair-lookdev bench`: frame costs of the real-time renderer, as ratios measured side by side in one run.
+
+use std::path::PathBuf;
+
+use crate::render::bench::measure;
+use crate::render::headless::{RenderError, RenderRequest};
+
+/// Arguments of `bench`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Scene file (`*.scene.ron`); the embedded default when absent.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Frames timed per configuration.
+    #[arg(long, default_value_t = 30)]
+    pub frames: usize,
+}
+
+/// Runs the measurement and prints the figures and ratios.
+pub fn run(args: &BenchArgs) -> Result<(), RenderError> {
+    let request = match &args.scene {
+        Some(path) => RenderRequest::from_scene(path)?,
+        None => RenderRequest::embedded_default(),
+    };
+    let (w, h) = request.camera.resolution;
+    let segments = request.strands.segment_count();
+    let c = measure(request, args.frames)?;
+    println!("scene: {w}x{h}, {segments} segments, {} frames each", args.frames);
+    println!("frame_dual_ms: {:.2}", c.dual_ms);
+    println!("frame_single_ms: {:.2}", c.single_ms);
+    println!("frame_depth_pass_every_frame_ms: {:.2}", c.depth_pass_ms);
+    println!("frame_rebuild_every_frame_ms: {:.2}", c.rebuild_ms);
+    println!("dual_over_single: {:.3}", c.dual_over_single());
+    println!("rebuild_over_depth_pass: {:.3}", c.rebuild_over_depth_pass());
+    println!("idle_frames_bakes: {}", c.idle_bakes);
+    println!("idle_frames_rebuilds: {}", c.idle_rebuilds);
+    Ok(())
+}
