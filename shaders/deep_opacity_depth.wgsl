@@ -1,15 +1,8 @@
 // Deep opacity pass 1: the nearest hair's depth along the light's travel direction (scene units).
 
 #import hair::ribbon::{Vertex, RibbonOut, ribbon_vertex}
+#import hair::types::DomPass
 
-struct DomPass {
-    // xyz: unit direction towards the light.
-    direction: vec4<f32>,
-    layer_ends_lo: vec4<f32>,
-    layer_ends_hi: vec4<f32>,
-    // x: first layer of this target (0 or 4), y: layer count.
-    layers: vec4<u32>,
-};
 @group(#{MATERIAL_BIND_GROUP}) @binding(0) var<uniform> pass_info: DomPass;
 
 @vertex

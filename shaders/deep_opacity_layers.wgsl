@@ -1,15 +1,9 @@
 // Deep opacity pass 2: every hair fragment adds its coverage to the layer its depth falls in, counted from
 // the first hair (pass 1). Layers past the last go into the last. Additive blending (set in Rust).
 
-#import bevy_pbr::mesh_view_bindings::view
 #import hair::ribbon::{Vertex, RibbonOut, ribbon_vertex}
+#import hair::types::DomPass
 
-struct DomPass {
-    direction: vec4<f32>,
-    layer_ends_lo: vec4<f32>,
-    layer_ends_hi: vec4<f32>,
-    layers: vec4<u32>,
-};
 @group(#{MATERIAL_BIND_GROUP}) @binding(0) var<uniform> pass_info: DomPass;
 @group(#{MATERIAL_BIND_GROUP}) @binding(1) var first_depth: texture_2d<f32>;
 
@@ -27,7 +21,7 @@ fn layer_end(k: u32) -> f32 {
 
 @fragment
 fn fragment(in: RibbonOut) -> @location(0) vec4<f32> {
-    let texel = vec2<i32>(in.clip_position.xy - view.viewport.xy);
+    let texel = vec2<i32>(in.clip_position.xy);
     let first_depth_here = textureLoad(first_depth, texel, 0).r;
     let dz = dot(in.world_position, -pass_info.direction.xyz) - first_depth_here;
     let count = pass_info.layers.y;

@@ -5,16 +5,16 @@ use std::path::PathBuf;
 
 use bevy::camera::Hdr;
 use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
+use bevy::core_pipeline::prepass::DepthPrepass;
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Screenshot, save_to_disk};
 use bevy_egui::input::EguiWantsInput;
 use bevy_egui::{EguiGlobalSettings, EguiPlugin, EguiPrimaryContextPass, PrimaryEguiContext};
 
 use crate::render::HairRenderPlugin;
-use crate::render::deep_opacity::{DeepOpacitySettings, DomDepthMaterial, DomLayersMaterial, HairLight};
-use crate::render::hair::spawn_hair;
+use crate::render::deep_opacity::{DeepOpacitySettings, HairLight};
+use crate::render::hair::{HairAssets, spawn_hair};
 use crate::render::headless::{RenderError, RenderRequest};
-use crate::render::material::HairMaterial;
 use crate::ui::{self, LookEditor};
 
 /// How to start the app.
@@ -144,21 +144,11 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
-fn setup(
-    mut commands: Commands,
-    start: Res<StartupRequest>,
-    settings: Res<DeepOpacitySettings>,
-    mut meshes: ResMut<Assets<Mesh>>,
-    mut images: ResMut<Assets<Image>>,
-    mut hair: ResMut<Assets<HairMaterial>>,
-    mut depth: ResMut<Assets<DomDepthMaterial>>,
-    mut layers: ResMut<Assets<DomLayersMaterial>>,
-) {
+fn setup(mut commands: Commands, start: Res<StartupRequest>, settings: Res<DeepOpacitySettings>, mut assets: HairAssets) {
     let r = &start.0;
     commands.insert_resource(ui::GroomStats { strands: r.strands.strand_count(), segments: r.strands.segment_count() });
-    spawn_hair(&mut commands, &mut meshes, &mut images, &mut hair, &mut depth, &mut layers, &r.strands, &r.lights, &settings);
-    commands.spawn((Camera3d::default(), Camera { order: 0, ..default() }, Hdr, Msaa::Off, PrimaryEguiContext, Transform::default()));
+    spawn_hair(&mut commands, &mut assets, &r.strands, &r.lights, &settings);
+    commands.spawn((Camera3d::default(), Camera { order: 0, ..default() }, Hdr, Msaa::Off, DepthPrepass, PrimaryEguiContext, Transform::default()));
 }
 
 /// Left drag orbits, the wheel zooms (not while the pointer is over the panel).

@@ -8,8 +8,8 @@ use bevy::prelude::*;
 use hair_lookdev::fiber::{FiberModel, FiberParams};
 use hair_lookdev::presets;
 use hair_lookdev::render::LookPlugin;
-use hair_lookdev::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySettings, DomDepthMaterial, DomLayersMaterial, HairLight};
-use hair_lookdev::render::hair::{HairMaterialHandle, spawn_hair};
+use hair_lookdev::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySettings, HairLight};
+use hair_lookdev::render::hair::{HairAssets, HairMaterialHandle, spawn_hair};
 use hair_lookdev::render::luts::{HairLook, LobeConstants, TableBakes};
 use hair_lookdev::render::material::HairMaterial;
 use hair_lookdev::strands::Strands;
@@ -23,8 +23,8 @@ fn app() -> App {
         HairLight { direction: Vec3::Z, irradiance: Vec3::ONE, deep_opacity: true },
         HairLight { direction: Vec3::X, irradiance: Vec3::ONE, deep_opacity: true },
     ];
-    app.add_systems(Startup, move |mut commands: Commands, mut meshes: ResMut<Assets<Mesh>>, mut images: ResMut<Assets<Image>>, mut hair: ResMut<Assets<HairMaterial>>, mut depth: ResMut<Assets<DomDepthMaterial>>, mut layers: ResMut<Assets<DomLayersMaterial>>, settings: Res<DeepOpacitySettings>| {
-        spawn_hair(&mut commands, &mut meshes, &mut images, &mut hair, &mut depth, &mut layers, &strands, &lights, &settings);
+    app.add_systems(Startup, move |mut commands: Commands, mut assets: HairAssets, settings: Res<DeepOpacitySettings>| {
+        spawn_hair(&mut commands, &mut assets, &strands, &lights, &settings);
     });
     app
 }

@@ -7,9 +7,11 @@
 #import hair::dual_scattering::hair
 
 @group(#{MATERIAL_BIND_GROUP}) @binding(2) var dom_depth_first: texture_2d<f32>;
-@group(#{MATERIAL_BIND_GROUP}) @binding(3) var dom_layers_first: texture_2d<f32>;
-@group(#{MATERIAL_BIND_GROUP}) @binding(4) var dom_depth_second: texture_2d<f32>;
-@group(#{MATERIAL_BIND_GROUP}) @binding(5) var dom_layers_second: texture_2d<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(3) var dom_layers_lo_first: texture_2d<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(4) var dom_layers_hi_first: texture_2d<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(5) var dom_depth_second: texture_2d<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(6) var dom_layers_lo_second: texture_2d<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(7) var dom_layers_hi_second: texture_2d<f32>;
 
 fn layer_end(k: u32) -> f32 {
     if k < 4u {
@@ -53,14 +55,14 @@ fn hair_count(l: u32, world: vec3<f32>) -> f32 {
         size = textureDimensions(dom_depth_first);
         let texel = vec2<i32>(uv * vec2<f32>(size));
         first_depth_here = textureLoad(dom_depth_first, texel, 0).r;
-        lo = textureLoad(dom_layers_first, texel, 0);
-        hi = textureLoad(dom_layers_first, texel + vec2<i32>(i32(size.x), 0), 0);
+        lo = textureLoad(dom_layers_lo_first, texel, 0);
+        hi = select(vec4<f32>(0.0), textureLoad(dom_layers_hi_first, texel, 0), hair.dom_layers > 4u);
     } else {
         size = textureDimensions(dom_depth_second);
         let texel = vec2<i32>(uv * vec2<f32>(size));
         first_depth_here = textureLoad(dom_depth_second, texel, 0).r;
-        lo = textureLoad(dom_layers_second, texel, 0);
-        hi = textureLoad(dom_layers_second, texel + vec2<i32>(i32(size.x), 0), 0);
+        lo = textureLoad(dom_layers_lo_second, texel, 0);
+        hi = select(vec4<f32>(0.0), textureLoad(dom_layers_hi_second, texel, 0), hair.dom_layers > 4u);
     }
     let depth = dot(world, -light.direction.xyz);
     return layered_count(depth - first_depth_here, lo, hi);

@@ -40,3 +40,13 @@ struct HairUniform {
     dom_layers: u32,
     lights: array<GpuLight, 2>,
 };
+
+// Mirrors `render::deep_opacity::DomPass`: the uniform of both deep-opacity passes.
+struct DomPass {
+    // xyz: unit direction towards the light.
+    direction: vec4<f32>,
+    layer_ends_lo: vec4<f32>,
+    layer_ends_hi: vec4<f32>,
+    // x: first layer of this target half (0 or 4), y: layers in use.
+    layers: vec4<u32>,
+};

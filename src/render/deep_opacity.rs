@@ -1,6 +1,6 @@
 //! Deep opacity maps (Yuksel & Keyser 2008) per shadow-casting directional light, rendered by Bevy cameras:
 //! pass 1 draws the hair's nearest depth from the light (opaque, depth-tested), pass 2 adds every hair
-//! fragment's coverage into the layer its depth falls in (additive), four layers per RGBA half of the target.
+//! fragment's coverage into the layer its depth falls in (additive), four layers per RGBA target.
 //! The maps are rebuilt only when the light, the hair or the settings change: the cameras are switched on for
 //! the frames it takes, then off, and [`DeepOpacityRebuilds`] counts the rebuilds.
 
@@ -8,7 +8,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use bevy::camera::visibility::RenderLayers;
-use bevy::camera::{Hdr, RenderTarget, ScalingMode, Viewport};
+use bevy::camera::{Hdr, RenderTarget, ScalingMode};
 use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
 use bevy::mesh::MeshVertexBufferLayoutRef;
 use bevy::pbr::{MaterialPipeline, MaterialPipelineKey};
@@ -19,10 +19,10 @@ use bevy::render::render_resource::{
 };
 use bevy::shader::ShaderRef;
 
-use super::material::ribbon_vertex_layout;
+use super::material::ribbon_pipeline;
 use super::shaders;
 
-/// Most layers the maps hold (two RGBA halves).
+/// Most layers the maps hold (two RGBA targets).
 pub const MAX_LAYERS: usize = 8;
 /// Depth written where no hair is: past every layer (fits Rgba16Float).
 pub const NO_HAIR_DEPTH: f32 = 1.0e4;
@@ -101,8 +101,8 @@ pub struct DeepOpacityMaps {
     pub slot: usize,
     /// Nearest hair depth (R of an Rgba16Float texture).
     pub depth: Handle<Image>,
-    /// Layer counts: layers 1–4 in the left half, 5–8 in the right.
-    pub layers: Handle<Image>,
+    /// Layer counts: layers 1–4, and 5–8 (drawn only when more than four are in use).
+    pub layers: [Handle<Image>; 2],
     /// World → the light's clip space.
     pub clip_from_world: Mat4,
     /// The pass-1 camera, then the two pass-2 cameras.
@@ -129,7 +129,7 @@ pub struct DomPass {
     pub layer_ends_lo: Vec4,
     /// Layer ends 5–8.
     pub layer_ends_hi: Vec4,
-    /// x: first layer of this target half (0 or 4), y: layers in use.
+    /// x: first layer of this target (0 or 4), y: layers in use.
     pub layers: UVec4,
 }
 
@@ -160,8 +160,7 @@ impl Material for DomDepthMaterial {
         layout: &MeshVertexBufferLayoutRef,
         _key: MaterialPipelineKey<Self>,
     ) -> Result<(), SpecializedMeshPipelineError> {
-        ribbon_vertex_layout(descriptor, layout)?;
-        descriptor.primitive.cull_mode = None;
+        ribbon_pipeline(descriptor, layout)?;
         Ok(())
     }
 }
@@ -199,8 +198,7 @@ impl Material for DomLayersMaterial {
         layout: &MeshVertexBufferLayoutRef,
         _key: MaterialPipelineKey<Self>,
     ) -> Result<(), SpecializedMeshPipelineError> {
-        ribbon_vertex_layout(descriptor, layout)?;
-        descriptor.primitive.cull_mode = None;
+        ribbon_pipeline(descriptor, layout)?;
         let add = BlendComponent { src_factor: BlendFactor::One, dst_factor: BlendFactor::One, operation: BlendOperation::Add };
         if let Some(fragment) = descriptor.fragment.as_mut() {
             for target in fragment.targets.iter_mut().flatten() {
@@ -240,16 +238,14 @@ pub fn light_view(direction: Vec3, bounds: HairBounds) -> (Transform, f32, Mat4)
 /// Spawns a light's maps: images, the three cameras and the hair proxies drawn by them.
 pub fn spawn_maps(
     commands: &mut Commands,
-    images: &mut Assets<Image>,
-    depth_materials: &mut Assets<DomDepthMaterial>,
-    layer_materials: &mut Assets<DomLayersMaterial>,
+    assets: &mut super::hair::HairAssets,
     hair_mesh: &Handle<Mesh>,
     slot: usize,
     settings: &DeepOpacitySettings,
 ) -> DeepOpacityMaps {
     let r = settings.resolution;
-    let depth = images.add(float_target(r, r));
-    let layers = images.add(float_target(2 * r, r));
+    let depth = assets.images.add(float_target(r, r));
+    let layers: [Handle<Image>; 2] = std::array::from_fn(|_| assets.images.add(float_target(r, r)));
     let render_layers = pass_layers(slot);
     let ortho = |size: f32| {
         Projection::Orthographic(OrthographicProjection {
@@ -257,41 +253,38 @@ pub fn spawn_maps(
             ..OrthographicProjection::default_3d()
         })
     };
-    let camera = |order: isize, clear: ClearColorConfig, viewport: Option<Viewport>| Camera {
+    let camera = |order: isize, clear: ClearColorConfig| Camera {
         order: -10 + 3 * slot as isize + order,
         is_active: false,
         clear_color: clear,
-        viewport,
         ..default()
     };
     let common = (Camera3d::default(), Hdr, Msaa::Off, Tonemapping::None, DebandDither::Disabled);
     let depth_cam = commands
         .spawn((
             common.clone(),
-            camera(0, ClearColorConfig::Custom(Color::linear_rgba(NO_HAIR_DEPTH, 0.0, 0.0, 1.0)), None),
+            camera(0, ClearColorConfig::Custom(Color::linear_rgba(NO_HAIR_DEPTH, 0.0, 0.0, 1.0))),
             RenderTarget::Image(depth.clone().into()),
             ortho(1.0),
             render_layers[0].clone(),
         ))
         .id();
     let layer_cams: [Entity; 2] = std::array::from_fn(|half| {
-        let clear = if half == 0 { ClearColorConfig::Custom(Color::linear_rgba(0.0, 0.0, 0.0, 0.0)) } else { ClearColorConfig::None };
-        let viewport = Viewport { physical_position: UVec2::new(half as u32 * r, 0), physical_size: UVec2::new(r, r), ..default() };
         commands
             .spawn((
                 common.clone(),
-                camera(1 + half as isize, clear, Some(viewport)),
-                RenderTarget::Image(layers.clone().into()),
+                camera(1 + half as isize, ClearColorConfig::Custom(Color::linear_rgba(0.0, 0.0, 0.0, 0.0))),
+                RenderTarget::Image(layers[half].clone().into()),
                 ortho(1.0),
                 render_layers[1 + half].clone(),
             ))
             .id()
     });
     let pass = DomPass::default();
-    commands.spawn((Mesh3d(hair_mesh.clone()), MeshMaterial3d(depth_materials.add(DomDepthMaterial { pass })), render_layers[0].clone()));
+    commands.spawn((Mesh3d(hair_mesh.clone()), MeshMaterial3d(assets.depth.add(DomDepthMaterial { pass })), render_layers[0].clone()));
     for half in 0..2 {
         let material = DomLayersMaterial { pass, first_depth: depth.clone() };
-        commands.spawn((Mesh3d(hair_mesh.clone()), MeshMaterial3d(layer_materials.add(material)), render_layers[1 + half].clone()));
+        commands.spawn((Mesh3d(hair_mesh.clone()), MeshMaterial3d(assets.layers.add(material)), render_layers[1 + half].clone()));
     }
     DeepOpacityMaps { slot, depth, layers, clip_from_world: Mat4::IDENTITY, cameras: [depth_cam, layer_cams[0], layer_cams[1]], frames_left: 0 }
 }

@@ -2,6 +2,7 @@
 //! hair material in step with the tables, the lights and the maps.
 
 use bevy::asset::RenderAssetUsages;
+use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 use bevy::render::storage::ShaderBuffer;
 
@@ -19,47 +20,59 @@ pub struct HairMaterialHandle(pub Handle<HairMaterial>);
 #[derive(Component)]
 pub struct HairGroom;
 
+/// The asset collections spawning a groom writes to.
+#[derive(SystemParam)]
+pub struct HairAssets<'w> {
+    /// Meshes (the ribbons).
+    pub meshes: ResMut<'w, Assets<Mesh>>,
+    /// Images (the deep opacity maps).
+    pub images: ResMut<'w, Assets<Image>>,
+    /// Hair materials.
+    pub hair: ResMut<'w, Assets<HairMaterial>>,
+    /// Pass-1 materials.
+    pub depth: ResMut<'w, Assets<DomDepthMaterial>>,
+    /// Pass-2 materials.
+    pub layers: ResMut<'w, Assets<DomLayersMaterial>>,
+}
+
 /// Spawns a groom with its lights: the hair mesh with [`HairMaterial`], and for each shadow-casting light
 /// (at most [`MAX_LIGHTS`]) its deep opacity maps, cameras and proxies. Returns the hair entity.
-#[allow(clippy::too_many_arguments)]
 pub fn spawn_hair(
     commands: &mut Commands,
-    meshes: &mut Assets<Mesh>,
-    images: &mut Assets<Image>,
-    hair_materials: &mut Assets<HairMaterial>,
-    depth_materials: &mut Assets<DomDepthMaterial>,
-    layer_materials: &mut Assets<DomLayersMaterial>,
+    assets: &mut HairAssets,
     strands: &Strands,
     lights: &[HairLight],
     settings: &DeepOpacitySettings,
 ) -> Entity {
     let (min, max) = strands.bounds();
     commands.insert_resource(HairBounds { min, max });
-    let mesh = meshes.add(ribbon_mesh(&ribbons(strands), RenderAssetUsages::RENDER_WORLD));
-    let placeholder = images.add(float_target(2, 1));
+    let mesh = assets.meshes.add(ribbon_mesh(&ribbons(strands), RenderAssetUsages::RENDER_WORLD));
+    let placeholder = assets.images.add(float_target(1, 1));
     let mut material = HairMaterial {
         uniform: HairUniform::default(),
         tables: Handle::default(),
         dom_depth_0: placeholder.clone(),
-        dom_layers_0: placeholder.clone(),
+        dom_layers_lo_0: placeholder.clone(),
+        dom_layers_hi_0: placeholder.clone(),
         dom_depth_1: placeholder.clone(),
-        dom_layers_1: placeholder,
+        dom_layers_lo_1: placeholder.clone(),
+        dom_layers_hi_1: placeholder,
         key: HairMaterialKey::default(),
     };
     for (slot, light) in lights.iter().take(MAX_LIGHTS).enumerate() {
         let mut entity = commands.spawn(light.clone());
         if light.deep_opacity {
-            let maps = spawn_maps(entity.commands_mut(), images, depth_materials, layer_materials, &mesh, slot, settings);
-            let (depth, layers) = (maps.depth.clone(), maps.layers.clone());
+            let maps = spawn_maps(entity.commands_mut(), assets, &mesh, slot, settings);
+            let (depth, [lo, hi]) = (maps.depth.clone(), maps.layers.clone());
             if slot == 0 {
-                (material.dom_depth_0, material.dom_layers_0) = (depth, layers);
+                (material.dom_depth_0, material.dom_layers_lo_0, material.dom_layers_hi_0) = (depth, lo, hi);
             } else {
-                (material.dom_depth_1, material.dom_layers_1) = (depth, layers);
+                (material.dom_depth_1, material.dom_layers_lo_1, material.dom_layers_hi_1) = (depth, lo, hi);
             }
             entity.insert(maps);
         }
     }
-    let handle = hair_materials.add(material);
+    let handle = assets.hair.add(material);
     commands.insert_resource(HairMaterialHandle(handle.clone()));
     commands.spawn((Mesh3d(mesh), MeshMaterial3d(handle), HairGroom)).id()
 }

@@ -9,6 +9,7 @@ use std::time::Duration;
 use bevy::app::ScheduleRunnerPlugin;
 use bevy::camera::{Hdr, RenderTarget};
 use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
+use bevy::core_pipeline::prepass::DepthPrepass;
 use bevy::prelude::*;
 use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use bevy::render::render_resource::{TextureFormat, TextureUsages};
@@ -17,8 +18,8 @@ use bevy::winit::WinitPlugin;
 use image::ImageEncoder;
 use thiserror::Error;
 
-use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, DomLayersMaterial, HairLight, PipelinesSettled};
-use super::hair::{HairMaterialHandle, spawn_hair};
+use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight, PipelinesSettled};
+use super::hair::{HairAssets, HairMaterialHandle, spawn_hair};
 use super::luts::{CurrentTables, HairLook};
 use super::material::HairMaterial;
 use super::HairRenderPlugin;
@@ -175,19 +176,9 @@ pub fn everything_drawn(world: &mut World) -> bool {
     settled && tables && maps.iter(world).all(|m| m.frames_left == 0)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn setup(
-    mut commands: Commands,
-    pending: Res<Pending>,
-    settings: Res<DeepOpacitySettings>,
-    mut meshes: ResMut<Assets<Mesh>>,
-    mut images: ResMut<Assets<Image>>,
-    mut hair: ResMut<Assets<HairMaterial>>,
-    mut depth: ResMut<Assets<DomDepthMaterial>>,
-    mut layers: ResMut<Assets<DomLayersMaterial>>,
-) {
+fn setup(mut commands: Commands, pending: Res<Pending>, settings: Res<DeepOpacitySettings>, mut assets: HairAssets) {
     let r = &pending.request;
-    spawn_hair(&mut commands, &mut meshes, &mut images, &mut hair, &mut depth, &mut layers, &r.strands, &r.lights, &settings);
+    spawn_hair(&mut commands, &mut assets, &r.strands, &r.lights, &settings);
     if r.debug_inputs {
         commands.queue(|world: &mut World| {
             let handle = world.resource::<HairMaterialHandle>().0.clone();
@@ -204,6 +195,7 @@ fn setup(
         RenderTarget::Image(pending.target.clone().into()),
         Hdr,
         Msaa::Off,
+        DepthPrepass,
         Tonemapping::None,
         DebandDither::Disabled,
         Projection::Perspective(PerspectiveProjection { fov: c.fov_y_deg.to_radians(), aspect_ratio: w as f32 / h as f32, ..default() }),

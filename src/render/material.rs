@@ -106,15 +106,21 @@ pub struct HairMaterial {
     /// Light 0: nearest hair depth.
     #[texture(2)]
     pub dom_depth_0: Handle<Image>,
-    /// Light 0: per-layer counts (layers 1–4 left half, 5–8 right half).
+    /// Light 0: counts of layers 1–4.
     #[texture(3)]
-    pub dom_layers_0: Handle<Image>,
-    /// Light 1: nearest hair depth.
+    pub dom_layers_lo_0: Handle<Image>,
+    /// Light 0: counts of layers 5–8.
     #[texture(4)]
-    pub dom_depth_1: Handle<Image>,
-    /// Light 1: per-layer counts.
+    pub dom_layers_hi_0: Handle<Image>,
+    /// Light 1: nearest hair depth.
     #[texture(5)]
-    pub dom_layers_1: Handle<Image>,
+    pub dom_depth_1: Handle<Image>,
+    /// Light 1: counts of layers 1–4.
+    #[texture(6)]
+    pub dom_layers_lo_1: Handle<Image>,
+    /// Light 1: counts of layers 5–8.
+    #[texture(7)]
+    pub dom_layers_hi_1: Handle<Image>,
     /// Shader defs.
     pub key: HairMaterialKey,
 }
@@ -125,8 +131,9 @@ impl From<&HairMaterial> for HairMaterialKey {
     }
 }
 
-/// Sets the ribbon vertex layout (position, tangent, side/width at locations 0–2) on a hair pipeline.
-pub fn ribbon_vertex_layout(
+/// Sets up a hair pipeline: the ribbon vertex layout (position, tangent, side/width at locations 0–2), and no
+/// culling (a ribbon faces the camera from either side).
+pub fn ribbon_pipeline(
     descriptor: &mut RenderPipelineDescriptor,
     layout: &MeshVertexBufferLayoutRef,
 ) -> Result<(), SpecializedMeshPipelineError> {
@@ -136,6 +143,7 @@ pub fn ribbon_vertex_layout(
         ATTRIBUTE_HAIR_SIDE_WIDTH.at_shader_location(2),
     ])?;
     descriptor.vertex.buffers = vec![vertex_layout];
+    descriptor.primitive.cull_mode = None;
     Ok(())
 }
 
@@ -148,8 +156,9 @@ impl Material for HairMaterial {
         shaders::HAIR_MATERIAL.into()
     }
 
-    fn enable_prepass() -> bool {
-        false
+    /// A depth prepass (cameras with `DepthPrepass`) lets the main pass shade only the front-most hair.
+    fn prepass_vertex_shader() -> ShaderRef {
+        shaders::HAIR_PREPASS.into()
     }
 
     fn enable_shadows() -> bool {
@@ -162,8 +171,7 @@ impl Material for HairMaterial {
         layout: &MeshVertexBufferLayoutRef,
         key: MaterialPipelineKey<Self>,
     ) -> Result<(), SpecializedMeshPipelineError> {
-        ribbon_vertex_layout(descriptor, layout)?;
-        descriptor.primitive.cull_mode = None;
+        ribbon_pipeline(descriptor, layout)?;
         if let Some(fragment) = descriptor.fragment.as_mut() {
             fragment.shader_defs.extend(key.bind_group_data.shader_defs().into_iter().map(Into::into));
         }

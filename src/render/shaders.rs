@@ -6,6 +6,8 @@ use bevy::prelude::*;
 
 /// Entry shader of [`super::material::HairMaterial`].
 pub const HAIR_MATERIAL: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a01");
+/// Depth prepass of [`super::material::HairMaterial`].
+pub const HAIR_PREPASS: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a04");
 /// Deep opacity pass 1 (nearest hair depth from the light).
 pub const DOM_DEPTH: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a02");
 /// Deep opacity pass 2 (per-layer hair counts).
@@ -21,8 +23,9 @@ pub const LIBRARY: [(&str, &str); 5] = [
 ];
 
 /// Entry shaders: (handle, path, source).
-pub const ENTRIES: [(Handle<Shader>, &str, &str); 3] = [
+pub const ENTRIES: [(Handle<Shader>, &str, &str); 4] = [
     (HAIR_MATERIAL, "shaders/hair_material.wgsl", include_str!("../../shaders/hair_material.wgsl")),
+    (HAIR_PREPASS, "shaders/hair_prepass.wgsl", include_str!("../../shaders/hair_prepass.wgsl")),
     (DOM_DEPTH, "shaders/deep_opacity_depth.wgsl", include_str!("../../shaders/deep_opacity_depth.wgsl")),
     (DOM_LAYERS, "shaders/deep_opacity_layers.wgsl", include_str!("../../shaders/deep_opacity_layers.wgsl")),
 ];
