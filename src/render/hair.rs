@@ -129,8 +129,8 @@ pub fn update_material(
     slots.sort_by_key(|s| s.0);
     let list: Vec<(HairLight, Option<Mat4>)> = slots.into_iter().map(|(_, l, c)| (l, c)).collect();
     let uniform = hair_uniform(&tables.0, &list, &settings);
-    let key = HairMaterialKey { terms: look.terms, ..materials.get(&handle.0).map(|m| m.key).unwrap_or_default() };
     let Some(current) = materials.get(&handle.0) else { return };
+    let key = HairMaterialKey { terms: look.terms, ..current.key };
     let new_tables = tables.is_changed() || current.tables == Handle::default();
     if current.uniform == uniform && current.key == key && !new_tables {
         return;
