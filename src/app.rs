@@ -151,13 +151,14 @@ fn setup(mut commands: Commands, start: Res<StartupRequest>, settings: Res<DeepO
     commands.spawn((Camera3d::default(), Camera { order: 0, ..default() }, Hdr, Msaa::Off, DepthPrepass, PrimaryEguiContext, Transform::default()));
 }
 
-/// Left drag orbits, the wheel zooms (not while the pointer is over the panel).
+/// Left drag orbits the camera, right drag orbits the first light, the wheel zooms (not over the panel).
 fn orbit_with_mouse(
     buttons: Res<ButtonInput<MouseButton>>,
     motion: Res<AccumulatedMouseMotion>,
     scroll: Res<AccumulatedMouseScroll>,
     egui: Option<Res<EguiWantsInput>>,
     mut rig: ResMut<ViewRig>,
+    mut lights: ResMut<LightRig>,
 ) {
     if egui.is_some_and(|e| e.wants_any_pointer_input()) {
         return;
@@ -165,6 +166,13 @@ fn orbit_with_mouse(
     if buttons.pressed(MouseButton::Left) && motion.delta != Vec2::ZERO {
         rig.azimuth_deg -= 0.3 * motion.delta.x;
         rig.elevation_deg = (rig.elevation_deg + 0.3 * motion.delta.y).clamp(-85.0, 85.0);
+    }
+    if buttons.pressed(MouseButton::Right)
+        && motion.delta != Vec2::ZERO
+        && let Some(light) = lights.0.first_mut()
+    {
+        light.azimuth_deg = (light.azimuth_deg - 0.3 * motion.delta.x + 180.0).rem_euclid(360.0) - 180.0;
+        light.elevation_deg = (light.elevation_deg + 0.3 * motion.delta.y).clamp(-89.0, 89.0);
     }
     if scroll.delta.y != 0.0 {
         rig.distance = (rig.distance * (1.0 - 0.1 * scroll.delta.y)).clamp(0.05, 50.0);
