@@ -13,7 +13,7 @@ use bevy_egui::{EguiGlobalSettings, EguiPlugin, EguiPrimaryContextPass, PrimaryE
 
 use crate::render::HairRenderPlugin;
 use crate::render::deep_opacity::{DeepOpacitySettings, HairLight};
-use crate::render::hair::{HairAssets, spawn_hair};
+use crate::render::hair::{HairAssets, spawn_hair, spawn_head};
 use crate::render::headless::{RenderError, RenderRequest};
 use crate::ui::{self, LookEditor};
 
@@ -144,10 +144,19 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
     Ok(())
 }
 
-fn setup(mut commands: Commands, start: Res<StartupRequest>, settings: Res<DeepOpacitySettings>, mut assets: HairAssets) {
+fn setup(
+    mut commands: Commands,
+    start: Res<StartupRequest>,
+    settings: Res<DeepOpacitySettings>,
+    mut assets: HairAssets,
+    mut standard: ResMut<Assets<StandardMaterial>>,
+) {
     let r = &start.0;
     commands.insert_resource(ui::GroomStats { strands: r.strands.strand_count(), segments: r.strands.segment_count() });
     spawn_hair(&mut commands, &mut assets, &r.strands, &r.lights, &settings);
+    if let Some(head) = r.head {
+        spawn_head(&mut commands, &mut assets, &mut standard, head);
+    }
     commands.spawn((Camera3d::default(), Camera { order: 0, ..default() }, Hdr, Msaa::Off, DepthPrepass, PrimaryEguiContext, Transform::default()));
 }
 

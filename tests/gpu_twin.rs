@@ -39,6 +39,7 @@ fn request(fiber: FiberParams, debug_inputs: bool) -> RenderRequest {
         background: Vec3::ZERO,
         deep_opacity: DeepOpacitySettings { resolution: 256, ..DeepOpacitySettings::default() },
         debug_inputs,
+        head: None,
     }
 }
 

@@ -77,6 +77,17 @@ pub fn spawn_hair(
     commands.spawn((Mesh3d(mesh), MeshMaterial3d(handle), HairGroom)).id()
 }
 
+/// Spawns the head: a dark unlit sphere slightly inside the scalp, in the main view only, so hair behind the
+/// head is depth-tested away (it casts no deep-opacity shadow).
+pub fn spawn_head(commands: &mut Commands, assets: &mut HairAssets, standard: &mut Assets<StandardMaterial>, (centre, radius): (Vec3, f32)) {
+    let material = StandardMaterial { base_color: Color::linear_rgb(0.03, 0.025, 0.022), unlit: true, ..default() };
+    commands.spawn((
+        Mesh3d(assets.meshes.add(Sphere::new(0.97 * radius).mesh().uv(64, 32))),
+        MeshMaterial3d(standard.add(material)),
+        Transform::from_translation(centre),
+    ));
+}
+
 /// The material's uniform for the current tables, lights and maps.
 pub fn hair_uniform(
     tables: &crate::dual::DualTables,

@@ -19,12 +19,13 @@ use image::ImageEncoder;
 use thiserror::Error;
 
 use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight, PipelinesSettled};
-use super::hair::{HairAssets, HairMaterialHandle, spawn_hair};
+use super::hair::{HairAssets, HairMaterialHandle, spawn_hair, spawn_head};
 use super::luts::{CurrentTables, HairLook};
 use super::material::HairMaterial;
 use super::HairRenderPlugin;
 use crate::dual::{TableDims, Terms};
-use crate::scene::{Light, Scene, SceneError};
+use crate::scene::{GroomSource, Light, Scene, SceneError};
+use crate::strands::groom::GroomRecipe;
 use crate::strands::{GroomFormat, Strands};
 
 /// Frames with every pipeline compiled before the image is read back.
@@ -79,13 +80,28 @@ pub struct RenderRequest {
     pub deep_opacity: DeepOpacitySettings,
     /// Output (θ_i, θ_o, φ, n) of light 0 instead of radiance.
     pub debug_inputs: bool,
+    /// The head sphere of a procedural groom's scalp (centre, radius), drawn so hair behind it is hidden.
+    pub head: Option<(Vec3, f32)>,
+}
+
+/// The scalp sphere of a procedural groom (inline or a `*.groom.ron` file), if the scene has one.
+fn head_of(scene: &Scene, path: &Path) -> Option<(Vec3, f32)> {
+    let recipe = match &scene.groom {
+        GroomSource::Procedural(r) => r.clone(),
+        GroomSource::File(f) if f.to_string_lossy().ends_with(".groom.ron") => {
+            ron::from_str::<GroomRecipe>(&std::fs::read_to_string(Scene::resolve(path, f)).ok()?).ok()?
+        }
+        GroomSource::File(_) => return None,
+    };
+    Some((recipe.scalp.center, recipe.scalp.radius))
 }
 
 impl RenderRequest {
     /// The request a scene file describes (its directional lights, its look, its table resolution).
     pub fn from_scene(path: &Path) -> Result<Self, SceneError> {
         let scene = Scene::load(path)?;
-        Ok(Self::new(&scene, scene.strands(path)?, scene.fiber_params(path)?))
+        let head = head_of(&scene, path);
+        Ok(Self { head, ..Self::new(&scene, scene.strands(path)?, scene.fiber_params(path)?) })
     }
 
     /// The shipped default scene, groom and look, embedded in the binary (needs no files).
@@ -94,7 +110,8 @@ impl RenderRequest {
         let strands = crate::strands::parse(GroomFormat::GroomRon, Path::new("default.groom.ron"), DEFAULT_GROOM.as_bytes())
             .expect("the embedded groom is valid");
         let fiber = crate::presets::shipped("blond").expect("the embedded look is valid");
-        Self::new(&scene, strands, fiber)
+        let scalp = ron::from_str::<GroomRecipe>(DEFAULT_GROOM).expect("the embedded groom is valid").scalp;
+        Self { head: Some((scalp.center, scalp.radius)), ..Self::new(&scene, strands, fiber) }
     }
 
     /// A request from a scene with its strands and look resolved.
@@ -119,6 +136,7 @@ impl RenderRequest {
             background: scene.background,
             deep_opacity,
             debug_inputs: false,
+            head: None,
         }
     }
 }
@@ -176,9 +194,18 @@ pub fn everything_drawn(world: &mut World) -> bool {
     settled && tables && maps.iter(world).all(|m| m.frames_left == 0)
 }
 
-fn setup(mut commands: Commands, pending: Res<Pending>, settings: Res<DeepOpacitySettings>, mut assets: HairAssets) {
+fn setup(
+    mut commands: Commands,
+    pending: Res<Pending>,
+    settings: Res<DeepOpacitySettings>,
+    mut assets: HairAssets,
+    mut standard: ResMut<Assets<StandardMaterial>>,
+) {
     let r = &pending.request;
     spawn_hair(&mut commands, &mut assets, &r.strands, &r.lights, &settings);
+    if let Some(head) = r.head {
+        spawn_head(&mut commands, &mut assets, &mut standard, head);
+    }
     if r.debug_inputs {
         commands.queue(|world: &mut World| {
             let handle = world.resource::<HairMaterialHandle>().0.clone();
