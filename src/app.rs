@@ -97,7 +97,7 @@ struct ScreenshotTest {
     after: PathBuf,
     /// Frames since everything was drawn (or since the last step).
     frame: u32,
-    /// 0: waiting for the first image, 1: waiting for the new tables, 2: waiting for the files.
+    /// 0: waiting for the first image, 1: the slider change, 2: waiting for the new tables, 3: for the files.
     phase: u8,
 }
 
@@ -226,13 +226,16 @@ fn screenshot_test(
     mut exit: MessageWriter<AppExit>,
 ) {
     let drawn = settled.0.load(std::sync::atomic::Ordering::Relaxed) && maps.iter().all(|m| m.frames_left == 0);
-    test.frame = if drawn || test.phase == 2 { test.frame + 1 } else { 0 };
+    test.frame = if drawn || test.phase >= 1 { test.frame + 1 } else { 0 };
     if test.frame < 20 {
         return;
     }
     match test.phase {
         0 if bakes.finished >= 1 => {
             commands.spawn(Screenshot::primary_window()).observe(save_to_disk(test.before.clone()));
+            (test.phase, test.frame) = (1, 0);
+        }
+        1 => {
             if let crate::fiber::FiberModel::Marschner(m) = &mut editor.draft.model {
                 m.beta_r_deg = 2.0;
             }
@@ -240,13 +243,13 @@ fn screenshot_test(
                 c.beta_m = 0.1;
             }
             editor.commit(&mut look);
-            (test.phase, test.frame) = (1, 0);
-        }
-        1 if bakes.finished >= 2 => {
-            commands.spawn(Screenshot::primary_window()).observe(save_to_disk(test.after.clone()));
             (test.phase, test.frame) = (2, 0);
         }
-        2 if test.frame > 60 => {
+        2 if bakes.finished >= 2 && drawn => {
+            commands.spawn(Screenshot::primary_window()).observe(save_to_disk(test.after.clone()));
+            (test.phase, test.frame) = (3, 0);
+        }
+        3 if test.frame > 60 => {
             exit.write(AppExit::Success);
         }
         _ => {}
