@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Validate the path tracer against Mitsuba 3 (scalar_rgb, `hair` BSDF, `linearcurve`) on shipped scenes.
+"""Validate the path tracer against Mitsuba 3 (scalar_rgb, `hair` BSDF, `bsplinecurve`) on shipped scenes.
 
 Not part of `cargo test` (it needs `pip install mitsuba numpy` and minutes of CPU). Usage:
 

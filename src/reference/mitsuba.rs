@@ -1,8 +1,10 @@
-//! Export of a scene to Mitsuba 3 (`scalar_rgb`: `path` integrator, `hair` BSDF, `linearcurve` shape), so
+//! Export of a scene to Mitsuba 3 (`scalar_rgb`: `path` integrator, `hair` BSDF, `bsplinecurve` shape), so
 //! that the ground truth can be checked against an independent renderer on the same geometry and fibre.
 //!
-//! Mapping: strands → a `linearcurve` text file (`x y z radius` per point, an empty line between strands;
-//! Mitsuba's linear curves are cone segments of the interpolated radius, whose silhouette is our ribbon);
+//! Mapping: strands → a `bsplinecurve` text file (`x y z radius` per control point, an empty line between
+//! strands; each strand's end points repeated three times so the cubic B-spline reaches them). Mitsuba's hair
+//! BSDF "is meant to be used with the bsplinecurve shape": exported as `linearcurve` the same scenes came out
+//! 6–21 % off ours, colour-dependently; as clamped B-splines the mean over hair pixels agrees within 4.5 %;
 //! Chiang fibre → `hair` with `sigma_a` (per unit radius, as here and in pbrt), `longitudinal_roughness` β_m,
 //! `azimuthal_roughness` β_n, `scale_tilt` α (degrees), `int_ior` η; lights → `directional` (`irradiance`)
 //! and `point` (`intensity`); background → `constant` (seen by camera rays and lighting the hair, as in
@@ -77,7 +79,7 @@ pub fn scene_xml(scene: &Scene, fiber: &FiberParams, curves: &str, spp: u32) -> 
     let _ = writeln!(x, "  </sensor>");
     let _ = writeln!(
         x,
-        "  <shape type=\"linearcurve\"><string name=\"filename\" value=\"{curves}\"/>"
+        "  <shape type=\"bsplinecurve\"><string name=\"filename\" value=\"{curves}\"/>"
     );
     let _ = writeln!(
         x,
@@ -118,11 +120,13 @@ pub fn scene_xml(scene: &Scene, fiber: &FiberParams, curves: &str, spp: u32) -> 
     Ok(x)
 }
 
-/// The strands as a Mitsuba `linearcurve` file: `x y z radius` per point, an empty line between strands.
+/// The strands as a Mitsuba `bsplinecurve` file: `x y z radius` per control point, each strand's first and
+/// last point written three times (a clamped cubic B-spline passes through them), an empty line between strands.
 pub fn curves_text(strands: &Strands) -> String {
-    let mut s = String::with_capacity(40 * strands.point_count());
+    let mut s = String::with_capacity(40 * (strands.point_count() + 4 * strands.strand_count()));
     for range in strands.ranges() {
-        for i in range {
+        let (first, last) = (range.start, range.end - 1);
+        for i in std::iter::repeat_n(first, 2).chain(range).chain(std::iter::repeat_n(last, 2)) {
             let p = strands.points[i];
             let _ = writeln!(s, "{} {} {} {}", p.x, p.y, p.z, strands.radius[i]);
         }
@@ -169,7 +173,7 @@ mod tests {
         let xml = scene_xml(&scene, &fiber, "c.txt", 16).unwrap();
         for needle in [
             "type=\"hair\"",
-            "linearcurve",
+            "bsplinecurve",
             "fov_axis\" value=\"y\"",
             "sample_count\" value=\"16\"",
             "directional",
@@ -179,7 +183,8 @@ mod tests {
         let strands = Strands::from_polylines([&[Vec3::ZERO, Vec3::X][..], &[Vec3::Y, Vec3::Z]], 0.5);
         assert_eq!(
             curves_text(&strands),
-            "0 0 0 0.5\n1 0 0 0.5\n\n0 1 0 0.5\n0 0 1 0.5\n\n"
+            "0 0 0 0.5\n0 0 0 0.5\n0 0 0 0.5\n1 0 0 0.5\n1 0 0 0.5\n1 0 0 0.5\n\n\
+             0 1 0 0.5\n0 1 0 0.5\n0 1 0 0.5\n0 0 1 0.5\n0 0 1 0.5\n0 0 1 0.5\n\n"
         );
     }
 }
