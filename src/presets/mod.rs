@@ -34,10 +34,17 @@ pub fn load_into(path: &Path, current: &mut FiberParams) -> Result<(), FiberFile
 pub fn save(path: &Path, look: &FiberParams) -> Result<(), FiberFileError> {
     let invalid = |error| FiberFileError::Invalid { path: path.to_owned(), error };
     look.validate().map_err(invalid)?;
-    let io = |source| FiberFileError::Io { path: path.to_owned(), source };
-    let tmp: PathBuf = path.with_extension("ron.tmp");
-    std::fs::write(&tmp, look.to_ron()).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+    write_atomically(path, look.to_ron().as_bytes()).map_err(|source| FiberFileError::Io { path: path.to_owned(), source })
+}
+
+/// Writes `bytes` to `<path>.tmp`, then renames it over `path`: a failed write never leaves a half file and
+/// never replaces a good one.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)
 }
 
 #[cfg(test)]

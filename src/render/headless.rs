@@ -26,6 +26,7 @@ use super::HairRenderPlugin;
 use crate::dual::{TableDims, Terms};
 use crate::scene::{GroomSource, Light, Scene, SceneError};
 use crate::strands::groom::GroomRecipe;
+use crate::reference::image::tonemap;
 use crate::strands::{GroomFormat, Strands};
 
 /// Frames with every pipeline compiled before the image is read back.
@@ -271,25 +272,17 @@ pub fn write_exr(capture: &Capture, path: &Path) -> Result<(), RenderError> {
     write_atomically(path, exr.get_ref())
 }
 
-/// Writes a PNG: exposure 1, Reinhard tonemap, sRGB encoding.
+/// Writes a PNG with the CPU reference's tonemap (`reference::image::tonemap`), so both renderers' PNGs of the
+/// same radiance look the same.
 pub fn write_png(capture: &Capture, path: &Path) -> Result<(), RenderError> {
-    let srgb = |x: f32| {
-        let t = (x / (1.0 + x)).clamp(0.0, 1.0);
-        let s = if t <= 0.0031308 { 12.92 * t } else { 1.055 * t.powf(1.0 / 2.4) - 0.055 };
-        (s * 255.0 + 0.5) as u8
-    };
-    let data: Vec<u8> = capture.pixels.iter().flat_map(|p| [srgb(p[0]), srgb(p[1]), srgb(p[2]), 255]).collect();
+    let data: Vec<u8> = capture.pixels.iter().flat_map(|p| tonemap(Vec3::new(p[0], p[1], p[2]))).collect();
     let mut png = Vec::new();
     image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(&data, capture.width, capture.height, image::ExtendedColorType::Rgba8)
+        .write_image(&data, capture.width, capture.height, image::ExtendedColorType::Rgb8)
         .map_err(|e| RenderError::Write { path: path.to_owned(), message: e.to_string() })?;
     write_atomically(path, &png)
 }
 
-/// Writes through a temporary file and a rename, so a failed write never leaves a half file behind.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
-    let err = |e: std::io::Error| RenderError::Write { path: path.to_owned(), message: e.to_string() };
-    let tmp = path.with_extension("tmp-write");
-    std::fs::write(&tmp, bytes).map_err(err)?;
-    std::fs::rename(&tmp, path).map_err(err)
+fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
+    crate::presets::write_atomically(path, bytes).map_err(|e| RenderError::Write { path: path.to_owned(), message: e.to_string() })
 }
