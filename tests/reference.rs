@@ -141,7 +141,7 @@ fn cli_renders_compares_and_exports() {
     for (m, out) in [
         (Method::Path, "p.pfm"),
         (Method::Dual, "d.pfm"),
-        (Method::Single, "s.pfm"),
+        (Method::Single, "s.exr"),
     ] {
         run_to(&args(m, out), &mut text).unwrap();
         assert!(scratch(out).with_extension("png").exists() && scratch(out).with_extension("mask.png").exists());
@@ -151,10 +151,8 @@ fn cli_renders_compares_and_exports() {
         text.contains("mrays_per_s: ") && text.contains("method: Dual"),
         "{text}"
     );
-    assert!(
-        run_to(&args(Method::Path, "p.exr"), &mut Vec::new()).is_err(),
-        "EXR is refused with a message"
-    );
+    let refused = run_to(&args(Method::Path, "p.tiff"), &mut Vec::new()).unwrap_err().to_string();
+    assert!(refused.contains("p.tiff") && refused.contains(".exr"), "{refused}");
     let cmp = CompareArgs {
         a: scratch("d.pfm"),
         b: scratch("p.pfm"),
@@ -164,6 +162,9 @@ fn cli_renders_compares_and_exports() {
     };
     let m = metrics(&cmp).unwrap();
     assert!(m.pixels > 0 && m.rel_rmse_overall.is_finite() && scratch("diff.png").exists());
+    // EXR and PFM compare alike: single scattering (EXR) against the path tracer (PFM).
+    let single = metrics(&CompareArgs { a: scratch("s.exr"), ..cmp.clone() }).unwrap();
+    assert!(single.pixels == m.pixels && single.rel_rmse_overall.is_finite() && single.bias_overall < 0.0);
     let export = hair_lookdev::cli::export::ExportArgs {
         mitsuba: true,
         scene,

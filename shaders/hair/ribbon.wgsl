@@ -53,3 +53,21 @@ fn ribbon_vertex(v: Vertex) -> RibbonOut {
     out.coverage = v.side_width.y / drawn;
     return out;
 }
+
+// What the deep-opacity passes need of a ribbon seen from a light: depth along the light's travel direction
+// (scene units; linear in the position, so interpolating it is exact) and the coverage weight.
+struct LightDepthOut {
+    @builtin(position) clip_position: vec4<f32>,
+    @location(0) depth: f32,
+    @location(1) coverage: f32,
+};
+
+// `towards_light`: unit direction towards the light.
+fn light_depth_vertex(v: Vertex, towards_light: vec3<f32>) -> LightDepthOut {
+    let ribbon = ribbon_vertex(v);
+    var out: LightDepthOut;
+    out.clip_position = ribbon.clip_position;
+    out.depth = dot(ribbon.world_position, -towards_light);
+    out.coverage = ribbon.coverage;
+    return out;
+}

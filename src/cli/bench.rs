@@ -14,6 +14,9 @@ pub struct BenchArgs {
     /// Frames timed per configuration.
     #[arg(long, default_value_t = 30)]
     pub frames: usize,
+    /// Rounds of all configurations back to back; the figures are medians over the rounds.
+    #[arg(long, default_value_t = 3)]
+    pub rounds: usize,
 }
 
 /// Runs the measurement and prints the figures and ratios.
@@ -24,14 +27,14 @@ pub fn run(args: &BenchArgs) -> Result<(), RenderError> {
     };
     let (w, h) = request.camera.resolution;
     let segments = request.strands.segment_count();
-    let c = measure(request, args.frames)?;
-    println!("scene: {w}x{h}, {segments} segments, {} frames each", args.frames);
+    let c = measure(request, args.frames, args.rounds)?;
+    println!("scene: {w}x{h}, {segments} segments, {} rounds of {} frames each (medians)", args.rounds, args.frames);
     println!("frame_dual_ms: {:.2}", c.dual_ms);
     println!("frame_single_ms: {:.2}", c.single_ms);
-    println!("frame_depth_pass_every_frame_ms: {:.2}", c.depth_pass_ms);
-    println!("frame_rebuild_every_frame_ms: {:.2}", c.rebuild_ms);
-    println!("dual_over_single: {:.3}", c.dual_over_single());
-    println!("rebuild_over_depth_pass: {:.3}", c.rebuild_over_depth_pass());
+    println!("depth_pass_ms: {:.2}", c.depth_pass_ms);
+    println!("rebuild_ms: {:.2}", c.rebuild_ms);
+    println!("dual_over_single: {:.3}", c.dual_over_single);
+    println!("rebuild_over_depth_pass: {:.3}", c.rebuild_over_depth_pass);
     println!("idle_frames_bakes: {}", c.idle_bakes);
     println!("idle_frames_rebuilds: {}", c.idle_rebuilds);
     Ok(())

@@ -1,4 +1,4 @@
-//! `hair-lookdev compare a.pfm b.pfm [--mask m.png] [--diff d.png]`: error of `a` against the reference `b`
+//! `hair-lookdev compare a.exr b.exr [--mask m.png] [--diff d.png]`: error of `a` against the reference `b`
 //! over hair pixels (see `reference::metrics` for the definitions), printed as `key: value` lines.
 
 use std::io::Write;
@@ -11,9 +11,9 @@ use crate::reference::metrics::{Metrics, compare, write_difference_png};
 /// Arguments of `compare`.
 #[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct CompareArgs {
-    /// The image under test (PFM).
+    /// The image under test (`.exr` or `.pfm`, linear).
     pub a: PathBuf,
-    /// The reference image (PFM).
+    /// The reference image (`.exr` or `.pfm`, linear).
     pub b: PathBuf,
     /// Hair mask (8-bit grey PNG of coverage); default `<b>.mask.png`, else `<a>.mask.png`.
     #[arg(long)]
@@ -28,7 +28,7 @@ pub struct CompareArgs {
 
 /// Loads both images and the mask and computes the metrics.
 pub fn metrics(args: &CompareArgs) -> Result<Metrics, ReferenceCliError> {
-    let (a, b) = (Image::read_pfm(&args.a)?, Image::read_pfm(&args.b)?);
+    let (a, b) = (Image::read(&args.a)?, Image::read(&args.b)?);
     let mask = match &args.mask {
         Some(m) => m.clone(),
         None => [sidecar(&args.b, "mask.png"), sidecar(&args.a, "mask.png")]

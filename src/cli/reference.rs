@@ -1,5 +1,5 @@
-//! `hair-lookdev reference --scene <file> --method path|dual|single [--spp N] --out <file.pfm>`: render a
-//! scene on the CPU with the path-traced ground truth or an offline twin. Writes the linear image (PFM),
+//! `hair-lookdev reference --scene <file> --method path|dual|single [--spp N] --out <file.exr>`: render a
+//! scene on the CPU with the path-traced ground truth or an offline twin. Writes the linear image (EXR or PFM),
 //! a tonemapped `<out>.png` and the hair mask `<out>.mask.png` after every pass (intermediate images),
 //! shows a progress bar on stderr and prints `key: value` statistics (wall time, rays, Mrays/s).
 
@@ -10,7 +10,7 @@ use std::time::Instant;
 use thiserror::Error;
 
 use crate::dual::Terms;
-use crate::reference::image::{ImageError, write_mask_png};
+use crate::reference::image::{ImageError, check_linear_path, write_mask_png};
 use crate::reference::mitsuba::ExportError;
 use crate::reference::offline_dual::{BackscatterNorm, OfflineDual};
 use crate::reference::tracer::{PathTracer, UnsupportedFiber};
@@ -43,7 +43,7 @@ pub struct ReferenceArgs {
     /// Random seed (renders are deterministic for a seed).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Output image, linear float PFM (`.pfm`).
+    /// Output image, linear 32-bit float: `.exr` or `.pfm`.
     #[arg(long)]
     pub out: PathBuf,
     /// Progressive passes (an intermediate image after each).
@@ -77,9 +77,6 @@ pub enum ReferenceCliError {
     /// An image could not be read or written.
     #[error(transparent)]
     Image(#[from] ImageError),
-    /// Output must be PFM.
-    #[error("{0}: write linear output as .pfm (EXR needs a dependency this crate does not carry)")]
-    Format(PathBuf),
     /// The images cannot be compared.
     #[error("{path}: {source}")]
     Metrics {
@@ -96,14 +93,14 @@ pub enum ReferenceCliError {
     Stdout(std::io::Error),
 }
 
-/// `<out>` with its extension replaced by `suffix` (e.g. `x.pfm` → `x.mask.png`).
+/// `<out>` with its extension replaced by `suffix` (e.g. `x.exr` → `x.mask.png`).
 pub fn sidecar(out: &Path, suffix: &str) -> PathBuf {
     out.with_extension(suffix)
 }
 
-/// Writes the PFM, the tonemapped PNG and the mask of a render.
+/// Writes the linear image, the tonemapped PNG and the mask of a render.
 pub fn write_outputs(r: &Rendered, out: &Path) -> Result<(), ImageError> {
-    r.image.write_pfm(out)?;
+    r.image.write(out)?;
     r.image.write_png(&sidecar(out, "png"))?;
     write_mask_png(&sidecar(out, "mask.png"), r.image.width, r.image.height, &r.coverage)
 }
@@ -137,9 +134,7 @@ pub fn run(args: &ReferenceArgs) -> Result<(), ReferenceCliError> {
 
 /// Runs `reference`, printing `key: value` statistics to `out` (progress goes to stderr).
 pub fn run_to(args: &ReferenceArgs, out: &mut dyn Write) -> Result<(), ReferenceCliError> {
-    if args.out.extension().is_none_or(|e| !e.eq_ignore_ascii_case("pfm")) {
-        return Err(ReferenceCliError::Format(args.out.clone()));
-    }
+    check_linear_path(&args.out)?;
     let start = Instant::now();
     let scene = ReferenceScene::load(&args.scene)?;
     let build = start.elapsed().as_secs_f64();

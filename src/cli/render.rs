@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use crate::render::headless::{RenderError, RenderRequest, render, write_exr, write_png};
+use crate::render::headless::{RenderError, RenderRequest, render};
 
 /// Arguments of `render`.
 #[derive(Debug, clap::Args)]
@@ -14,7 +14,7 @@ pub struct RenderArgs {
     /// Tonemapped PNG output.
     #[arg(long)]
     pub out: PathBuf,
-    /// Linear-radiance OpenEXR output.
+    /// Linear-radiance output, `.exr` (or `.pfm`).
     #[arg(long)]
     pub exr: Option<PathBuf>,
 }
@@ -22,11 +22,14 @@ pub struct RenderArgs {
 /// Renders the scene headless and writes the images.
 pub fn run(args: &RenderArgs) -> Result<(), RenderError> {
     let start = Instant::now();
-    let capture = render(RenderRequest::from_scene(&args.scene)?)?;
-    write_png(&capture, &args.out)?;
     if let Some(exr) = &args.exr {
-        write_exr(&capture, exr)?;
+        crate::reference::image::check_linear_path(exr)?;
     }
-    eprintln!("rendered {}×{} in {:.2} s", capture.width, capture.height, start.elapsed().as_secs_f32());
+    let image = render(RenderRequest::from_scene(&args.scene)?)?.to_image();
+    image.write_png(&args.out)?;
+    if let Some(exr) = &args.exr {
+        image.write(exr)?;
+    }
+    eprintln!("rendered {}×{} in {:.2} s", image.width, image.height, start.elapsed().as_secs_f32());
     Ok(())
 }

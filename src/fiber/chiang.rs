@@ -109,64 +109,92 @@ impl Chiang {
         deon_lobe(si, ci, so, co, self.v[p])
     }
 
-    /// Σ_p M_p A_p N_p at offset h: S(ω_i, ω_o) cos θ_i, RGB.
-    fn f_cos_near(&self, h: f32, wi: FiberDir, wo: FiberDir) -> Vec3 {
+    /// The fibre seen from ω_o at offset h: what every ω_i shares at one path vertex (computed once there).
+    pub fn at(&self, h: f32, wo: FiberDir) -> ChiangAt<'_> {
         let cs = CrossSection::new(wo.theta, h, self.eta, self.sigma_a);
-        let phi = wi.phi - wo.phi;
-        let kernel = self.kernel();
-        (0..N_LOBES)
-            .map(|p| {
-                let n = if p < 3 { kernel.pdf(phi - cs.phi(p)) } else { 1.0 / TAU };
-                self.longitudinal(p, wi.theta, wo.theta) * n * cs.attenuation[p]
-            })
-            .sum()
+        let a: [f32; N_LOBES] = std::array::from_fn(|p| cs.attenuation[p].element_sum() / 3.0);
+        let sum: f32 = a.iter().sum();
+        ChiangAt {
+            fiber: self,
+            wo,
+            phi: std::array::from_fn(|p| if p < 3 { cs.phi(p) } else { 0.0 }),
+            cs,
+            tilted: std::array::from_fn(|p| self.tilted(p, wo.theta)),
+            lobe_pdf: a.map(|x| if sum > 0.0 { x / sum } else { 0.25 }),
+        }
     }
 
     /// S(ω_i, ω_o) at offset h ∈ [−1, 1] across the fibre, RGB, 1/sr.
     pub fn eval_near(&self, h: f32, wi: FiberDir, wo: FiberDir) -> Vec3 {
-        self.f_cos_near(h, wi, wo) / wi.theta.cos()
-    }
-
-    /// Probability of choosing lobe p: A_p normalised by the luminance-free channel mean (pbrt `ApPdf`).
-    fn lobe_pdf(&self, h: f32, wo: FiberDir) -> [f32; N_LOBES] {
-        let cs = CrossSection::new(wo.theta, h, self.eta, self.sigma_a);
-        let a: [f32; N_LOBES] = std::array::from_fn(|p| cs.attenuation[p].element_sum() / 3.0);
-        let sum: f32 = a.iter().sum();
-        a.map(|x| if sum > 0.0 { x / sum } else { 0.25 })
+        self.at(h, wo).eval(wi)
     }
 
     /// Solid-angle density of sampling ω_i given ω_o at offset h.
     pub fn pdf(&self, h: f32, wi: FiberDir, wo: FiberDir) -> f32 {
-        let cs = CrossSection::new(wo.theta, h, self.eta, self.sigma_a);
-        let lobe = self.lobe_pdf(h, wo);
-        let phi = wi.phi - wo.phi;
-        (0..N_LOBES)
-            .map(|p| {
-                let n = if p < 3 { self.kernel().pdf(phi - cs.phi(p)) } else { 1.0 / TAU };
-                self.longitudinal(p, wi.theta, wo.theta) * lobe[p] * n
-            })
-            .sum()
+        self.at(h, wo).f_cos_and_pdf(wi).1
     }
 
     /// Importance-samples ω_i given ω_o at offset h from four uniform numbers (lobe, θ, cone azimuth, φ).
     pub fn sample(&self, h: f32, wo: FiberDir, u: [f32; 4]) -> FiberSample {
-        let lobe = self.lobe_pdf(h, wo);
+        self.at(h, wo).sample(u)
+    }
+}
+
+/// A Chiang fibre seen from ω_o at offset h: cross-section, exit azimuths Φ_p, tilted view inclinations and
+/// lobe-selection probabilities (pbrt `ApPdf`: A_p normalised by the channel mean).
+#[derive(Clone, Copy, Debug)]
+pub struct ChiangAt<'a> {
+    fiber: &'a Chiang,
+    wo: FiberDir,
+    cs: CrossSection,
+    phi: [f32; N_LOBES],
+    tilted: [(f32, f32); N_LOBES],
+    lobe_pdf: [f32; N_LOBES],
+}
+
+impl ChiangAt<'_> {
+    /// M_p(θ_i, θ_o^p) N_p(φ) of each lobe, the factors that the BCSDF and the pdf share.
+    fn lobes(&self, wi: FiberDir) -> [f32; N_LOBES] {
+        let (si, ci) = wi.theta.sin_cos();
+        let dphi = wi.phi - self.wo.phi;
+        let kernel = self.fiber.kernel();
+        std::array::from_fn(|p| {
+            let (so, co) = self.tilted[p];
+            let n = if p < 3 { kernel.pdf(dphi - self.phi[p]) } else { 1.0 / TAU };
+            deon_lobe(si, ci, so, co, self.fiber.v[p]) * n
+        })
+    }
+
+    /// Σ_p M_p A_p N_p = S(ω_i, ω_o) cos θ_i, RGB, and the solid-angle pdf of sampling ω_i.
+    fn f_cos_and_pdf(&self, wi: FiberDir) -> (Vec3, f32) {
+        let m = self.lobes(wi);
+        let f_cos = (0..N_LOBES).map(|p| m[p] * self.cs.attenuation[p]).sum();
+        (f_cos, (0..N_LOBES).map(|p| m[p] * self.lobe_pdf[p]).sum())
+    }
+
+    /// S(ω_i, ω_o), RGB, 1/sr.
+    pub fn eval(&self, wi: FiberDir) -> Vec3 {
+        self.f_cos_and_pdf(wi).0 / wi.theta.cos()
+    }
+
+    /// Importance-samples ω_i from four uniform numbers (lobe, θ, cone azimuth, φ).
+    pub fn sample(&self, u: [f32; 4]) -> FiberSample {
         let mut p = 0;
-        let mut acc = lobe[0];
+        let mut acc = self.lobe_pdf[0];
         while p + 1 < N_LOBES && u[0] >= acc {
             p += 1;
-            acc += lobe[p];
+            acc += self.lobe_pdf[p];
         }
-        let (sin_o, cos_o) = self.tilted(p, wo.theta);
-        let v = self.v[p];
+        let (sin_o, cos_o) = self.tilted[p];
+        let v = self.fiber.v[p];
         let u1 = u[1].max(1e-5);
         let cos_t = 1.0 + v * (u1 + (1.0 - u1) * (-2.0 / v).exp()).ln();
         let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
         let sin_i = (-cos_t * sin_o + sin_t * (TAU * u[2]).cos() * cos_o).clamp(-1.0, 1.0);
-        let cs = CrossSection::new(wo.theta, h, self.eta, self.sigma_a);
-        let dphi = if p < 3 { cs.phi(p) + AzimuthalKernel::sample_logistic(self.s, u[3]) } else { TAU * u[3] };
-        let wi = FiberDir::new(sin_i.asin(), wrap_angle(wo.phi + dphi));
-        FiberSample { wi, f_cos: self.f_cos_near(h, wi, wo), pdf: self.pdf(h, wi, wo) }
+        let dphi = if p < 3 { self.phi[p] + AzimuthalKernel::sample_logistic(self.fiber.s, u[3]) } else { TAU * u[3] };
+        let wi = FiberDir::new(sin_i.asin(), wrap_angle(self.wo.phi + dphi));
+        let (f_cos, pdf) = self.f_cos_and_pdf(wi);
+        FiberSample { wi, f_cos, pdf }
     }
 }
 

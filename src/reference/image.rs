@@ -1,7 +1,8 @@
-//! Linear float images: PFM read/write (the renderers' lossless output, readable by Mitsuba, numpy and most
-//! HDR tools), a tonemapped PNG for viewing, and the hair coverage mask as an 8-bit grey PNG.
+//! Linear float images: OpenEXR and PFM read/write (lossless 32-bit float, chosen by the file's extension;
+//! both readable by Mitsuba, numpy and HDR tools), a tonemapped PNG for viewing, and the hair coverage mask
+//! as an 8-bit grey PNG.
 
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
@@ -29,8 +30,8 @@ pub enum ImageError {
         /// The OS error.
         source: std::io::Error,
     },
-    /// The file is not a colour PFM (`PF`), or its header or size is wrong.
-    #[error("{path}: not a colour PFM: {what}")]
+    /// The file is not a readable colour PFM or EXR, its header or size is wrong, or its extension is neither.
+    #[error("{path}: {what}")]
     Format {
         /// The file.
         path: PathBuf,
@@ -69,17 +70,14 @@ pub fn tonemap(x: Vec3) -> [u8; 3] {
 }
 
 fn write_png8(path: &Path, width: u32, height: u32, color: png::ColorType, data: &[u8]) -> Result<(), ImageError> {
-    let file = std::fs::File::create(path).map_err(io(path))?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
+    let mut bytes = Vec::new();
+    let mut enc = png::Encoder::new(&mut bytes, width, height);
     enc.set_color(color);
     enc.set_depth(png::BitDepth::Eight);
-    let png_err = |source| ImageError::Png {
-        path: path.into(),
-        source,
-    };
     enc.write_header()
         .and_then(|mut w| w.write_image_data(data))
-        .map_err(png_err)
+        .map_err(|source| ImageError::Png { path: path.into(), source })?;
+    crate::presets::write_atomically(path, &bytes).map_err(io(path))
 }
 
 /// Writes a coverage mask (fractions in [0, 1], row-major) as an 8-bit grey PNG.
@@ -118,6 +116,31 @@ pub fn read_mask_png(path: &Path) -> Result<(u32, u32, Vec<f32>), ImageError> {
     ))
 }
 
+/// The linear float formats, told apart by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum LinearFormat {
+    Exr,
+    Pfm,
+}
+
+/// Whether `path` names a linear image format (`.exr` or `.pfm`); checked before long renders.
+pub fn check_linear_path(path: &Path) -> Result<(), ImageError> {
+    LinearFormat::of(path).map(|_| ())
+}
+
+impl LinearFormat {
+    fn of(path: &Path) -> Result<Self, ImageError> {
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("exr") => Ok(Self::Exr),
+            Some("pfm") => Ok(Self::Pfm),
+            _ => Err(ImageError::Format {
+                path: path.into(),
+                what: "linear images are .exr or .pfm".into(),
+            }),
+        }
+    }
+}
+
 impl Image {
     /// A black image.
     pub fn new(width: u32, height: u32) -> Self {
@@ -128,10 +151,55 @@ impl Image {
         }
     }
 
-    /// Writes a little-endian colour PFM (`PF`, scale −1, rows bottom to top as the format wants).
-    pub fn write_pfm(&self, path: &Path) -> Result<(), ImageError> {
+    /// Writes the linear image as `.exr` (RGB 32-bit float) or `.pfm`, by the path's extension, through a
+    /// temporary file and a rename so that a reader never sees half an image.
+    pub fn write(&self, path: &Path) -> Result<(), ImageError> {
+        let bytes = match LinearFormat::of(path)? {
+            LinearFormat::Exr => self.exr_bytes(path)?,
+            LinearFormat::Pfm => self.pfm_bytes(),
+        };
+        crate::presets::write_atomically(path, &bytes).map_err(io(path))
+    }
+
+    /// Reads a linear `.exr` or `.pfm` image, by the path's extension.
+    pub fn read(path: &Path) -> Result<Self, ImageError> {
+        match LinearFormat::of(path)? {
+            LinearFormat::Exr => Self::read_exr(path),
+            LinearFormat::Pfm => Self::read_pfm(path),
+        }
+    }
+
+    fn exr_bytes(&self, path: &Path) -> Result<Vec<u8>, ImageError> {
+        use image::ImageEncoder;
+        let data: Vec<u8> = self.pixels.iter().flat_map(|p| p.to_array()).flat_map(f32::to_le_bytes).collect();
+        let mut out = std::io::Cursor::new(Vec::new());
+        image::codecs::openexr::OpenExrEncoder::new(&mut out)
+            .write_image(&data, self.width, self.height, image::ExtendedColorType::Rgb32F)
+            .map_err(|e| ImageError::Format {
+                path: path.into(),
+                what: format!("EXR encoding failed: {e}"),
+            })?;
+        Ok(out.into_inner())
+    }
+
+    fn read_exr(path: &Path) -> Result<Self, ImageError> {
+        let file = BufReader::new(std::fs::File::open(path).map_err(io(path))?);
+        let decoded = image::ImageReader::with_format(file, image::ImageFormat::OpenExr)
+            .decode()
+            .map_err(|e| ImageError::Format {
+                path: path.into(),
+                what: format!("not a readable EXR: {e}"),
+            })?
+            .into_rgb32f();
+        let (width, height) = decoded.dimensions();
+        let pixels = decoded.pixels().map(|p| Vec3::from_array(p.0)).collect();
+        Ok(Self { width, height, pixels })
+    }
+
+    /// Little-endian colour PFM (`PF`, scale −1, rows bottom to top as the format wants).
+    fn pfm_bytes(&self) -> Vec<u8> {
         let mut out = Vec::with_capacity(32 + 12 * self.pixels.len());
-        write!(out, "PF\n{} {}\n-1.0\n", self.width, self.height).map_err(io(path))?;
+        out.extend_from_slice(format!("PF\n{} {}\n-1.0\n", self.width, self.height).as_bytes());
         for row in self.pixels.chunks(self.width as usize).rev() {
             for p in row {
                 for c in p.to_array() {
@@ -139,14 +207,14 @@ impl Image {
                 }
             }
         }
-        std::fs::write(path, out).map_err(io(path))
+        out
     }
 
     /// Reads a colour PFM of either byte order.
-    pub fn read_pfm(path: &Path) -> Result<Self, ImageError> {
+    fn read_pfm(path: &Path) -> Result<Self, ImageError> {
         let bad = |what: &str| ImageError::Format {
             path: path.into(),
-            what: what.into(),
+            what: format!("not a colour PFM: {what}"),
         };
         let mut r = BufReader::new(std::fs::File::open(path).map_err(io(path))?);
         let mut header = Vec::new();
@@ -210,15 +278,20 @@ mod tests {
         let mut img = Image::new(3, 2);
         img.pixels[1] = Vec3::new(1.0, 2.0, 3.5);
         img.pixels[5] = Vec3::new(0.25, 0.0, 1e-3);
-        img.write_pfm(&dir.join("a.pfm")).unwrap();
-        assert_eq!(Image::read_pfm(&dir.join("a.pfm")).unwrap(), img);
+        for name in ["a.pfm", "a.exr"] {
+            img.write(&dir.join(name)).unwrap();
+            assert_eq!(Image::read(&dir.join(name)).unwrap(), img, "{name}");
+        }
+        assert!(matches!(img.write(&dir.join("a.tiff")), Err(ImageError::Format { .. })));
+        std::fs::write(dir.join("bad.exr"), b"not an exr").unwrap();
+        assert!(matches!(Image::read(&dir.join("bad.exr")), Err(ImageError::Format { .. })));
         img.write_png(&dir.join("a.png")).unwrap();
         write_mask_png(&dir.join("m.png"), 3, 2, &[0.0, 1.0, 0.5, 0.2, 0.0, 1.0]).unwrap();
         let (w, h, m) = read_mask_png(&dir.join("m.png")).unwrap();
         assert_eq!((w, h, m.len()), (3, 2, 6));
         assert!((m[2] - 0.5).abs() < 0.01 && m[1] == 1.0);
         assert!(matches!(
-            Image::read_pfm(&dir.join("m.png")),
+            Image::read(&dir.join("m.png")),
             Err(ImageError::Format { .. })
         ));
         assert_eq!(tonemap(Vec3::ZERO), [0, 0, 0]);

@@ -87,17 +87,16 @@ impl Integrator for PathTracer {
             let p = ray.origin + hit.t * ray.dir;
             let frame = bvh.frame(hit.segment, ray.dir);
             let wo = FiberDir::from_local(frame.to_local(-ray.dir));
+            let fiber = self.fiber.at(hit.h, wo);
             for light in &scene.lights {
                 let (wi, dist, irradiance) = light_sample(light, p);
                 rays += 1;
                 if irradiance != Vec3::ZERO && !bvh.occluded(&Ray { origin: p, dir: wi }, dist, hit.segment) {
                     let wi = FiberDir::from_local(frame.to_local(wi));
-                    radiance += beta * self.fiber.eval_near(hit.h, wi, wo) * wi.theta.cos() * irradiance;
+                    radiance += beta * fiber.eval(wi) * wi.theta.cos() * irradiance;
                 }
             }
-            let s = self
-                .fiber
-                .sample(hit.h, wo, [rng.f32(), rng.f32(), rng.f32(), rng.f32()]);
+            let s = fiber.sample([rng.f32(), rng.f32(), rng.f32(), rng.f32()]);
             if !(s.pdf > 0.0) {
                 break;
             }

@@ -1,6 +1,8 @@
 //! Frame-cost measurement on whatever adapter runs it (lavapipe here): dual scattering against single
 //! scattering on the same scene, and a deep-opacity rebuild against one plain depth pass of the same hair.
-//! Each figure is the mean wall time of whole frames with the GPU waited on at the end of every frame.
+//! Each figure is the mean wall time of whole frames with the GPU waited on at the end of every frame; the
+//! deep-opacity passes are timed with the main view off (minus the empty frame), so that the noise of a
+//! full frame does not swamp them.
 
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -15,33 +17,31 @@ use super::headless::{RenderError, RenderRequest, everything_drawn, headless_app
 use super::luts::{HairLook, TableBakes};
 use crate::dual::Terms;
 
-/// Mean frame times, milliseconds, and what happened during the idle frames.
+/// Median frame times over the rounds, milliseconds, and what happened during the idle frames.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrameCosts {
     /// Dual scattering, nothing moving (maps idle).
     pub dual_ms: f32,
     /// Single scattering with the same deep-opacity shadows, nothing moving.
     pub single_ms: f32,
-    /// Dual scattering with only each light's depth pass redrawn every frame.
+    /// Every light's depth pass (pass 1) alone, per frame, main view off, minus the empty frame.
     pub depth_pass_ms: f32,
-    /// Dual scattering with every deep-opacity pass redrawn every frame.
+    /// Every light's whole rebuild (pass 1 + all layer passes), per frame, main view off, minus the empty frame.
     pub rebuild_ms: f32,
+    /// Median over the rounds of each round's dual / single (measured back to back).
+    pub dual_over_single: f32,
+    /// Median over the rounds of each round's rebuild / depth pass (measured back to back).
+    pub rebuild_over_depth_pass: f32,
     /// Bakes started during the idle dual frames (must be 0).
     pub idle_bakes: u64,
     /// Deep-opacity rebuilds during the idle dual frames (must be 0).
     pub idle_rebuilds: u64,
 }
 
-impl FrameCosts {
-    /// Dual over single scattering, full frames.
-    pub fn dual_over_single(&self) -> f32 {
-        self.dual_ms / self.single_ms
-    }
-
-    /// Cost of a full rebuild over the cost of one depth pass (each minus the idle frame).
-    pub fn rebuild_over_depth_pass(&self) -> f32 {
-        (self.rebuild_ms - self.dual_ms) / (self.depth_pass_ms - self.dual_ms).max(1e-3)
-    }
+/// The median of a non-empty list.
+fn median(mut values: Vec<f32>) -> f32 {
+    values.sort_by(f32::total_cmp);
+    values[values.len() / 2]
 }
 
 fn wait_for_gpu(device: Res<RenderDevice>) {
@@ -68,20 +68,24 @@ fn mean_frame_ms(app: &mut App, frames: usize) -> f32 {
     start.elapsed().as_secs_f32() * 1e3 / frames as f32
 }
 
-/// Turns on the first `count` deep-opacity cameras of every light (they stay on until switched off).
-fn force_passes(app: &mut App, count: usize) {
+/// Turns on the first `count` deep-opacity cameras of every light (they stay on until switched off) and the
+/// main view or not.
+fn force_passes(app: &mut App, count: usize, main_view: bool) {
     let world = app.world_mut();
     let cameras: Vec<Entity> = world.query::<&DeepOpacityMaps>().iter(world).flat_map(|m| m.cameras).collect();
     let per_light = 3;
-    for (k, entity) in cameras.into_iter().enumerate() {
-        if let Some(mut camera) = world.get_mut::<Camera>(entity) {
-            camera.is_active = k % per_light < count;
-        }
+    let mut all = world.query::<(Entity, &mut Camera)>();
+    for (entity, mut camera) in all.iter_mut(world) {
+        camera.is_active = match cameras.iter().position(|&c| c == entity) {
+            Some(k) => k % per_light < count,
+            None => main_view,
+        };
     }
 }
 
-/// Measures the frame costs of a request over `frames` frames each.
-pub fn measure(request: RenderRequest, frames: usize) -> Result<FrameCosts, RenderError> {
+/// Measures the frame costs of a request: `rounds` rounds of the four configurations back to back, `frames`
+/// frames each, so that drift in the machine's speed affects every configuration of a round alike.
+pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<FrameCosts, RenderError> {
     let layers_in_use = if request.deep_opacity.layers > 4 { 3 } else { 2 };
     let mut app = headless_app(request, Arc::new(Mutex::new(None)));
     if let Some(render_app) = app.get_sub_app_mut(RenderApp) {
@@ -91,17 +95,36 @@ pub fn measure(request: RenderRequest, frames: usize) -> Result<FrameCosts, Rend
     app.cleanup();
     settle(&mut app)?;
     let counters = |app: &App| (app.world().resource::<TableBakes>().started, app.world().resource::<DeepOpacityRebuilds>().count);
-    let before = counters(&app);
-    let dual_ms = mean_frame_ms(&mut app, frames);
-    let after = counters(&app);
-    app.world_mut().resource_mut::<HairLook>().terms = Terms::SINGLE;
-    settle(&mut app)?;
-    let single_ms = mean_frame_ms(&mut app, frames);
-    app.world_mut().resource_mut::<HairLook>().terms = Terms::DUAL;
-    settle(&mut app)?;
-    force_passes(&mut app, 1);
-    let depth_pass_ms = mean_frame_ms(&mut app, frames);
-    force_passes(&mut app, layers_in_use);
-    let rebuild_ms = mean_frame_ms(&mut app, frames);
-    Ok(FrameCosts { dual_ms, single_ms, depth_pass_ms, rebuild_ms, idle_bakes: after.0 - before.0, idle_rebuilds: after.1 - before.1 })
+    let (mut idle_bakes, mut idle_rebuilds) = (0, 0);
+    let mut rows = Vec::new();
+    for _ in 0..rounds.max(1) {
+        let before = counters(&app);
+        let dual = mean_frame_ms(&mut app, frames);
+        let after = counters(&app);
+        (idle_bakes, idle_rebuilds) = (idle_bakes + after.0 - before.0, idle_rebuilds + after.1 - before.1);
+        app.world_mut().resource_mut::<HairLook>().terms = Terms::SINGLE;
+        settle(&mut app)?;
+        let single = mean_frame_ms(&mut app, frames);
+        app.world_mut().resource_mut::<HairLook>().terms = Terms::DUAL;
+        force_passes(&mut app, 0, false);
+        let empty = mean_frame_ms(&mut app, frames);
+        force_passes(&mut app, 1, false);
+        let depth_pass = mean_frame_ms(&mut app, frames) - empty;
+        force_passes(&mut app, layers_in_use, false);
+        let rebuild = mean_frame_ms(&mut app, frames) - empty;
+        force_passes(&mut app, 0, true);
+        settle(&mut app)?;
+        rows.push([dual, single, depth_pass, rebuild]);
+    }
+    let column = |k: usize| median(rows.iter().map(|r| r[k]).collect());
+    Ok(FrameCosts {
+        dual_ms: column(0),
+        single_ms: column(1),
+        depth_pass_ms: column(2),
+        rebuild_ms: column(3),
+        dual_over_single: median(rows.iter().map(|r| r[0] / r[1]).collect()),
+        rebuild_over_depth_pass: median(rows.iter().map(|r| r[3] / r[2].max(1e-3)).collect()),
+        idle_bakes,
+        idle_rebuilds,
+    })
 }

@@ -14,7 +14,7 @@ use bevy::mesh::MeshVertexBufferLayoutRef;
 use bevy::pbr::{MaterialPipeline, MaterialPipelineKey};
 use bevy::prelude::*;
 use bevy::render::render_resource::{
-    AsBindGroup, BlendComponent, BlendFactor, BlendOperation, BlendState, RenderPipelineDescriptor, ShaderType,
+    AsBindGroup, BlendComponent, BlendFactor, BlendOperation, BlendState, CompareFunction, RenderPipelineDescriptor, ShaderType,
     SpecializedMeshPipelineError, TextureFormat, TextureUsages,
 };
 use bevy::shader::ShaderRef;
@@ -83,11 +83,54 @@ pub struct HairLight {
     pub deep_opacity: bool,
 }
 
-/// Rebuild counter (the tests and the stats line read it).
+/// Rebuild counter and cost (the tests and the stats line read it).
 #[derive(Resource, Debug, Default, Clone, Copy, PartialEq)]
 pub struct DeepOpacityRebuilds {
     /// Rebuilds requested since start-up (one per change, however many frames it takes to draw).
     pub count: u64,
+    /// Wall time the last rebuild added to the frames that drew it, ms: their frame times minus the idle
+    /// frame time (an estimate: the passes run on the GPU, whose time the frame time includes).
+    pub last_ms: f32,
+}
+
+/// Frames after a rebuild starts whose time is charged to it (the frames that draw the maps, and one more
+/// for a renderer pipelined a frame behind).
+const CHARGED_FRAMES: u32 = SETTLE_FRAMES + 1;
+
+/// Frame-time bookkeeping for [`DeepOpacityRebuilds::last_ms`]: the smoothed idle frame time, and the
+/// rebuild being charged.
+#[derive(Debug, Default)]
+pub struct RebuildClock {
+    idle_ms: Option<f32>,
+    charging: u32,
+    extra_ms: f32,
+}
+
+impl RebuildClock {
+    /// Takes one frame's time; `rebuild_started` when a rebuild began drawing this frame. While a rebuild is
+    /// charged, the time above the idle frame adds to it, and after [`CHARGED_FRAMES`] frames its total is
+    /// returned; otherwise the frame updates the idle time (exponential mean over about ten frames).
+    pub fn frame(&mut self, frame_ms: f32, rebuild_started: bool) -> Option<f32> {
+        if self.charging > 0 {
+            self.extra_ms += (frame_ms - self.idle_ms.unwrap_or(frame_ms)).max(0.0);
+            self.charging -= 1;
+            return (self.charging == 0).then_some(self.extra_ms);
+        }
+        if rebuild_started {
+            (self.charging, self.extra_ms) = (CHARGED_FRAMES, 0.0);
+        } else {
+            self.idle_ms = Some(self.idle_ms.map_or(frame_ms, |idle| idle + 0.1 * (frame_ms - idle)));
+        }
+        None
+    }
+}
+
+/// Feeds the frame times to the [`RebuildClock`] and publishes each finished rebuild's cost.
+pub fn time_rebuilds(time: Res<Time<Real>>, maps: Query<&DeepOpacityMaps>, mut rebuilds: ResMut<DeepOpacityRebuilds>, mut clock: Local<RebuildClock>) {
+    let started = maps.iter().any(|m| m.frames_left == SETTLE_FRAMES);
+    if let Some(ms) = clock.frame(time.delta_secs() * 1e3, started) {
+        rebuilds.last_ms = ms;
+    }
 }
 
 /// Set by the render world when no pipeline is waiting to compile.
@@ -205,14 +248,16 @@ impl Material for DomLayersMaterial {
                 target.blend = Some(BlendState { color: add, alpha: add });
             }
         }
+        // Every fragment counts: no depth test (pass 2 has no depth of its own) and no depth writes.
         if let Some(depth) = descriptor.depth_stencil.as_mut() {
             depth.depth_write_enabled = Some(false);
+            depth.depth_compare = Some(CompareFunction::Always);
         }
         Ok(())
     }
 }
 
-/// An Rgba16Float render target with readback.
+/// An Rgba16Float render target that materials can sample.
 pub fn float_target(width: u32, height: u32) -> Image {
     let mut image = Image::new_target_texture(width, height, TextureFormat::Rgba16Float, None);
     image.texture_descriptor.usage |= TextureUsages::COPY_SRC | TextureUsages::TEXTURE_BINDING;
@@ -379,6 +424,18 @@ mod tests {
         assert_eq!(layered_count(1.5, &counts, &ends), 4.0);
         assert_eq!(layered_count(3.0, &counts, &ends), 10.0);
         assert_eq!(layered_count(9.0, &counts, &ends), 14.0);
+    }
+
+    #[test]
+    fn rebuild_clock_charges_the_time_above_idle() {
+        let mut clock = RebuildClock::default();
+        for _ in 0..20 {
+            assert_eq!(clock.frame(10.0, false), None);
+        }
+        assert_eq!(clock.frame(10.0, true), None);
+        let charged: Vec<_> = [25.0, 14.0, 10.0].iter().map(|&ms| clock.frame(ms, false)).collect();
+        assert_eq!(charged, [None, None, Some(19.0)]);
+        assert_eq!(clock.frame(10.0, false), None, "idle again");
     }
 
     #[test]

@@ -1,7 +1,8 @@
-//! Headless rendering of a scene: offscreen camera, readback, linear float (PFM) and tonemapped PNG output.
+//! Headless rendering of a scene: offscreen camera and readback into a linear image (written as EXR and a
+//! tonemapped PNG by `reference::image`, the same writers as the CPU reference's).
 //! The same camera and lights as the CPU reference renderers read from the `*.scene.ron`.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -15,7 +16,6 @@ use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use bevy::render::render_resource::{TextureFormat, TextureUsages};
 use bevy::window::ExitCondition;
 use bevy::winit::WinitPlugin;
-use image::ImageEncoder;
 use thiserror::Error;
 
 use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight, PipelinesSettled};
@@ -26,7 +26,6 @@ use super::HairRenderPlugin;
 use crate::dual::{TableDims, Terms};
 use crate::scene::{GroomSource, Light, Scene, SceneError};
 use crate::strands::groom::GroomRecipe;
-use crate::reference::image::tonemap;
 use crate::strands::{GroomFormat, Strands};
 
 /// Frames with every pipeline compiled before the image is read back.
@@ -54,14 +53,9 @@ pub enum RenderError {
     /// Nothing came back within [`MAX_FRAMES`] frames.
     #[error("no image after {MAX_FRAMES} frames (no GPU adapter, or pipelines that never compiled)")]
     NoImage,
-    /// Writing an output file.
-    #[error("{path}: {message}")]
-    Write {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        message: String,
-    },
+    /// Writing an output image (the error names the file).
+    #[error(transparent)]
+    Write(#[from] crate::reference::image::ImageError),
 }
 
 /// What to render.
@@ -262,27 +256,13 @@ fn drive(world: &mut World) {
     });
 }
 
-/// Writes linear radiance as OpenEXR (RGBA 32-bit float).
-pub fn write_exr(capture: &Capture, path: &Path) -> Result<(), RenderError> {
-    let data: Vec<u8> = capture.pixels.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
-    let mut exr = std::io::Cursor::new(Vec::new());
-    image::codecs::openexr::OpenExrEncoder::new(&mut exr)
-        .write_image(&data, capture.width, capture.height, image::ExtendedColorType::Rgba32F)
-        .map_err(|e| RenderError::Write { path: path.to_owned(), message: e.to_string() })?;
-    write_atomically(path, exr.get_ref())
-}
-
-/// Writes a PNG with the CPU reference's tonemap (`reference::image::tonemap`), so both renderers' PNGs of the
-/// same radiance look the same.
-pub fn write_png(capture: &Capture, path: &Path) -> Result<(), RenderError> {
-    let data: Vec<u8> = capture.pixels.iter().flat_map(|p| tonemap(Vec3::new(p[0], p[1], p[2]))).collect();
-    let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(&data, capture.width, capture.height, image::ExtendedColorType::Rgb8)
-        .map_err(|e| RenderError::Write { path: path.to_owned(), message: e.to_string() })?;
-    write_atomically(path, &png)
-}
-
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
-    crate::presets::write_atomically(path, bytes).map_err(|e| RenderError::Write { path: path.to_owned(), message: e.to_string() })
+impl Capture {
+    /// The capture as a linear RGB image (alpha dropped), for the writers and metrics the CPU reference uses.
+    pub fn to_image(&self) -> crate::reference::image::Image {
+        crate::reference::image::Image {
+            width: self.width,
+            height: self.height,
+            pixels: self.pixels.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect(),
+        }
+    }
 }

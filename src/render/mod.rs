@@ -19,7 +19,7 @@ use bevy::render::storage::ShaderBuffer;
 use bevy::render::{Render, RenderApp, RenderSystems};
 
 use deep_opacity::{
-    DeepOpacityRebuilds, DeepOpacitySettings, DomDepthMaterial, DomLayersMaterial, PipelinesSettled, request_rebuilds,
+    DeepOpacityRebuilds, DeepOpacitySettings, DomDepthMaterial, DomLayersMaterial, PipelinesSettled, request_rebuilds, time_rebuilds,
     settle_rebuilds,
 };
 use luts::{BakeQueue, HairLook, TableBakes, finish_bake, start_bake};
@@ -62,7 +62,7 @@ impl Plugin for LookPlugin {
             .add_systems(Update, (start_bake, finish_bake).chain().in_set(HairSystems::Bake))
             .add_systems(
                 Update,
-                (settle_rebuilds, request_rebuilds).chain().in_set(HairSystems::DeepOpacity).run_if(resource_exists::<deep_opacity::HairBounds>),
+                (settle_rebuilds, request_rebuilds, time_rebuilds).chain().in_set(HairSystems::DeepOpacity).run_if(resource_exists::<deep_opacity::HairBounds>),
             )
             .add_systems(Update, hair::update_material.in_set(HairSystems::Material));
     }

@@ -226,10 +226,11 @@ pub fn panel(
             ui.separator();
             let s = stats.as_deref().copied().unwrap_or_default();
             ui.label(format!(
-                "frame {:.1} ms · bake {:.1} ms ({} bakes) · deep-opacity rebuilds {} · {} strands, {} segments",
+                "frame {:.1} ms · bake {:.1} ms ({} bakes) · deep-opacity rebuild ≈ {:.0} ms ({} rebuilds) · {} strands, {} segments",
                 time.delta_secs() * 1e3,
                 bakes.last_ms,
                 bakes.finished,
+                rebuilds.last_ms,
                 rebuilds.count,
                 s.strands,
                 s.segments
