@@ -34,6 +34,8 @@ enum Command {
     Bench(cli::bench::BenchArgs),
     /// Render a scene on the CPU: path-traced ground truth, offline dual or single scattering.
     Reference(cli::reference::ReferenceArgs),
+    /// Speed against error of every CPU method versus a path-traced reference, as an SVG chart and CSV.
+    Chart(cli::chart::ChartArgs),
     /// Error of one render against a reference over hair pixels.
     Compare(cli::compare::CompareArgs),
     /// Export a scene for another renderer (Mitsuba 3).
@@ -52,6 +54,7 @@ fn main() -> std::process::ExitCode {
         Command::Render(args) => cli::render::run(&args).map_err(|e| e.to_string()),
         Command::Bench(args) => cli::bench::run(&args).map_err(|e| e.to_string()),
         Command::Reference(args) => cli::reference::run(&args).map_err(|e| e.to_string()),
+        Command::Chart(args) => cli::chart::run(&args).map_err(|e| e.to_string()),
         Command::Compare(args) => cli::compare::run(&args).map_err(|e| e.to_string()),
         Command::Export(args) => cli::export::run(&args).map_err(|e| e.to_string()),
     };

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
+use hair_lookdev::cli::chart::ChartArgs;
 use hair_lookdev::cli::compare::{CompareArgs, metrics};
 use hair_lookdev::cli::reference::{Method, ReferenceArgs, run_to};
 use hair_lookdev::dual::Terms;
@@ -111,6 +112,25 @@ fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("hair-lookdev-reference-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir.join(name)
+}
+
+#[test]
+fn chart_measures_every_method_against_the_reference() {
+    let scene = scratch("chart.scene.ron");
+    std::fs::write(&scene, scene_ron("(0.13, 0.21, 0.41)", "Directional(direction: (-0.25, -0.35, 1.0), irradiance: (3, 3, 3))", "(0.02, 0.02, 0.025)", 24)).unwrap();
+    let args = ChartArgs { scene, out: scratch("chart.svg"), reference_spp: 64, spp: vec![1, 8], methods: vec![Method::Single, Method::Dual, Method::Path] };
+    let mut text = Vec::new();
+    hair_lookdev::cli::chart::run_to(&args, &mut text).unwrap();
+    let text = String::from_utf8(text).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().skip(2).map(|l| l.split(' ').collect()).collect();
+    assert_eq!(rows.len(), 6, "{text}");
+    let error = |method: &str, spp: &str| rows.iter().find(|r| r[0] == method && r[1] == spp).unwrap()[3].parse::<f32>().unwrap();
+    assert!(error("path", "8") < error("path", "1"), "the path tracer converges towards its reference\n{text}");
+    assert!(error("single", "8") > 0.0 && error("dual", "8") > 0.0);
+    let svg = std::fs::read_to_string(scratch("chart.svg")).unwrap();
+    assert_eq!(svg.matches("<circle").count(), 6);
+    assert_eq!(std::fs::read_to_string(scratch("chart.csv")).unwrap().lines().count(), 7);
+    assert!(scratch("chart.reference.exr").exists());
 }
 
 #[test]

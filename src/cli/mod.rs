@@ -1,6 +1,7 @@
 //! Command-line subcommands, as library functions so tests can call them.
 
 pub mod bench;
+pub mod chart;
 pub mod compare;
 pub mod export;
 pub mod groom;

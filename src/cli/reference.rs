@@ -88,6 +88,14 @@ pub enum ReferenceCliError {
     /// The Mitsuba export failed.
     #[error(transparent)]
     Export(#[from] ExportError),
+    /// An output file could not be written.
+    #[error("{path}: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
     /// Stdout could not be written.
     #[error("<stdout>: {0}")]
     Stdout(std::io::Error),
@@ -156,8 +164,9 @@ pub fn run_to(args: &ReferenceArgs, out: &mut dyn Write) -> Result<(), Reference
         return Err(e.into());
     }
     let text = format!(
-        "method: {:?}\nsegments: {}\nload_and_build_s: {build:.3}\nwall_s: {:.3}\nspp: {}\nrays: {}\nmrays_per_s: {:.3}\n",
+        "method: {:?}\nsegments: {}\nbvh_pieces: {}\nload_and_build_s: {build:.3}\nwall_s: {:.3}\nspp: {}\nrays: {}\nmrays_per_s: {:.3}\n",
         args.method,
+        scene.bvh.segment_count,
         scene.bvh.segments.len(),
         r.seconds,
         r.spp,

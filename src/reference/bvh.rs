@@ -7,8 +7,10 @@
 //! needs. This is exactly what the rasteriser draws (camera-facing ribbons of width 2r) and the silhouette
 //! of a true cylinder; h is uniform across the projected width, as the far field assumes.
 //!
-//! Build: binned SAH (16 bins) on segment centroids, recursing in parallel with rayon; 1.6M segments build
-//! in about a second. Traversal: front-to-back with a fixed stack.
+//! Build: each segment is cut into pieces at most [`PIECE_RADII`] radii long (a slanted hair segment's box is
+//! mostly empty; shorter pieces have tight boxes), then binned SAH (16 bins) on piece centroids, recursing in
+//! parallel with rayon. Traversal: front-to-back with a fixed stack. A piece is hit exactly as its part of the
+//! segment; hits report the piece, and `skip` ignores every piece of the segment a ray leaves.
 
 use glam::Vec3;
 
@@ -19,6 +21,10 @@ const BINS: usize = 16;
 const MAX_LEAF: usize = 4;
 const PARALLEL_BELOW: usize = 4096;
 const STACK: usize = 64;
+/// Longest piece, in radii of the segment (pieces per segment are capped at [`MAX_PIECES`]).
+pub const PIECE_RADII: f32 = 64.0;
+/// Most pieces one segment is cut into.
+pub const MAX_PIECES: usize = 8;
 
 /// One strand segment: a capped cylinder from `p0` to `p1` with radius varying linearly from `r0` to `r1`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -37,6 +43,21 @@ impl Segment {
     /// Unit tangent, root to tip (+y when the segment is degenerate).
     pub fn tangent(&self) -> Vec3 {
         (self.p1 - self.p0).normalize_or(Vec3::Y)
+    }
+
+    /// The segment cut into equal pieces at most [`PIECE_RADII`] radii long (at most [`MAX_PIECES`]).
+    pub fn pieces(&self) -> impl Iterator<Item = Segment> + '_ {
+        let r = self.r0.min(self.r1).max(1e-12);
+        let n = ((self.p1 - self.p0).length() / (PIECE_RADII * r)).ceil().clamp(1.0, MAX_PIECES as f32) as usize;
+        (0..n).map(move |k| {
+            let (a, b) = (k as f32 / n as f32, (k + 1) as f32 / n as f32);
+            Segment {
+                p0: self.p0.lerp(self.p1, a),
+                r0: self.r0 + a * (self.r1 - self.r0),
+                p1: self.p0.lerp(self.p1, b),
+                r1: self.r0 + b * (self.r1 - self.r0),
+            }
+        })
     }
 
     fn bounds(&self) -> (Vec3, Vec3) {
@@ -98,13 +119,17 @@ struct Node {
     count: u32,
 }
 
-/// The BVH and the segments it indexes (reordered to leaf order).
+/// The BVH and the segment pieces it indexes (reordered to leaf order).
 #[derive(Clone, Debug)]
 pub struct SegmentBvh {
-    /// The segments, in leaf order; a [`Hit::segment`] indexes this.
+    /// The pieces, in leaf order; a [`Hit::segment`] indexes this.
     pub segments: Vec<Segment>,
-    /// Strand of each segment (same order as `segments`).
+    /// Strand of each piece (same order as `segments`).
     pub strand: Vec<u32>,
+    /// Index of the strand segment each piece was cut from (same order as `segments`).
+    pub parent: Vec<u32>,
+    /// Strand segments the pieces were cut from.
+    pub segment_count: usize,
     nodes: Vec<Node>,
 }
 
@@ -222,27 +247,37 @@ fn slab(n: &Node, origin: Vec3, inv: Vec3, t_max: f32) -> Option<f32> {
 }
 
 impl SegmentBvh {
-    /// Builds the hierarchy over every segment of every strand (radius per point, linearly interpolated).
+    /// Builds the hierarchy over every segment of every strand (radius per point, linearly interpolated),
+    /// each cut into [`Segment::pieces`].
     pub fn new(strands: &crate::strands::Strands) -> Self {
-        let mut segments = Vec::with_capacity(strands.segment_count());
-        let mut strand = Vec::with_capacity(strands.segment_count());
+        let (mut segments, mut strand, mut parent) = (Vec::new(), Vec::new(), Vec::new());
         for (k, range) in strands.ranges().enumerate() {
             for i in range.start..range.end - 1 {
                 let (p0, p1) = (strands.points[i], strands.points[i + 1]);
-                segments.push(Segment {
+                let whole = Segment {
                     p0,
                     r0: strands.radius[i],
                     p1,
                     r1: strands.radius[i + 1],
-                });
-                strand.push(k as u32);
+                };
+                let id = (i - k) as u32;
+                for piece in whole.pieces() {
+                    segments.push(piece);
+                    strand.push(k as u32);
+                    parent.push(id);
+                }
             }
         }
-        Self::from_segments(segments, strand)
+        Self::from_pieces(segments, strand, parent, strands.segment_count())
     }
 
-    /// Builds the hierarchy over the given segments (`strand[i]` is segment i's strand).
+    /// Builds the hierarchy over the given segments as they are, uncut (`strand[i]` is segment i's strand).
     pub fn from_segments(segments: Vec<Segment>, strand: Vec<u32>) -> Self {
+        let (parent, count) = ((0..segments.len() as u32).collect(), segments.len());
+        Self::from_pieces(segments, strand, parent, count)
+    }
+
+    fn from_pieces(segments: Vec<Segment>, strand: Vec<u32>, parent: Vec<u32>, segment_count: usize) -> Self {
         use rayon::prelude::*;
         let mut prims: Vec<Prim> = segments
             .par_iter()
@@ -266,8 +301,15 @@ impl SegmentBvh {
         Self {
             segments: order.iter().map(|&i| segments[i]).collect(),
             strand: order.iter().map(|&i| strand[i]).collect(),
+            parent: order.iter().map(|&i| parent[i]).collect(),
+            segment_count,
             nodes,
         }
+    }
+
+    /// Whether piece `i` belongs to a different segment than piece `skip` (or `skip` is [`NO_SEGMENT`]).
+    fn not_skipped(&self, i: u32, skip: u32) -> bool {
+        skip == NO_SEGMENT || self.parent[i as usize] != self.parent[skip as usize]
     }
 
     /// Number of nodes (for statistics).
@@ -321,40 +363,39 @@ impl SegmentBvh {
         }
     }
 
-    /// The closest hit in (0, t_max), ignoring segment `skip` (the one the ray leaves).
+    /// The closest hit in (0, t_max), ignoring every piece of `skip`'s segment (the one the ray leaves).
     pub fn intersect(&self, ray: &Ray, t_max: f32, skip: u32) -> Option<Hit> {
-        let mut best: Option<Hit> = None;
+        let mut best = None;
         self.traverse(ray, t_max, |i, t_max| {
-            if i != skip {
-                if let Some((t, q, r)) = intersect_segment(ray, &self.segments[i as usize], 0.0, t_max) {
-                    let frame = self.frame(i, ray.dir);
-                    best = Some(Hit {
-                        t,
-                        segment: i,
-                        h: (q.dot(frame.v) / r).clamp(-1.0, 1.0),
-                    });
-                    return Some(t);
+            match intersect_segment(ray, &self.segments[i as usize], 0.0, t_max) {
+                Some((t, q, r)) if self.not_skipped(i, skip) => {
+                    best = Some((t, i, q, r));
+                    Some(t)
                 }
+                _ => Some(t_max),
             }
-            Some(t_max)
         });
-        best
+        best.map(|(t, segment, q, r)| Hit {
+            t,
+            segment,
+            h: (q.dot(self.frame(segment, ray.dir).v) / r).clamp(-1.0, 1.0),
+        })
     }
 
-    /// Whether anything other than `skip` lies on the ray in (0, t_max).
+    /// Whether anything other than `skip`'s segment lies on the ray in (0, t_max).
     pub fn occluded(&self, ray: &Ray, t_max: f32, skip: u32) -> bool {
         let mut hit = false;
         self.traverse(ray, t_max, |i, t_max| {
-            hit = i != skip && intersect_segment(ray, &self.segments[i as usize], 0.0, t_max).is_some();
+            hit = intersect_segment(ray, &self.segments[i as usize], 0.0, t_max).is_some() && self.not_skipped(i, skip);
             (!hit).then_some(t_max)
         });
         hit
     }
 
-    /// Calls `crossed(segment)` for every segment other than `skip` that the ray passes through in (0, t_max).
+    /// Calls `crossed(piece)` for every piece outside `skip`'s segment that the ray passes through in (0, t_max).
     pub fn for_each_crossing(&self, ray: &Ray, t_max: f32, skip: u32, mut crossed: impl FnMut(u32)) {
         self.traverse(ray, t_max, |i, t_max| {
-            if i != skip && intersect_segment(ray, &self.segments[i as usize], 0.0, t_max).is_some() {
+            if intersect_segment(ray, &self.segments[i as usize], 0.0, t_max).is_some() && self.not_skipped(i, skip) {
                 crossed(i);
             }
             Some(t_max)
@@ -418,6 +459,20 @@ mod tests {
             bvh.for_each_crossing(&ray, 10.0, NO_SEGMENT, |_| n += 1);
             assert_eq!(n, brute.count());
         }
+    }
+
+    #[test]
+    fn pieces_act_as_their_segment() {
+        let line = [Vec3::new(0.0, -1.0, 0.0), Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.0, 1.0, 2.0)];
+        let bvh = SegmentBvh::new(&crate::strands::Strands::from_polylines([&line[..]], 0.01));
+        assert_eq!((bvh.segment_count, bvh.segments.len()), (2, 8), "2 m at 1 cm radius: 64 radii a piece");
+        let ray = Ray { origin: Vec3::new(0.005, 0.3, 5.0), dir: -Vec3::Z };
+        let hit = bvh.intersect(&ray, 10.0, NO_SEGMENT).unwrap();
+        assert!((hit.t - 5.0).abs() < 1e-4 && (hit.h.abs() - 0.5).abs() < 1e-3);
+        assert!(bvh.intersect(&ray, 10.0, hit.segment).is_none(), "every piece of the left segment is skipped");
+        let mut crossed = 0;
+        bvh.for_each_crossing(&ray, 10.0, NO_SEGMENT, |_| crossed += 1);
+        assert_eq!(crossed, 1, "one crossing, not one per piece");
     }
 
     #[test]

@@ -7,6 +7,7 @@
 //! the image is bit-identical whatever the thread count and however the samples are split into passes.
 
 pub mod bvh;
+pub mod chart;
 pub mod image;
 pub mod metrics;
 pub mod mitsuba;
