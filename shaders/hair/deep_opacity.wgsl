@@ -3,15 +3,14 @@
 // Deep opacity maps (Yuksel & Keyser 2008) read back at a shaded point: the hair count n between the light
 // and the point, interpolated within its layer. Twin: `render::deep_opacity::layered_count`.
 
-#import hair::types::HairUniform
+#import hair::types::{HairUniform, COUNT_SCALE}
 #import hair::dual_scattering::hair
 
+// Per light: the nearest hair depth (pass 1) and the fixed-point layer counts, 8 per texel (pass 2).
 @group(#{MATERIAL_BIND_GROUP}) @binding(2) var dom_depth_first: texture_2d<f32>;
-@group(#{MATERIAL_BIND_GROUP}) @binding(3) var dom_layers_lo_first: texture_2d<f32>;
-@group(#{MATERIAL_BIND_GROUP}) @binding(4) var dom_layers_hi_first: texture_2d<f32>;
-@group(#{MATERIAL_BIND_GROUP}) @binding(5) var dom_depth_second: texture_2d<f32>;
-@group(#{MATERIAL_BIND_GROUP}) @binding(6) var dom_layers_lo_second: texture_2d<f32>;
-@group(#{MATERIAL_BIND_GROUP}) @binding(7) var dom_layers_hi_second: texture_2d<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(3) var<storage, read> dom_counts_first: array<u32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(4) var dom_depth_second: texture_2d<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(5) var<storage, read> dom_counts_second: array<u32>;
 
 fn layer_end(k: u32) -> f32 {
     if k < 4u {
@@ -49,21 +48,26 @@ fn hair_count(l: u32, world: vec3<f32>) -> f32 {
     }
     var size: vec2<u32>;
     var first_depth_here: f32;
-    var lo: vec4<f32>;
-    var hi: vec4<f32>;
+    var c: array<u32, 8>;
     if l == 0u {
         size = textureDimensions(dom_depth_first);
-        let texel = vec2<i32>(uv * vec2<f32>(size));
+        let texel = vec2<u32>(uv * vec2<f32>(size));
         first_depth_here = textureLoad(dom_depth_first, texel, 0).r;
-        lo = textureLoad(dom_layers_lo_first, texel, 0);
-        hi = select(vec4<f32>(0.0), textureLoad(dom_layers_hi_first, texel, 0), hair.dom_layers > 4u);
+        let at = (texel.y * size.x + texel.x) * 8u;
+        for (var k = 0u; k < 8u; k++) {
+            c[k] = dom_counts_first[at + k];
+        }
     } else {
         size = textureDimensions(dom_depth_second);
-        let texel = vec2<i32>(uv * vec2<f32>(size));
+        let texel = vec2<u32>(uv * vec2<f32>(size));
         first_depth_here = textureLoad(dom_depth_second, texel, 0).r;
-        lo = textureLoad(dom_layers_lo_second, texel, 0);
-        hi = select(vec4<f32>(0.0), textureLoad(dom_layers_hi_second, texel, 0), hair.dom_layers > 4u);
+        let at = (texel.y * size.x + texel.x) * 8u;
+        for (var k = 0u; k < 8u; k++) {
+            c[k] = dom_counts_second[at + k];
+        }
     }
+    let lo = vec4<f32>(f32(c[0]), f32(c[1]), f32(c[2]), f32(c[3])) / COUNT_SCALE;
+    let hi = vec4<f32>(f32(c[4]), f32(c[5]), f32(c[6]), f32(c[7])) / COUNT_SCALE;
     let depth = dot(world, -light.direction.xyz);
     return layered_count(depth - first_depth_here, lo, hi);
 }

@@ -43,10 +43,15 @@ struct HairUniform {
 
 // Mirrors `render::deep_opacity::DomPass`: the uniform of both deep-opacity passes.
 struct DomPass {
-    // xyz: unit direction towards the light.
+    // World → the light's orthographic clip space.
+    clip_from_world: mat4x4<f32>,
+    // xyz: unit direction towards the light; w: one texel's width, scene units.
     direction: vec4<f32>,
     layer_ends_lo: vec4<f32>,
     layer_ends_hi: vec4<f32>,
-    // x: first layer of this target half (0 or 4), y: layers in use.
-    layers: vec4<u32>,
+    // x: layers in use, y: map resolution (texels a side), z: segments.
+    info: vec4<u32>,
 };
+
+// render::deep_opacity::COUNT_SCALE: fixed-point scale of the accumulated counts.
+const COUNT_SCALE: f32 = 4096.0;

@@ -12,7 +12,7 @@ use bevy::render::render_resource::PollType;
 use bevy::render::renderer::RenderDevice;
 use bevy::render::{Render, RenderApp, RenderSystems};
 
-use super::deep_opacity::{DeepOpacityMaps, DeepOpacityRebuilds};
+use super::deep_opacity::{DeepOpacityMaps, DeepOpacityRebuilds, DomAccumulate};
 use super::headless::{RenderError, RenderRequest, everything_drawn, headless_app};
 use super::luts::{HairLook, TableBakes};
 use crate::dual::Terms;
@@ -68,25 +68,33 @@ fn mean_frame_ms(app: &mut App, frames: usize) -> f32 {
     start.elapsed().as_secs_f32() * 1e3 / frames as f32
 }
 
-/// Turns on the first `count` deep-opacity cameras of every light (they stay on until switched off) and the
-/// main view or not.
-fn force_passes(app: &mut App, count: usize, main_view: bool) {
+/// What the lights' deep-opacity passes draw every frame while measuring.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Passes {
+    /// Nothing (the maps stay as they are).
+    None,
+    /// Pass 1 alone: the plain depth pass.
+    Depth,
+    /// Pass 1 and pass 2: a whole rebuild.
+    Rebuild,
+}
+
+/// Keeps every light's pass-1 camera on (with or without pass 2) or off, and the main view on or off.
+fn force_passes(app: &mut App, passes: Passes, main_view: bool) {
     let world = app.world_mut();
-    let cameras: Vec<Entity> = world.query::<&DeepOpacityMaps>().iter(world).flat_map(|m| m.cameras).collect();
-    let per_light = 3;
-    let mut all = world.query::<(Entity, &mut Camera)>();
-    for (entity, mut camera) in all.iter_mut(world) {
-        camera.is_active = match cameras.iter().position(|&c| c == entity) {
-            Some(k) => k % per_light < count,
-            None => main_view,
-        };
+    let maps: Vec<Entity> = world.query::<&DeepOpacityMaps>().iter(world).map(|m| m.camera).collect();
+    let mut all = world.query::<(Entity, &mut Camera, Option<&mut DomAccumulate>)>();
+    for (entity, mut camera, accumulate) in all.iter_mut(world) {
+        camera.is_active = if maps.contains(&entity) { passes != Passes::None } else { main_view };
+        if let Some(mut a) = accumulate {
+            a.accumulate = passes == Passes::Rebuild;
+        }
     }
 }
 
 /// Measures the frame costs of a request: `rounds` rounds of the four configurations back to back, `frames`
 /// frames each, so that drift in the machine's speed affects every configuration of a round alike.
 pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<FrameCosts, RenderError> {
-    let layers_in_use = if request.deep_opacity.layers > 4 { 3 } else { 2 };
     let mut app = headless_app(request, Arc::new(Mutex::new(None)));
     if let Some(render_app) = app.get_sub_app_mut(RenderApp) {
         render_app.add_systems(Render, wait_for_gpu.after(RenderSystems::Render).before(RenderSystems::Cleanup));
@@ -106,13 +114,13 @@ pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<F
         settle(&mut app)?;
         let single = mean_frame_ms(&mut app, frames);
         app.world_mut().resource_mut::<HairLook>().terms = Terms::DUAL;
-        force_passes(&mut app, 0, false);
+        force_passes(&mut app, Passes::None, false);
         let empty = mean_frame_ms(&mut app, frames);
-        force_passes(&mut app, 1, false);
+        force_passes(&mut app, Passes::Depth, false);
         let depth_pass = mean_frame_ms(&mut app, frames) - empty;
-        force_passes(&mut app, layers_in_use, false);
+        force_passes(&mut app, Passes::Rebuild, false);
         let rebuild = mean_frame_ms(&mut app, frames) - empty;
-        force_passes(&mut app, 0, true);
+        force_passes(&mut app, Passes::None, true);
         settle(&mut app)?;
         rows.push([dual, single, depth_pass, rebuild]);
     }

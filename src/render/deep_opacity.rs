@@ -1,8 +1,10 @@
-//! Deep opacity maps (Yuksel & Keyser 2008) per shadow-casting directional light, rendered by Bevy cameras:
-//! pass 1 draws the hair's nearest depth from the light (opaque, depth-tested), pass 2 adds every hair
-//! fragment's coverage into the layer its depth falls in (additive), four layers per RGBA target.
-//! The maps are rebuilt only when the light, the hair or the settings change: the cameras are switched on for
-//! the frames it takes, then off, and [`DeepOpacityRebuilds`] counts the rebuilds.
+//! Deep opacity maps (Yuksel & Keyser 2008) per shadow-casting directional light: pass 1, a Bevy camera, draws
+//! the hair's nearest depth from the light (opaque, depth-tested); pass 2, a compute pass run right after it in
+//! the same view (`render::dom_accumulate`), walks every strand segment over the map and adds its expected
+//! fibre crossings into the layer its depth falls in (fixed-point atomic counts in a storage buffer). A
+//! rasterised additive pass 2 shaded and blended every hair fragment, which on lavapipe cost three times the
+//! early-depth-tested pass 1. The maps are rebuilt only when the light, the hair or the settings change: the
+//! camera is switched on for the frames it takes, then off, and [`DeepOpacityRebuilds`] counts the rebuilds.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -13,17 +15,20 @@ use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
 use bevy::mesh::MeshVertexBufferLayoutRef;
 use bevy::pbr::{MaterialPipeline, MaterialPipelineKey};
 use bevy::prelude::*;
-use bevy::render::render_resource::{
-    AsBindGroup, BlendComponent, BlendFactor, BlendOperation, BlendState, CompareFunction, RenderPipelineDescriptor, ShaderType,
-    SpecializedMeshPipelineError, TextureFormat, TextureUsages,
-};
+use bevy::asset::RenderAssetUsages;
+use bevy::render::extract_component::ExtractComponent;
+use bevy::render::render_resource::{AsBindGroup, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError, TextureFormat, TextureUsages};
+use bevy::render::storage::ShaderBuffer;
 use bevy::shader::ShaderRef;
 
 use super::material::ribbon_pipeline;
 use super::shaders;
 
-/// Most layers the maps hold (two RGBA targets).
+/// Most layers the maps hold (the counts buffer keeps eight per texel).
 pub const MAX_LAYERS: usize = 8;
+/// Fixed-point scale of the accumulated counts (`COUNT_SCALE` in `shaders/hair/types.wgsl`): 1/4096 of a
+/// fibre resolution, up to a million fibres a layer.
+pub const COUNT_SCALE: f32 = 4096.0;
 /// Depth written where no hair is: past every layer (fits Rgba16Float).
 pub const NO_HAIR_DEPTH: f32 = 1.0e4;
 /// Frames the cameras stay on after the render world reports every pipeline compiled (lavapipe compiles
@@ -137,22 +142,40 @@ pub fn time_rebuilds(time: Res<Time<Real>>, maps: Query<&DeepOpacityMaps>, mut r
 #[derive(Resource, Clone, Default)]
 pub struct PipelinesSettled(pub Arc<AtomicBool>);
 
-/// The deep opacity maps of one light and the cameras that draw them.
+/// The deep opacity maps of one light and the camera that draws them.
 #[derive(Component, Clone, Debug)]
 pub struct DeepOpacityMaps {
     /// Slot in the hair material (0 or 1).
     pub slot: usize,
     /// Nearest hair depth (R of an Rgba16Float texture).
     pub depth: Handle<Image>,
-    /// Layer counts: layers 1–4, and 5–8 (drawn only when more than four are in use).
-    pub layers: [Handle<Image>; 2],
+    /// Layer counts: [`MAX_LAYERS`] u32 per texel, row-major, fixed point ([`COUNT_SCALE`]).
+    pub counts: Handle<ShaderBuffer>,
     /// World → the light's clip space.
     pub clip_from_world: Mat4,
-    /// The pass-1 camera, then the two pass-2 cameras.
-    pub cameras: [Entity; 3],
-    /// Frames left to keep the cameras on.
+    /// The camera of pass 1 (pass 2 runs in its view).
+    pub camera: Entity,
+    /// Frames left to keep the camera on.
     pub frames_left: u32,
 }
+
+/// On a light's pass-1 camera: what pass 2 (the compute pass in the same view) needs. `accumulate` off draws
+/// pass 1 alone (the benchmark's plain depth pass).
+#[derive(Component, ExtractComponent, Clone, Debug)]
+pub struct DomAccumulate {
+    /// The pass uniform.
+    pub pass: DomPass,
+    /// Strand segments, two `vec4`s each: (p0, r0), (p1, r1) ([`segments_buffer`]).
+    pub segments: Handle<ShaderBuffer>,
+    /// The light's counts ([`DeepOpacityMaps::counts`]).
+    pub counts: Handle<ShaderBuffer>,
+    /// Whether pass 2 runs after pass 1.
+    pub accumulate: bool,
+}
+
+/// Number of strand segments in the hair's [`segments_buffer`] (pass 2 dispatches one invocation each).
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct HairSegments(pub u32);
 
 /// Bounds of the hair the maps must cover (world space).
 #[derive(Resource, Clone, Copy, Debug, PartialEq)]
@@ -166,14 +189,16 @@ pub struct HairBounds {
 /// Uniform of both passes (`DomPass` in the WGSL).
 #[derive(Clone, Copy, Debug, Default, PartialEq, ShaderType)]
 pub struct DomPass {
-    /// xyz: unit direction towards the light.
+    /// World → the light's orthographic clip space.
+    pub clip_from_world: Mat4,
+    /// xyz: unit direction towards the light; w: one texel's width, scene units.
     pub direction: Vec4,
     /// Layer ends 1–4.
     pub layer_ends_lo: Vec4,
     /// Layer ends 5–8.
     pub layer_ends_hi: Vec4,
-    /// x: first layer of this target (0 or 4), y: layers in use.
-    pub layers: UVec4,
+    /// x: layers in use, y: map resolution, z: segments.
+    pub info: UVec4,
 }
 
 /// Pass 1 material: writes the depth along the light direction.
@@ -208,53 +233,41 @@ impl Material for DomDepthMaterial {
     }
 }
 
-/// Pass 2 material: adds coverage to the fragment's layer.
-#[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
-pub struct DomLayersMaterial {
-    /// Pass uniform.
-    #[uniform(0)]
-    pub pass: DomPass,
-    /// Pass 1's output.
-    #[texture(1)]
-    pub first_depth: Handle<Image>,
-}
-
-impl Material for DomLayersMaterial {
-    fn vertex_shader() -> ShaderRef {
-        shaders::DOM_LAYERS.into()
-    }
-    fn fragment_shader() -> ShaderRef {
-        shaders::DOM_LAYERS.into()
-    }
-    fn alpha_mode(&self) -> AlphaMode {
-        AlphaMode::Add
-    }
-    fn enable_prepass() -> bool {
-        false
-    }
-    fn enable_shadows() -> bool {
-        false
-    }
-    fn specialize(
-        _pipeline: &MaterialPipeline,
-        descriptor: &mut RenderPipelineDescriptor,
-        layout: &MeshVertexBufferLayoutRef,
-        _key: MaterialPipelineKey<Self>,
-    ) -> Result<(), SpecializedMeshPipelineError> {
-        ribbon_pipeline(descriptor, layout)?;
-        let add = BlendComponent { src_factor: BlendFactor::One, dst_factor: BlendFactor::One, operation: BlendOperation::Add };
-        if let Some(fragment) = descriptor.fragment.as_mut() {
-            for target in fragment.targets.iter_mut().flatten() {
-                target.blend = Some(BlendState { color: add, alpha: add });
+/// The segments pass 2 walks: two `vec4`s per strand segment, (p0, r0) and (p1, r1), scene units.
+pub fn segments_buffer(strands: &crate::strands::Strands) -> ShaderBuffer {
+    let mut data: Vec<[f32; 4]> = Vec::with_capacity(2 * strands.segment_count());
+    for range in strands.ranges() {
+        for i in range.start..range.end - 1 {
+            for j in [i, i + 1] {
+                data.push(strands.points[j].extend(strands.radius[j]).to_array());
             }
         }
-        // Every fragment counts: no depth test (pass 2 has no depth of its own) and no depth writes.
-        if let Some(depth) = descriptor.depth_stencil.as_mut() {
-            depth.depth_write_enabled = Some(false);
-            depth.depth_compare = Some(CompareFunction::Always);
-        }
-        Ok(())
     }
+    let bytes: Vec<u8> = data.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
+    ShaderBuffer::new(&bytes, RenderAssetUsages::RENDER_WORLD)
+}
+
+/// A zeroed counts buffer for a `resolution`² map.
+pub fn counts_buffer(resolution: u32) -> ShaderBuffer {
+    ShaderBuffer::with_size((resolution * resolution) as usize * MAX_LAYERS * 4, RenderAssetUsages::RENDER_WORLD)
+}
+
+/// Pass 2's walk of one segment, the CPU twin of `accumulate` in `shaders/deep_opacity_accumulate.wgsl`: the
+/// (texel, depth along the light, expected crossings) samples of a segment with ends `a`, `b` at map texel
+/// coordinates (x, y), depths along the light `da`, `db` and widths `wa`, `wb` in texels. The crossings sum to
+/// the mean width × the projected length, as a rasterised ribbon's coverage does.
+pub fn segment_samples(a: Vec2, b: Vec2, (da, db): (f32, f32), (wa, wb): (f32, f32), resolution: u32) -> Vec<(UVec2, f32, f32)> {
+    let span = (b - a).abs();
+    let steps = (span.max_element().ceil() as u32).max(1);
+    let share = (b - a).length() / steps as f32;
+    (0..steps)
+        .filter_map(|s| {
+            let t = (s as f32 + 0.5) / steps as f32;
+            let p = a.lerp(b, t);
+            (p.cmpge(Vec2::ZERO).all() && p.cmplt(Vec2::splat(resolution as f32)).all())
+                .then(|| (p.as_uvec2(), da + t * (db - da), (wa + t * (wb - wa)) * share))
+        })
+        .collect()
 }
 
 /// An Rgba16Float render target that materials can sample.
@@ -264,9 +277,9 @@ pub fn float_target(width: u32, height: u32) -> Image {
     image
 }
 
-/// Render layers of light `slot`'s passes: 1 + 3·slot (depth), then two for the layer halves.
-pub fn pass_layers(slot: usize) -> [RenderLayers; 3] {
-    std::array::from_fn(|k| RenderLayers::layer(1 + 3 * slot + k))
+/// Render layer of light `slot`'s pass 1 (its hair proxy and camera).
+pub fn pass_layer(slot: usize) -> RenderLayers {
+    RenderLayers::layer(1 + slot)
 }
 
 /// The light's view: looking along −direction at the bounds' centre, an orthographic box around the bounds.
@@ -280,71 +293,49 @@ pub fn light_view(direction: Vec3, bounds: HairBounds) -> (Transform, f32, Mat4)
     (transform, 2.0 * radius, clip_from_view * transform.to_matrix().inverse())
 }
 
-/// Spawns a light's maps: images, the three cameras and the hair proxies drawn by them.
+/// Spawns a light's maps: the depth image, the counts buffer, the camera (with pass 2's [`DomAccumulate`])
+/// and the hair proxy it draws.
 pub fn spawn_maps(
     commands: &mut Commands,
     assets: &mut super::hair::HairAssets,
-    hair_mesh: &Handle<Mesh>,
+    hair: (&Handle<Mesh>, &Handle<ShaderBuffer>),
     slot: usize,
     settings: &DeepOpacitySettings,
 ) -> DeepOpacityMaps {
     let r = settings.resolution;
     let depth = assets.images.add(float_target(r, r));
-    let layers: [Handle<Image>; 2] = std::array::from_fn(|_| assets.images.add(float_target(r, r)));
-    let render_layers = pass_layers(slot);
-    let ortho = |size: f32| {
-        Projection::Orthographic(OrthographicProjection {
-            scaling_mode: ScalingMode::Fixed { width: size, height: size },
-            ..OrthographicProjection::default_3d()
-        })
-    };
-    let camera = |order: isize, clear: ClearColorConfig| Camera {
-        order: -10 + 3 * slot as isize + order,
-        is_active: false,
-        clear_color: clear,
-        ..default()
-    };
-    let common = (Camera3d::default(), Hdr, Msaa::Off, Tonemapping::None, DebandDither::Disabled);
-    let depth_cam = commands
+    let counts = assets.buffers.add(counts_buffer(r));
+    let camera = commands
         .spawn((
-            common.clone(),
-            camera(0, ClearColorConfig::Custom(Color::linear_rgba(NO_HAIR_DEPTH, 0.0, 0.0, 1.0))),
+            (Camera3d::default(), Hdr, Msaa::Off, Tonemapping::None, DebandDither::Disabled),
+            Camera {
+                order: -10 + slot as isize,
+                is_active: false,
+                clear_color: ClearColorConfig::Custom(Color::linear_rgba(NO_HAIR_DEPTH, 0.0, 0.0, 1.0)),
+                ..default()
+            },
             RenderTarget::Image(depth.clone().into()),
-            ortho(1.0),
-            render_layers[0].clone(),
+            Projection::Orthographic(OrthographicProjection::default_3d()),
+            pass_layer(slot),
+            DomAccumulate { pass: DomPass::default(), segments: hair.1.clone(), counts: counts.clone(), accumulate: true },
         ))
         .id();
-    let layer_cams: [Entity; 2] = std::array::from_fn(|half| {
-        commands
-            .spawn((
-                common.clone(),
-                camera(1 + half as isize, ClearColorConfig::Custom(Color::linear_rgba(0.0, 0.0, 0.0, 0.0))),
-                RenderTarget::Image(layers[half].clone().into()),
-                ortho(1.0),
-                render_layers[1 + half].clone(),
-            ))
-            .id()
-    });
-    let pass = DomPass::default();
-    commands.spawn((Mesh3d(hair_mesh.clone()), MeshMaterial3d(assets.depth.add(DomDepthMaterial { pass })), render_layers[0].clone()));
-    for half in 0..2 {
-        let material = DomLayersMaterial { pass, first_depth: depth.clone() };
-        commands.spawn((Mesh3d(hair_mesh.clone()), MeshMaterial3d(assets.layers.add(material)), render_layers[1 + half].clone()));
-    }
-    DeepOpacityMaps { slot, depth, layers, clip_from_world: Mat4::IDENTITY, cameras: [depth_cam, layer_cams[0], layer_cams[1]], frames_left: 0 }
+    let material = assets.depth.add(DomDepthMaterial { pass: DomPass::default() });
+    commands.spawn((Mesh3d(hair.0.clone()), MeshMaterial3d(material), pass_layer(slot)));
+    DeepOpacityMaps { slot, depth, counts, clip_from_world: Mat4::IDENTITY, camera, frames_left: 0 }
 }
 
-/// Rebuilds the maps of lights that moved (or of every light when the hair or the settings changed):
-/// aims the cameras, writes the pass uniforms, switches the cameras on and counts one rebuild per change.
+/// Rebuilds the maps of lights that moved (or of every light when the hair or the settings changed): aims
+/// the camera, writes the pass uniforms, switches the camera on and counts one rebuild per change.
 #[allow(clippy::too_many_arguments)]
 pub fn request_rebuilds(
     mut lights: Query<(Ref<HairLight>, &mut DeepOpacityMaps)>,
     settings: Res<DeepOpacitySettings>,
     bounds: Res<HairBounds>,
-    mut cameras: Query<(&mut Camera, &mut Transform, &mut Projection)>,
+    segments: Res<HairSegments>,
+    mut cameras: Query<(&mut Camera, &mut Transform, &mut Projection, &mut DomAccumulate)>,
     mut depth_materials: ResMut<Assets<DomDepthMaterial>>,
-    mut layer_materials: ResMut<Assets<DomLayersMaterial>>,
-    proxies: Query<(Option<&MeshMaterial3d<DomDepthMaterial>>, Option<&MeshMaterial3d<DomLayersMaterial>>, &RenderLayers)>,
+    proxies: Query<(&MeshMaterial3d<DomDepthMaterial>, &RenderLayers)>,
     mut rebuilds: ResMut<DeepOpacityRebuilds>,
 ) {
     let global = settings.is_changed() || bounds.is_changed();
@@ -356,33 +347,28 @@ pub fn request_rebuilds(
         let (transform, size, clip_from_world) = light_view(light.direction, *bounds);
         maps.clip_from_world = clip_from_world;
         maps.frames_left = SETTLE_FRAMES;
-        // The right half (layers 5–8) is drawn only when more than four layers are in use.
-        let in_use = if settings.layers > 4 { 3 } else { 2 };
-        for (k, &entity) in maps.cameras.iter().enumerate() {
-            if let Ok((mut camera, mut t, mut projection)) = cameras.get_mut(entity) {
-                camera.is_active = k < in_use;
-                *t = transform;
-                if let Projection::Orthographic(o) = projection.as_mut() {
-                    o.scaling_mode = ScalingMode::Fixed { width: size, height: size };
-                    o.near = 0.0;
-                    o.far = 4.0 * size;
-                }
-            }
-        }
         let (lo, hi) = settings.ends();
-        let layers = pass_layers(maps.slot);
-        for (depth_mat, layer_mat, rl) in &proxies {
-            let half = if *rl == layers[1] { 0 } else if *rl == layers[2] { 1 } else if *rl == layers[0] { 2 } else { continue };
-            let pass = DomPass {
-                direction: light.direction.normalize_or(Vec3::Y).extend(0.0),
-                layer_ends_lo: lo,
-                layer_ends_hi: hi,
-                layers: UVec4::new(4 * (half % 2), settings.layers, 0, 0),
-            };
-            if let Some(mut m) = depth_mat.and_then(|h| depth_materials.get_mut(&h.0)) {
-                m.pass = pass;
+        let pass = DomPass {
+            clip_from_world,
+            direction: light.direction.normalize_or(Vec3::Y).extend(size / settings.resolution as f32),
+            layer_ends_lo: lo,
+            layer_ends_hi: hi,
+            info: UVec4::new(settings.layers, settings.resolution, segments.0, 0),
+        };
+        if let Ok((mut camera, mut t, mut projection, mut accumulate)) = cameras.get_mut(maps.camera) {
+            camera.is_active = true;
+            *t = transform;
+            if let Projection::Orthographic(o) = projection.as_mut() {
+                o.scaling_mode = ScalingMode::Fixed { width: size, height: size };
+                o.near = 0.0;
+                o.far = 4.0 * size;
             }
-            if let Some(mut m) = layer_mat.and_then(|h| layer_materials.get_mut(&h.0)) {
+            accumulate.pass = pass;
+        }
+        for (material, layer) in &proxies {
+            if *layer == pass_layer(maps.slot)
+                && let Some(mut m) = depth_materials.get_mut(&material.0)
+            {
                 m.pass = pass;
             }
         }
@@ -402,10 +388,8 @@ pub fn settle_rebuilds(
         }
         maps.frames_left -= 1;
         if maps.frames_left == 0 {
-            for &entity in &maps.cameras {
-                if let Ok(mut camera) = cameras.get_mut(entity) {
-                    camera.is_active = false;
-                }
+            if let Ok(mut camera) = cameras.get_mut(maps.camera) {
+                camera.is_active = false;
             }
         }
     }
@@ -424,6 +408,19 @@ mod tests {
         assert_eq!(layered_count(1.5, &counts, &ends), 4.0);
         assert_eq!(layered_count(3.0, &counts, &ends), 10.0);
         assert_eq!(layered_count(9.0, &counts, &ends), 14.0);
+    }
+
+    #[test]
+    fn segment_walk_adds_width_times_length() {
+        for (a, b) in [(Vec2::new(3.2, 4.9), Vec2::new(11.7, 8.1)), (Vec2::new(5.5, 5.5), Vec2::new(5.6, 5.7)), (Vec2::new(2.0, 9.0), Vec2::new(2.0, 1.0))] {
+            let samples = segment_samples(a, b, (0.1, 0.3), (0.08, 0.04), 16);
+            let total: f32 = samples.iter().map(|s| s.2).sum();
+            let expected = 0.06 * (b - a).length();
+            assert!((total - expected).abs() < 1e-3 * expected.max(1e-3), "{a} → {b}: {total} vs {expected}");
+            assert!(samples.iter().all(|s| (0.1..=0.3).contains(&s.1)));
+        }
+        let clipped = segment_samples(Vec2::new(-4.0, 2.0), Vec2::new(4.0, 2.0), (0.0, 0.0), (1.0, 1.0), 16);
+        assert_eq!(clipped.len(), 4, "samples outside the map are dropped");
     }
 
     #[test]

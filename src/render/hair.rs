@@ -6,7 +6,9 @@ use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 use bevy::render::storage::ShaderBuffer;
 
-use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, DomLayersMaterial, HairBounds, HairLight, float_target, spawn_maps};
+use super::deep_opacity::{
+    DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, HairBounds, HairLight, HairSegments, counts_buffer, float_target, segments_buffer, spawn_maps,
+};
 use super::luts::{CurrentTables, HairLook, LobeConstants, tables_buffer};
 use super::material::{GpuLight, HairMaterial, HairMaterialKey, HairUniform, MAX_LIGHTS};
 use crate::strands::Strands;
@@ -31,8 +33,8 @@ pub struct HairAssets<'w> {
     pub hair: ResMut<'w, Assets<HairMaterial>>,
     /// Pass-1 materials.
     pub depth: ResMut<'w, Assets<DomDepthMaterial>>,
-    /// Pass-2 materials.
-    pub layers: ResMut<'w, Assets<DomLayersMaterial>>,
+    /// Storage buffers (the segments and the deep-opacity counts).
+    pub buffers: ResMut<'w, Assets<ShaderBuffer>>,
 }
 
 /// Spawns a groom with its lights: the hair mesh with [`HairMaterial`], and for each shadow-casting light
@@ -47,27 +49,27 @@ pub fn spawn_hair(
     let (min, max) = strands.bounds();
     commands.insert_resource(HairBounds { min, max });
     let mesh = assets.meshes.add(ribbon_mesh(&ribbons(strands), RenderAssetUsages::RENDER_WORLD));
-    let placeholder = assets.images.add(float_target(1, 1));
+    let segments = assets.buffers.add(segments_buffer(strands));
+    commands.insert_resource(HairSegments(strands.segment_count() as u32));
+    let (placeholder, no_counts) = (assets.images.add(float_target(1, 1)), assets.buffers.add(counts_buffer(1)));
     let mut material = HairMaterial {
         uniform: HairUniform::default(),
         tables: Handle::default(),
         dom_depth_0: placeholder.clone(),
-        dom_layers_lo_0: placeholder.clone(),
-        dom_layers_hi_0: placeholder.clone(),
-        dom_depth_1: placeholder.clone(),
-        dom_layers_lo_1: placeholder.clone(),
-        dom_layers_hi_1: placeholder,
+        dom_counts_0: no_counts.clone(),
+        dom_depth_1: placeholder,
+        dom_counts_1: no_counts,
         key: HairMaterialKey::default(),
     };
     for (slot, light) in lights.iter().take(MAX_LIGHTS).enumerate() {
         let mut entity = commands.spawn(light.clone());
         if light.deep_opacity {
-            let maps = spawn_maps(entity.commands_mut(), assets, &mesh, slot, settings);
-            let (depth, [lo, hi]) = (maps.depth.clone(), maps.layers.clone());
+            let maps = spawn_maps(entity.commands_mut(), assets, (&mesh, &segments), slot, settings);
+            let (depth, counts) = (maps.depth.clone(), maps.counts.clone());
             if slot == 0 {
-                (material.dom_depth_0, material.dom_layers_lo_0, material.dom_layers_hi_0) = (depth, lo, hi);
+                (material.dom_depth_0, material.dom_counts_0) = (depth, counts);
             } else {
-                (material.dom_depth_1, material.dom_layers_lo_1, material.dom_layers_hi_1) = (depth, lo, hi);
+                (material.dom_depth_1, material.dom_counts_1) = (depth, counts);
             }
             entity.insert(maps);
         }

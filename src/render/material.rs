@@ -93,7 +93,7 @@ impl HairMaterialKey {
     }
 }
 
-/// Dual-scattering hair: tables in a storage buffer, deep opacity maps as textures.
+/// Dual-scattering hair: tables in a storage buffer, deep opacity maps as a depth texture and a counts buffer per light.
 #[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
 #[bind_group_data(HairMaterialKey)]
 pub struct HairMaterial {
@@ -106,21 +106,15 @@ pub struct HairMaterial {
     /// Light 0: nearest hair depth.
     #[texture(2)]
     pub dom_depth_0: Handle<Image>,
-    /// Light 0: counts of layers 1–4.
-    #[texture(3)]
-    pub dom_layers_lo_0: Handle<Image>,
-    /// Light 0: counts of layers 5–8.
-    #[texture(4)]
-    pub dom_layers_hi_0: Handle<Image>,
+    /// Light 0: layer counts (`DeepOpacityMaps::counts`).
+    #[storage(3, read_only)]
+    pub dom_counts_0: Handle<ShaderBuffer>,
     /// Light 1: nearest hair depth.
-    #[texture(5)]
+    #[texture(4)]
     pub dom_depth_1: Handle<Image>,
-    /// Light 1: counts of layers 1–4.
-    #[texture(6)]
-    pub dom_layers_lo_1: Handle<Image>,
-    /// Light 1: counts of layers 5–8.
-    #[texture(7)]
-    pub dom_layers_hi_1: Handle<Image>,
+    /// Light 1: layer counts.
+    #[storage(5, read_only)]
+    pub dom_counts_1: Handle<ShaderBuffer>,
     /// Shader defs.
     pub key: HairMaterialKey,
 }

@@ -4,6 +4,7 @@
 
 pub mod bench;
 pub mod deep_opacity;
+pub mod dom_accumulate;
 pub mod hair;
 pub mod headless;
 pub mod luts;
@@ -19,7 +20,7 @@ use bevy::render::storage::ShaderBuffer;
 use bevy::render::{Render, RenderApp, RenderSystems};
 
 use deep_opacity::{
-    DeepOpacityRebuilds, DeepOpacitySettings, DomDepthMaterial, DomLayersMaterial, PipelinesSettled, request_rebuilds, time_rebuilds,
+    DeepOpacityRebuilds, DeepOpacitySettings, DomDepthMaterial, PipelinesSettled, request_rebuilds, time_rebuilds,
     settle_rebuilds,
 };
 use luts::{BakeQueue, HairLook, TableBakes, finish_bake, start_bake};
@@ -49,7 +50,6 @@ impl Plugin for LookPlugin {
     fn build(&self, app: &mut App) {
         init_asset_once::<HairMaterial>(app);
         init_asset_once::<DomDepthMaterial>(app);
-        init_asset_once::<DomLayersMaterial>(app);
         init_asset_once::<ShaderBuffer>(app);
         init_asset_once::<Image>(app);
         init_asset_once::<Mesh>(app);
@@ -77,7 +77,7 @@ impl Plugin for HairRenderPlugin {
         app.add_plugins((
             MaterialPlugin::<HairMaterial>::default(),
             MaterialPlugin::<DomDepthMaterial>::default(),
-            MaterialPlugin::<DomLayersMaterial>::default(),
+            dom_accumulate::DomAccumulatePlugin,
             LookPlugin,
         ));
         let settled = PipelinesSettled::default();

@@ -10,8 +10,8 @@ pub const HAIR_MATERIAL: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-
 pub const HAIR_PREPASS: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a04");
 /// Deep opacity pass 1 (nearest hair depth from the light).
 pub const DOM_DEPTH: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a02");
-/// Deep opacity pass 2 (per-layer hair counts).
-pub const DOM_LAYERS: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a03");
+/// Deep opacity pass 2 (per-layer hair counts), a compute shader.
+pub const DOM_ACCUMULATE: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a05");
 
 /// WGSL libraries: (path for error messages, source). Pure ones (no Bevy imports) are validated by naga in tests.
 pub const LIBRARY: [(&str, &str); 5] = [
@@ -27,7 +27,7 @@ pub const ENTRIES: [(Handle<Shader>, &str, &str); 4] = [
     (HAIR_MATERIAL, "shaders/hair_material.wgsl", include_str!("../../shaders/hair_material.wgsl")),
     (HAIR_PREPASS, "shaders/hair_prepass.wgsl", include_str!("../../shaders/hair_prepass.wgsl")),
     (DOM_DEPTH, "shaders/deep_opacity_depth.wgsl", include_str!("../../shaders/deep_opacity_depth.wgsl")),
-    (DOM_LAYERS, "shaders/deep_opacity_layers.wgsl", include_str!("../../shaders/deep_opacity_layers.wgsl")),
+    (DOM_ACCUMULATE, "shaders/deep_opacity_accumulate.wgsl", include_str!("../../shaders/deep_opacity_accumulate.wgsl")),
 ];
 
 /// Registers every hair shader with the asset system; libraries stay loaded for the app's life (their strong
