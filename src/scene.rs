@@ -115,7 +115,7 @@ pub enum Light {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RenderSettings {
-    /// Deep-opacity-map layers, [1, 8] (paper: 3; 4 fill an RGBA target, 8 two).
+    /// Deep-opacity-map layers, [1, 8] (paper: 3).
     pub deep_opacity_layers: u32,
     /// θ samples of the dual-scattering tables, [8, 1024].
     pub theta_samples: usize,

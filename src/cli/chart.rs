@@ -40,6 +40,10 @@ pub fn run(args: &ChartArgs) -> Result<(), ReferenceCliError> {
 
 /// Runs `chart`, printing `method spp seconds rel_rmse bias` rows to `out` (progress goes to stderr).
 pub fn run_to(args: &ChartArgs, out: &mut dyn Write) -> Result<(), ReferenceCliError> {
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
+        let source = std::io::Error::new(std::io::ErrorKind::NotFound, "the output folder does not exist");
+        return Err(ReferenceCliError::Write { path: dir.to_owned(), source });
+    }
     let scene = ReferenceScene::load(&args.scene)?;
     let settings = |method, spp: u32, seed| ReferenceArgs {
         scene: args.scene.clone(),
