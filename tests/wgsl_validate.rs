@@ -1,9 +1,10 @@
 //! Every WGSL library without Bevy imports, composed and validated by naga under every shader-def combination
-//! the material ships (the Bevy-facing entry shaders are compiled for real by `tests/gpu_twin.rs`).
+//! the material ships, and the deep-opacity compute shader (the Bevy-facing entry shaders are compiled for
+//! real by `tests/gpu_twin.rs`).
 
 use std::collections::HashMap;
 
-use hair_lookdev::render::shaders::LIBRARY;
+use hair_lookdev::render::shaders::{ENTRIES, LIBRARY};
 use naga_oil::compose::{ComposableModuleDescriptor, Composer, NagaModuleDescriptor, ShaderDefValue};
 
 /// Library modules with no Bevy imports (ribbon.wgsl needs Bevy's view and mesh bindings).
@@ -50,6 +51,21 @@ fn every_library_and_def_combination_validates() {
             .validate(&module)
             .unwrap_or_else(|e| panic!("validation (defs {mask:04b}): {e:?}"));
     }
+}
+
+#[test]
+fn the_deep_opacity_compute_shader_validates() {
+    let mut composer = Composer::default();
+    let (path, types) = LIBRARY.iter().find(|(p, _)| p.ends_with("types.wgsl")).unwrap();
+    composer.add_composable_module(ComposableModuleDescriptor { source: types, file_path: path, ..Default::default() }).unwrap();
+    let (_, path, source) = ENTRIES.iter().find(|(_, p, _)| p.ends_with("deep_opacity_accumulate.wgsl")).unwrap();
+    let module = composer
+        .make_naga_module(NagaModuleDescriptor { source, file_path: path, ..Default::default() })
+        .unwrap_or_else(|e| panic!("{path}: {}", e.emit_to_string(&composer)));
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{path}: {e:?}"));
+    assert!(module.entry_points.iter().any(|e| e.name == "accumulate" && e.stage == naga::ShaderStage::Compute));
 }
 
 #[test]

@@ -54,6 +54,19 @@ impl Default for DeepOpacitySettings {
 }
 
 impl DeepOpacitySettings {
+    /// Smallest gap between consecutive layer ends, scene units (0.1 mm).
+    pub const MIN_LAYER_GAP: f32 = 1e-4;
+
+    /// Sets layer `k`'s far end (scene units past the first hair), clamped above the previous end, and pushes
+    /// later ends up so that the ends keep increasing (the passes rely on it).
+    pub fn set_layer_end(&mut self, k: usize, end: f32) {
+        let floor = if k == 0 { 0.0 } else { self.layer_ends[k - 1] } + Self::MIN_LAYER_GAP;
+        self.layer_ends[k] = if end.is_finite() { end.max(floor) } else { floor };
+        for j in k + 1..MAX_LAYERS {
+            self.layer_ends[j] = self.layer_ends[j].max(self.layer_ends[j - 1] + Self::MIN_LAYER_GAP);
+        }
+    }
+
     /// Layer ends 1–4 and 5–8 as the shader takes them.
     pub fn ends(&self) -> (Vec4, Vec4) {
         let e = self.layer_ends;
@@ -408,6 +421,18 @@ mod tests {
         assert_eq!(layered_count(1.5, &counts, &ends), 4.0);
         assert_eq!(layered_count(3.0, &counts, &ends), 10.0);
         assert_eq!(layered_count(9.0, &counts, &ends), 14.0);
+    }
+
+    #[test]
+    fn layer_ends_stay_increasing() {
+        let mut s = DeepOpacitySettings::default();
+        s.set_layer_end(1, 0.05);
+        assert!(s.layer_ends.windows(2).all(|w| w[1] > w[0]), "{:?}", s.layer_ends);
+        assert_eq!(s.layer_ends[1], 0.05);
+        s.set_layer_end(2, 0.001);
+        assert!((s.layer_ends[2] - (0.05 + DeepOpacitySettings::MIN_LAYER_GAP)).abs() < 1e-7);
+        s.set_layer_end(0, f32::NAN);
+        assert_eq!(s.layer_ends[0], DeepOpacitySettings::MIN_LAYER_GAP);
     }
 
     #[test]

@@ -196,6 +196,7 @@ pub fn panel(
     let mut draft_changed = false;
     let mut terms = look.terms;
     let mut layers = settings.layers;
+    let mut dom = settings.clone();
     let mut rig = lights.0.clone();
     let mut root = egui::Ui::new(ctx.clone(), "lookdev_root".into(), egui::UiBuilder::new().layer_id(egui::LayerId::background()).max_rect(ctx.viewport_rect()));
     egui::Panel::left("lookdev").resizable(true).show(&mut root, |ui| {
@@ -211,6 +212,13 @@ pub fn panel(
             }
             ui.heading("Deep opacity");
             ui.add(egui::Slider::new(&mut layers, 1..=8).text("layers"));
+            ui.label("layer ends past the first hair (mm)");
+            for k in 0..layers as usize {
+                let mut mm = dom.layer_ends[k] * 1e3;
+                if ui.add(egui::DragValue::new(&mut mm).range(0.1..=500.0).speed(0.1).prefix(format!("layer {}: ", k + 1))).changed() {
+                    dom.set_layer_end(k, mm / 1e3);
+                }
+            }
             ui.heading("Lights");
             for (k, l) in rig.iter_mut().enumerate() {
                 ui.label(format!("light {k}"));
@@ -244,9 +252,8 @@ pub fn panel(
     if terms != look.terms {
         look.terms = terms;
     }
-    if layers != settings.layers {
-        settings.layers = layers;
-    }
+    dom.layers = layers;
+    settings.set_if_neq(dom);
     lights.set_if_neq(LightRig(rig));
     Ok(())
 }
