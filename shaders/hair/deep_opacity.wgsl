@@ -54,7 +54,7 @@ fn hair_count(l: u32, world: vec3<f32>) -> f32 {
         let texel = vec2<u32>(uv * vec2<f32>(size));
         first_depth_here = textureLoad(dom_depth_first, texel, 0).r;
         let at = (texel.y * size.x + texel.x) * 8u;
-        for (var k = 0u; k < 8u; k++) {
+        for (var k = 0u; k < hair.dom_layers; k++) {
             c[k] = dom_counts_first[at + k];
         }
     } else {
@@ -62,7 +62,7 @@ fn hair_count(l: u32, world: vec3<f32>) -> f32 {
         let texel = vec2<u32>(uv * vec2<f32>(size));
         first_depth_here = textureLoad(dom_depth_second, texel, 0).r;
         let at = (texel.y * size.x + texel.x) * 8u;
-        for (var k = 0u; k < 8u; k++) {
+        for (var k = 0u; k < hair.dom_layers; k++) {
             c[k] = dom_counts_second[at + k];
         }
     }

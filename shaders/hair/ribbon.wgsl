@@ -1,7 +1,7 @@
 #define_import_path hair::ribbon
 
 // Camera-facing ribbons expanded from the strand centre line (`strands::ribbons`), shared by the hair
-// material and the deep-opacity passes. Ribbons are at least MIN_PIXELS wide; `coverage` is the true
+// material and deep-opacity pass 1. Ribbons are at least MIN_PIXELS wide; `coverage` is the true
 // width over the drawn width, so thin hair can be weighted by what it really covers.
 
 #import bevy_pbr::mesh_functions::get_world_from_local
@@ -54,12 +54,11 @@ fn ribbon_vertex(v: Vertex) -> RibbonOut {
     return out;
 }
 
-// What the deep-opacity passes need of a ribbon seen from a light: depth along the light's travel direction
-// (scene units; linear in the position, so interpolating it is exact) and the coverage weight.
+// What deep-opacity pass 1 needs of a ribbon seen from a light: its depth along the light's travel direction
+// (scene units; linear in the position, so interpolating it is exact).
 struct LightDepthOut {
     @builtin(position) clip_position: vec4<f32>,
     @location(0) depth: f32,
-    @location(1) coverage: f32,
 };
 
 // `towards_light`: unit direction towards the light.
@@ -68,6 +67,5 @@ fn light_depth_vertex(v: Vertex, towards_light: vec3<f32>) -> LightDepthOut {
     var out: LightDepthOut;
     out.clip_position = ribbon.clip_position;
     out.depth = dot(ribbon.world_position, -towards_light);
-    out.coverage = ribbon.coverage;
     return out;
 }

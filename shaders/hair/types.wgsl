@@ -49,7 +49,7 @@ struct DomPass {
     direction: vec4<f32>,
     layer_ends_lo: vec4<f32>,
     layer_ends_hi: vec4<f32>,
-    // x: layers in use, y: map resolution (texels a side), z: segments.
+    // x: layers in use, y: map resolution (texels a side), z: segments (pass 2 only).
     info: vec4<u32>,
 };
 

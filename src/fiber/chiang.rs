@@ -168,13 +168,22 @@ impl ChiangAt<'_> {
     /// Σ_p M_p A_p N_p = S(ω_i, ω_o) cos θ_i, RGB, and the solid-angle pdf of sampling ω_i.
     fn f_cos_and_pdf(&self, wi: FiberDir) -> (Vec3, f32) {
         let m = self.lobes(wi);
-        let f_cos = (0..N_LOBES).map(|p| m[p] * self.cs.attenuation[p]).sum();
-        (f_cos, (0..N_LOBES).map(|p| m[p] * self.lobe_pdf[p]).sum())
+        (self.attenuated(m), (0..N_LOBES).map(|p| m[p] * self.lobe_pdf[p]).sum())
+    }
+
+    /// Σ_p m_p A_p for the per-lobe factors m = [`Self::lobes`].
+    fn attenuated(&self, m: [f32; N_LOBES]) -> Vec3 {
+        (0..N_LOBES).map(|p| m[p] * self.cs.attenuation[p]).sum()
+    }
+
+    /// S(ω_i, ω_o) cos θ_i, RGB, 1/sr: what multiplies the irradiance on a surface facing the light.
+    pub fn f_cos(&self, wi: FiberDir) -> Vec3 {
+        self.attenuated(self.lobes(wi))
     }
 
     /// S(ω_i, ω_o), RGB, 1/sr.
     pub fn eval(&self, wi: FiberDir) -> Vec3 {
-        self.f_cos_and_pdf(wi).0 / wi.theta.cos()
+        self.f_cos(wi) / wi.theta.cos()
     }
 
     /// Importance-samples ω_i from four uniform numbers (lobe, θ, cone azimuth, φ).

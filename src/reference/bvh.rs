@@ -251,21 +251,17 @@ impl SegmentBvh {
     /// each cut into [`Segment::pieces`].
     pub fn new(strands: &crate::strands::Strands) -> Self {
         let (mut segments, mut strand, mut parent) = (Vec::new(), Vec::new(), Vec::new());
-        for (k, range) in strands.ranges().enumerate() {
-            for i in range.start..range.end - 1 {
-                let (p0, p1) = (strands.points[i], strands.points[i + 1]);
-                let whole = Segment {
-                    p0,
-                    r0: strands.radius[i],
-                    p1,
-                    r1: strands.radius[i + 1],
-                };
-                let id = (i - k) as u32;
-                for piece in whole.pieces() {
-                    segments.push(piece);
-                    strand.push(k as u32);
-                    parent.push(id);
-                }
+        for (id, (k, i)) in strands.segments().enumerate() {
+            let whole = Segment {
+                p0: strands.points[i],
+                r0: strands.radius[i],
+                p1: strands.points[i + 1],
+                r1: strands.radius[i + 1],
+            };
+            for piece in whole.pieces() {
+                segments.push(piece);
+                strand.push(k as u32);
+                parent.push(id as u32);
             }
         }
         Self::from_pieces(segments, strand, parent, strands.segment_count())

@@ -93,7 +93,7 @@ impl Integrator for PathTracer {
                 rays += 1;
                 if irradiance != Vec3::ZERO && !bvh.occluded(&Ray { origin: p, dir: wi }, dist, hit.segment) {
                     let wi = FiberDir::from_local(frame.to_local(wi));
-                    radiance += beta * fiber.eval(wi) * wi.theta.cos() * irradiance;
+                    radiance += beta * fiber.f_cos(wi) * irradiance;
                 }
             }
             let s = fiber.sample([rng.f32(), rng.f32(), rng.f32(), rng.f32()]);

@@ -186,10 +186,6 @@ pub struct DomAccumulate {
     pub accumulate: bool,
 }
 
-/// Number of strand segments in the hair's [`segments_buffer`] (pass 2 dispatches one invocation each).
-#[derive(Resource, Clone, Copy, Debug, PartialEq)]
-pub struct HairSegments(pub u32);
-
 /// Bounds of the hair the maps must cover (world space).
 #[derive(Resource, Clone, Copy, Debug, PartialEq)]
 pub struct HairBounds {
@@ -210,7 +206,7 @@ pub struct DomPass {
     pub layer_ends_lo: Vec4,
     /// Layer ends 5–8.
     pub layer_ends_hi: Vec4,
-    /// x: layers in use, y: map resolution, z: segments.
+    /// x: layers in use, y: map resolution, z: segments (set by pass 2 from its segments buffer).
     pub info: UVec4,
 }
 
@@ -246,17 +242,17 @@ impl Material for DomDepthMaterial {
     }
 }
 
+/// Bytes of one segment in [`segments_buffer`].
+pub const SEGMENT_BYTES: u64 = 32;
+
 /// The segments pass 2 walks: two `vec4`s per strand segment, (p0, r0) and (p1, r1), scene units.
 pub fn segments_buffer(strands: &crate::strands::Strands) -> ShaderBuffer {
-    let mut data: Vec<[f32; 4]> = Vec::with_capacity(2 * strands.segment_count());
-    for range in strands.ranges() {
-        for i in range.start..range.end - 1 {
-            for j in [i, i + 1] {
-                data.push(strands.points[j].extend(strands.radius[j]).to_array());
-            }
-        }
-    }
-    let bytes: Vec<u8> = data.iter().flatten().flat_map(|f| f.to_le_bytes()).collect();
+    let bytes: Vec<u8> = strands
+        .segments()
+        .flat_map(|(_, i)| [i, i + 1])
+        .flat_map(|j| strands.points[j].extend(strands.radius[j]).to_array())
+        .flat_map(f32::to_le_bytes)
+        .collect();
     ShaderBuffer::new(&bytes, RenderAssetUsages::RENDER_WORLD)
 }
 
@@ -345,7 +341,6 @@ pub fn request_rebuilds(
     mut lights: Query<(Ref<HairLight>, &mut DeepOpacityMaps)>,
     settings: Res<DeepOpacitySettings>,
     bounds: Res<HairBounds>,
-    segments: Res<HairSegments>,
     mut cameras: Query<(&mut Camera, &mut Transform, &mut Projection, &mut DomAccumulate)>,
     mut depth_materials: ResMut<Assets<DomDepthMaterial>>,
     proxies: Query<(&MeshMaterial3d<DomDepthMaterial>, &RenderLayers)>,
@@ -366,7 +361,7 @@ pub fn request_rebuilds(
             direction: light.direction.normalize_or(Vec3::Y).extend(size / settings.resolution as f32),
             layer_ends_lo: lo,
             layer_ends_hi: hi,
-            info: UVec4::new(settings.layers, settings.resolution, segments.0, 0),
+            info: UVec4::new(settings.layers, settings.resolution, 0, 0),
         };
         if let Ok((mut camera, mut t, mut projection, mut accumulate)) = cameras.get_mut(maps.camera) {
             camera.is_active = true;

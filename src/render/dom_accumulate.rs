@@ -18,7 +18,7 @@ use bevy::render::storage::GpuShaderBuffer;
 use bevy::render::view::ViewTarget;
 use bevy::render::{RenderApp, RenderStartup};
 
-use super::deep_opacity::{DomAccumulate, DomPass};
+use super::deep_opacity::{DomAccumulate, DomPass, SEGMENT_BYTES};
 use super::shaders;
 
 /// Invocations per workgroup (`@workgroup_size` of `accumulate`).
@@ -87,7 +87,9 @@ fn accumulate_deep_opacity(
     else {
         return;
     };
-    let mut uniform = UniformBuffer::from(accumulate.pass);
+    let mut pass_info = accumulate.pass;
+    pass_info.info.z = (segments.buffer.size() / SEGMENT_BYTES) as u32;
+    let mut uniform = UniformBuffer::from(pass_info);
     uniform.write_buffer(&device, &queue);
     let bind_group = device.create_bind_group(
         "hair_dom_accumulate",
@@ -99,5 +101,5 @@ fn accumulate_deep_opacity(
     let mut pass = encoder.begin_compute_pass(&ComputePassDescriptor { label: Some("hair_dom_accumulate"), timestamp_writes: None });
     pass.set_pipeline(compute);
     pass.set_bind_group(0, &bind_group, &[]);
-    pass.dispatch_workgroups(accumulate.pass.info.z.div_ceil(WORKGROUP), 1, 1);
+    pass.dispatch_workgroups(pass_info.info.z.div_ceil(WORKGROUP), 1, 1);
 }

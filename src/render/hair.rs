@@ -7,7 +7,7 @@ use bevy::prelude::*;
 use bevy::render::storage::ShaderBuffer;
 
 use super::deep_opacity::{
-    DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, HairBounds, HairLight, HairSegments, counts_buffer, float_target, segments_buffer, spawn_maps,
+    DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, HairBounds, HairLight, counts_buffer, float_target, segments_buffer, spawn_maps,
 };
 use super::luts::{CurrentTables, HairLook, LobeConstants, tables_buffer};
 use super::material::{GpuLight, HairMaterial, HairMaterialKey, HairUniform, MAX_LIGHTS};
@@ -50,7 +50,6 @@ pub fn spawn_hair(
     commands.insert_resource(HairBounds { min, max });
     let mesh = assets.meshes.add(ribbon_mesh(&ribbons(strands), RenderAssetUsages::RENDER_WORLD));
     let segments = assets.buffers.add(segments_buffer(strands));
-    commands.insert_resource(HairSegments(strands.segment_count() as u32));
     let (placeholder, no_counts) = (assets.images.add(float_target(1, 1)), assets.buffers.add(counts_buffer(1)));
     let mut material = HairMaterial {
         uniform: HairUniform::default(),

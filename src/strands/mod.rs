@@ -121,6 +121,11 @@ impl Strands {
         self.offsets.windows(2).map(|w| w[0] as usize..w[1] as usize)
     }
 
+    /// Every segment, in order, as (strand, index of its first point); it runs to the next point.
+    pub fn segments(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.ranges().enumerate().flat_map(|(k, r)| (r.start..r.end - 1).map(move |i| (k, i)))
+    }
+
     /// Axis-aligned bounds of the points, scene units, `(min, max)`; radii are not included.
     /// An empty groom gives `(+∞, −∞)`.
     pub fn bounds(&self) -> (Vec3, Vec3) {
