@@ -59,16 +59,22 @@ def main():
     ap.add_argument("--res", type=int, default=128)
     ap.add_argument("--spp", type=int, default=64)
     ap.add_argument("--scenes", nargs="+", default=["blond_front", "blond_back", "brown_side"])
+    ap.add_argument("--points", type=int, default=128,
+                    help="points per strand of the compared groom (the shipped 32 make Mitsuba's B-spline a visibly "
+                         "smoother curve than our polyline; at 128 the two agree within 1 %% in wave amplitude)")
     args = ap.parse_args()
     import mitsuba as mi
 
     mi.set_variant("scalar_rgb")
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="hair-mitsuba-"))
     print(f"work dir: {tmp}")
+    groom = (ROOT / "assets/grooms/default.groom.ron").read_text()
+    groom = re.sub(r"points_per_strand: \d+", f"points_per_strand: {args.points}", groom)
+    (tmp / "default.groom.ron").write_text(groom)
     for name in args.scenes:
         src = (ROOT / "assets/scenes" / f"{name}.scene.ron").read_text()
         src = re.sub(r"resolution: \(\d+, \d+\)", f"resolution: ({args.res}, {args.res})", src)
-        src = src.replace("../grooms", str(ROOT / "assets/grooms")).replace("../presets", str(ROOT / "assets/presets"))
+        src = src.replace("../grooms/default.groom.ron", str(tmp / "default.groom.ron")).replace("../presets", str(ROOT / "assets/presets"))
         scene = tmp / f"{name}.scene.ron"
         scene.write_text(src)
         ours = []
@@ -98,7 +104,7 @@ def main():
         fo, fm = c(ours[0], ours[1]), c(mis[0], mis[1])
         mean = c(tmp / f"{name}.ours_mean.pfm", tmp / f"{name}.mitsuba_mean.pfm")
         expected = ((float(fo["rel_rmse"]) ** 2 + float(fm["rel_rmse"]) ** 2) / 2) ** 0.5
-        print(f"{name}: {args.res}² {args.spp} spp, hair px {vs['hair_pixels']}, ours {wall} s, mitsuba {mi_wall:.1f} s")
+        print(f"{name}: {args.res}² {args.spp} spp, {args.points} points per strand, hair px {vs['hair_pixels']}, ours {wall} s, mitsuba {mi_wall:.1f} s")
         print(f"  ours vs mitsuba   rel_rmse {vs['rel_rmse']} (rgb {vs['rel_rmse_rgb']}) bias {vs['bias']} (rgb {vs['bias_rgb']})")
         print(f"  noise floors      ours {fo['rel_rmse']}  mitsuba {fm['rel_rmse']}  -> pure-noise expectation {expected:.5f}")
         print(f"  2-seed means      rel_rmse {mean['rel_rmse']} bias {mean['bias']} mean_rel_error {mean['mean_rel_error']}")
