@@ -118,18 +118,18 @@ fn scratch(name: &str) -> PathBuf {
 fn chart_measures_every_method_against_the_reference() {
     let scene = scratch("chart.scene.ron");
     std::fs::write(&scene, scene_ron("(0.13, 0.21, 0.41)", "Directional(direction: (-0.25, -0.35, 1.0), irradiance: (3, 3, 3))", "(0.02, 0.02, 0.025)", 24)).unwrap();
-    let args = ChartArgs { scene, out: scratch("chart.svg"), reference_spp: 64, spp: vec![1, 8], methods: vec![Method::Single, Method::Dual, Method::Path] };
+    let args = ChartArgs { scene, out: scratch("chart.svg"), reference_spp: 64, spp: vec![1, 8], methods: vec![Method::Single, Method::Dual, Method::DualGrid, Method::Path] };
     let mut text = Vec::new();
     hair_lookdev::cli::chart::run_to(&args, &mut text).unwrap();
     let text = String::from_utf8(text).unwrap();
     let rows: Vec<Vec<&str>> = text.lines().skip(2).map(|l| l.split(' ').collect()).collect();
-    assert_eq!(rows.len(), 6, "{text}");
+    assert_eq!(rows.len(), 8, "{text}");
     let error = |method: &str, spp: &str| rows.iter().find(|r| r[0] == method && r[1] == spp).unwrap()[3].parse::<f32>().unwrap();
     assert!(error("path", "8") < error("path", "1"), "the path tracer converges towards its reference\n{text}");
-    assert!(error("single", "8") > 0.0 && error("dual", "8") > 0.0);
+    assert!(error("single", "8") > 0.0 && error("dual", "8") > 0.0 && error("dual-grid", "8") > 0.0);
     let svg = std::fs::read_to_string(scratch("chart.svg")).unwrap();
-    assert_eq!(svg.matches("<circle").count(), 6);
-    assert_eq!(std::fs::read_to_string(scratch("chart.csv")).unwrap().lines().count(), 7);
+    assert_eq!(svg.matches("<circle").count(), 8);
+    assert_eq!(std::fs::read_to_string(scratch("chart.csv")).unwrap().lines().count(), 9);
     assert!(scratch("chart.reference.exr").exists());
 }
 
@@ -156,11 +156,13 @@ fn cli_renders_compares_and_exports() {
         no_environment: false,
         rr_depth: 32,
         printed_backscatter: false,
+        cell: hair_lookdev::reference::shadow_grid::PAPER_CELL,
     };
     let mut text = Vec::new();
     for (m, out) in [
         (Method::Path, "p.pfm"),
         (Method::Dual, "d.pfm"),
+        (Method::DualGrid, "g.pfm"),
         (Method::Single, "s.exr"),
     ] {
         run_to(&args(m, out), &mut text).unwrap();
@@ -173,6 +175,9 @@ fn cli_renders_compares_and_exports() {
     );
     let refused = run_to(&args(Method::Path, "p.tiff"), &mut Vec::new()).unwrap_err().to_string();
     assert!(refused.contains("p.tiff") && refused.contains(".exr"), "{refused}");
+    let no_cell = ReferenceArgs { cell: -0.01, ..args(Method::DualGrid, "g2.pfm") };
+    let refused = run_to(&no_cell, &mut Vec::new()).unwrap_err().to_string();
+    assert!(refused.contains("--cell -0.01"), "{refused}");
     let cmp = CompareArgs {
         a: scratch("d.pfm"),
         b: scratch("p.pfm"),

@@ -1,16 +1,21 @@
 //! `hair-lookdev chart --scene <file> --out chart.svg`: the speed-versus-error chart. Renders the path-traced
-//! reference once, then every method at each sample count, times each render and measures its error against
-//! the reference over hair pixels; writes the SVG, `<out>.csv` and prints the table.
+//! reference once, then every method at each sample count, times each render (setup included: baking the
+//! tables, building the voxel grid; the BVH, shared by all, excluded) and measures its error against the
+//! reference over hair pixels; writes the SVG, `<out>.csv` and prints the table.
 //!
 //! All renders light the hair by the scene's lights only (the background is seen by camera rays but lights
 //! nothing), which is what dual and single scattering model, so each error is the method's own.
 
 use std::io::Write;
 use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::ValueEnum;
 
 use super::reference::{Method, ReferenceArgs, ReferenceCliError, integrator, sidecar, write_outputs};
 use crate::reference::chart::{ChartPoint, points_csv, speed_error_svg};
 use crate::reference::metrics::compare;
+use crate::reference::shadow_grid::PAPER_CELL;
 use crate::reference::{ReferenceScene, render};
 
 /// Arguments of `chart`.
@@ -29,7 +34,7 @@ pub struct ChartArgs {
     #[arg(long, num_args = 1.., default_values_t = [1, 4, 16])]
     pub spp: Vec<u32>,
     /// Methods to chart.
-    #[arg(long, value_enum, num_args = 1.., default_values_t = [Method::Single, Method::Dual, Method::Path])]
+    #[arg(long, value_enum, num_args = 1.., default_values_t = [Method::Single, Method::Dual, Method::DualGrid, Method::Path])]
     pub methods: Vec<Method>,
 }
 
@@ -55,6 +60,7 @@ pub fn run_to(args: &ChartArgs, out: &mut dyn Write) -> Result<(), ReferenceCliE
         no_environment: true,
         rr_depth: 32,
         printed_backscatter: false,
+        cell: PAPER_CELL,
     };
     eprintln!("reference: path, {} spp", args.reference_spp);
     let reference_args = settings(Method::Path, args.reference_spp, 0x5eed);
@@ -67,15 +73,18 @@ pub fn run_to(args: &ChartArgs, out: &mut dyn Write) -> Result<(), ReferenceCliE
         for &spp in &args.spp {
             eprintln!("{method:?}, {spp} spp");
             let a = settings(method, spp, 1);
-            let r = render(&scene, integrator(&a, &scene)?.as_ref(), spp.max(1), 1, 1, |_| {});
+            let setup = Instant::now();
+            let integrator = integrator(&a, &scene)?;
+            let setup = setup.elapsed().as_secs_f64();
+            let r = render(&scene, integrator.as_ref(), spp.max(1), 1, 1, |_| {});
             let m = compare(&r.image, &reference.image, &reference.coverage).map_err(|source| ReferenceCliError::Metrics {
                 path: reference_args.out.clone(),
                 source,
             })?;
             let point = ChartPoint {
-                method: format!("{method:?}").to_lowercase(),
+                method: method.to_possible_value().map_or_else(String::new, |v| v.get_name().to_owned()),
                 spp: r.spp,
-                seconds: r.seconds,
+                seconds: setup + r.seconds,
                 rel_rmse: m.rel_rmse_overall as f64,
                 bias: m.bias_overall as f64,
             };

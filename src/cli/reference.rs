@@ -1,4 +1,4 @@
-//! `hair-lookdev reference --scene <file> --method path|dual|single [--spp N] --out <file.exr>`: render a
+//! `hair-lookdev reference --scene <file> --method path|dual|dual-grid|single [--spp N] --out <file.exr>`: render a
 //! scene on the CPU with the path-traced ground truth or an offline twin. Writes the linear image (EXR or PFM),
 //! a tonemapped `<out>.png` and the hair mask `<out>.mask.png` after every pass (intermediate images),
 //! shows a progress bar on stderr and prints `key: value` statistics (wall time, rays, Mrays/s).
@@ -13,6 +13,7 @@ use crate::dual::Terms;
 use crate::reference::image::{ImageError, check_linear_path, write_mask_png};
 use crate::reference::mitsuba::ExportError;
 use crate::reference::offline_dual::{BackscatterNorm, OfflineDual};
+use crate::reference::shadow_grid::PAPER_CELL;
 use crate::reference::tracer::{PathTracer, UnsupportedFiber};
 use crate::reference::{Integrator, ReferenceScene, Rendered, render};
 use crate::scene::SceneError;
@@ -24,6 +25,8 @@ pub enum Method {
     Path,
     /// The paper's offline dual scattering (traced shadow rays, per-fibre T_f and σ_f²).
     Dual,
+    /// The paper's voxel-grid variant: T_f and σ_f² precomputed on 0.5 cm cells (`--cell`), interpolated.
+    DualGrid,
     /// Single scattering with hard shadows through the hair.
     Single,
 }
@@ -58,6 +61,9 @@ pub struct ReferenceArgs {
     /// Dual: the paper's printed f_back normalisation (2/π, and π in F_scatter) instead of the derived 1/(4π).
     #[arg(long)]
     pub printed_backscatter: bool,
+    /// Dual-grid: cell size of the voxel grid, metres.
+    #[arg(long, default_value_t = PAPER_CELL)]
+    pub cell: f32,
 }
 
 /// Why `reference`, `compare` or `export` failed; each names its file.
@@ -99,6 +105,9 @@ pub enum ReferenceCliError {
     /// Stdout could not be written.
     #[error("<stdout>: {0}")]
     Stdout(std::io::Error),
+    /// The voxel grid's cell size is not a positive length.
+    #[error("--cell {0}: the voxel grid's cell must be a positive number of metres")]
+    Cell(f32),
 }
 
 /// `<out>` with its extension replaced by `suffix` (e.g. `x.exr` → `x.mask.png`).
@@ -131,6 +140,12 @@ pub fn integrator(args: &ReferenceArgs, scene: &ReferenceScene) -> Result<Box<dy
                 .environment(!args.no_environment),
         ),
         Method::Dual => Box::new(OfflineDual::new(scene, Terms::DUAL).backscatter_norm(norm)),
+        Method::DualGrid => {
+            if !(args.cell > 0.0 && args.cell.is_finite()) {
+                return Err(ReferenceCliError::Cell(args.cell));
+            }
+            Box::new(OfflineDual::new(scene, Terms::DUAL).backscatter_norm(norm).voxel_grid(scene, args.cell))
+        }
         Method::Single => Box::new(OfflineDual::new(scene, Terms::SINGLE)),
     })
 }
@@ -146,7 +161,9 @@ pub fn run_to(args: &ReferenceArgs, out: &mut dyn Write) -> Result<(), Reference
     let start = Instant::now();
     let scene = ReferenceScene::load(&args.scene)?;
     let build = start.elapsed().as_secs_f64();
+    let setup = Instant::now();
     let method = integrator(args, &scene)?;
+    let setup = setup.elapsed().as_secs_f64();
     let spp = args.spp.unwrap_or(scene.settings.reference_samples).max(1);
     let mut failed = None;
     let r = render(&scene, method.as_ref(), spp, args.seed, args.passes, |r| {
@@ -164,7 +181,7 @@ pub fn run_to(args: &ReferenceArgs, out: &mut dyn Write) -> Result<(), Reference
         return Err(e.into());
     }
     let text = format!(
-        "method: {:?}\nsegments: {}\nbvh_pieces: {}\nload_and_build_s: {build:.3}\nwall_s: {:.3}\nspp: {}\nrays: {}\nmrays_per_s: {:.3}\n",
+        "method: {:?}\nsegments: {}\nbvh_pieces: {}\nload_and_build_s: {build:.3}\nsetup_s: {setup:.3}\nwall_s: {:.3}\nspp: {}\nrays: {}\nmrays_per_s: {:.3}\n",
         args.method,
         scene.bvh.segment_count,
         scene.bvh.segments.len(),

@@ -10,7 +10,11 @@
 //! Build: each segment is cut into pieces at most [`PIECE_RADII`] radii long (a slanted hair segment's box is
 //! mostly empty; shorter pieces have tight boxes), then binned SAH (16 bins) on piece centroids, recursing in
 //! parallel with rayon. Traversal: front-to-back with a fixed stack. A piece is hit exactly as its part of the
-//! segment; hits report the piece, and `skip` ignores every piece of the segment a ray leaves.
+//! segment; hits report the piece, and `skip` ignores every piece of the segment a ray leaves **and of its two
+//! neighbours on the strand**: consecutive capped segments overlap around their shared point, so a ray leaving
+//! one near a joint would otherwise be shadowed by the next (a self-shadow the continuous fibre has not; it made
+//! blond paths 1 % darker than Mitsuba's curves). Hair bends little between points, so a ray from one segment
+//! cannot reach its neighbours any other way.
 
 use glam::Vec3;
 
@@ -60,7 +64,8 @@ impl Segment {
         })
     }
 
-    fn bounds(&self) -> (Vec3, Vec3) {
+    /// Axis-aligned bounds, radius included, `(min, max)`.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
         let r = Vec3::splat(self.r0.max(self.r1));
         (self.p0.min(self.p1) - r, self.p0.max(self.p1) + r)
     }
@@ -303,9 +308,18 @@ impl SegmentBvh {
         }
     }
 
-    /// Whether piece `i` belongs to a different segment than piece `skip` (or `skip` is [`NO_SEGMENT`]).
+    /// Whether piece `i` lies outside the segment of piece `skip` and its neighbours on the strand (or `skip` is
+    /// [`NO_SEGMENT`]).
     fn not_skipped(&self, i: u32, skip: u32) -> bool {
-        skip == NO_SEGMENT || self.parent[i as usize] != self.parent[skip as usize]
+        let (i, skip) = (i as usize, skip as usize);
+        skip == NO_SEGMENT as usize
+            || self.strand[i] != self.strand[skip]
+            || self.parent[i].abs_diff(self.parent[skip]) > 1
+    }
+
+    /// Bounds of every piece, radii included, `(min, max)`; `(+∞, −∞)` when empty.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.nodes.first().map_or((Vec3::INFINITY, Vec3::NEG_INFINITY), |n| (n.min, n.max))
     }
 
     /// Number of nodes (for statistics).
@@ -359,7 +373,7 @@ impl SegmentBvh {
         }
     }
 
-    /// The closest hit in (0, t_max), ignoring every piece of `skip`'s segment (the one the ray leaves).
+    /// The closest hit in (0, t_max), ignoring `skip`'s segment (the one the ray leaves) and its neighbours.
     pub fn intersect(&self, ray: &Ray, t_max: f32, skip: u32) -> Option<Hit> {
         let mut best = None;
         self.traverse(ray, t_max, |i, t_max| {
@@ -378,7 +392,7 @@ impl SegmentBvh {
         })
     }
 
-    /// Whether anything other than `skip`'s segment lies on the ray in (0, t_max).
+    /// Whether anything other than `skip`'s segment and its neighbours lies on the ray in (0, t_max).
     pub fn occluded(&self, ray: &Ray, t_max: f32, skip: u32) -> bool {
         let mut hit = false;
         self.traverse(ray, t_max, |i, t_max| {
@@ -388,7 +402,8 @@ impl SegmentBvh {
         hit
     }
 
-    /// Calls `crossed(piece)` for every piece outside `skip`'s segment that the ray passes through in (0, t_max).
+    /// Calls `crossed(piece)` for every piece outside `skip`'s segment and its neighbours that the ray passes
+    /// through in (0, t_max).
     pub fn for_each_crossing(&self, ray: &Ray, t_max: f32, skip: u32, mut crossed: impl FnMut(u32)) {
         self.traverse(ray, t_max, |i, t_max| {
             if intersect_segment(ray, &self.segments[i as usize], 0.0, t_max).is_some() && self.not_skipped(i, skip) {
@@ -469,6 +484,27 @@ mod tests {
         let mut crossed = 0;
         bvh.for_each_crossing(&ray, 10.0, NO_SEGMENT, |_| crossed += 1);
         assert_eq!(crossed, 1, "one crossing, not one per piece");
+    }
+
+    /// A straight strand cannot shadow itself, however it is cut into segments: rays leaving a segment near
+    /// either joint, in any direction but along the axis, pass its neighbours' overlapping caps.
+    #[test]
+    fn a_strand_does_not_shadow_itself_at_its_joints() {
+        let line: Vec<Vec3> = (0..5).map(|i| Vec3::new(0.0, i as f32 * 0.1, 0.0)).collect();
+        let bvh = SegmentBvh::new(&crate::strands::Strands::from_polylines([&line[..]], 0.01));
+        let mut g = SplitMix64::new(5);
+        for k in 0..2000 {
+            let y = if k % 2 == 0 { 0.1 + 0.004 * g.f32() } else { 0.2 - 0.004 * g.f32() };
+            let origin = Vec3::new(0.008 * (2.0 * g.f32() - 1.0), y, 0.0);
+            let dir = Vec3::new(2.0 * g.f32() - 1.0, 2.0 * g.f32() - 1.0, 2.0 * g.f32() - 1.0).normalize();
+            if dir.y.abs() > 0.95 {
+                continue; // along the axis inside the tube: no surface ray leaves that way
+            }
+            let ray = Ray { origin, dir };
+            let from = (0..bvh.segments.len() as u32).find(|&i| bvh.parent[i as usize] == 1).unwrap();
+            assert!(!bvh.occluded(&ray, 10.0, from), "{origin} → {dir}");
+            assert!(bvh.intersect(&ray, 10.0, from).is_none(), "{origin} → {dir}");
+        }
     }
 
     #[test]

@@ -12,6 +12,7 @@ pub mod image;
 pub mod metrics;
 pub mod mitsuba;
 pub mod offline_dual;
+pub mod shadow_grid;
 pub mod tracer;
 
 use std::path::Path;

@@ -8,6 +8,9 @@
 //! alone (far field from the tables) where the shadow ray is clear, nothing behind hair. Background radiance
 //! is seen by camera rays only (neither method models environment light on the hair).
 //!
+//! With [`OfflineDual::voxel_grid`] the shadow paths come from the paper's precomputed grid instead
+//! ([`super::shadow_grid`]).
+//!
 //! Crossings are counted per segment: a shadow ray passing within r of a joint counts that fibre twice
 //! (a fraction ≈ 2r/segment length ≈ 1 % of crossings in the shipped grooms).
 
@@ -15,7 +18,7 @@ use glam::Vec3;
 
 use super::bvh::{NO_SEGMENT, Ray};
 use super::{Estimate, Integrator, ReferenceScene, light_sample};
-use crate::dual::tables::lerp_theta;
+use super::shadow_grid::{ShadowGrid, traced_shadow_path};
 use crate::dual::{DualTables, ShadowPath, TableDims, Terms, bake_tables, shade};
 use crate::fiber::frame::FiberAngles;
 use crate::strands::groom::SplitMix64;
@@ -36,6 +39,7 @@ pub struct OfflineDual {
     tables: DualTables,
     terms: Terms,
     norm: BackscatterNorm,
+    grid: Option<ShadowGrid>,
 }
 
 impl OfflineDual {
@@ -49,6 +53,7 @@ impl OfflineDual {
             tables: bake_tables(&scene.fiber, dims),
             terms,
             norm: BackscatterNorm::Derived,
+            grid: None,
         }
     }
 
@@ -58,9 +63,15 @@ impl OfflineDual {
         self
     }
 
-    /// What the shadow ray from `p` towards the light crosses, skipping the shaded segment.
-    fn shadow_path(&self, scene: &ReferenceScene, ray: &Ray, dist: f32, skip: u32) -> ShadowPath {
-        let t = &self.tables;
+    /// Replaces the traced shadow rays by the paper's voxel grid of `cell` metres
+    /// ([`ShadowGrid`], built now for the scene's lights).
+    pub fn voxel_grid(mut self, scene: &ReferenceScene, cell: f32) -> Self {
+        self.grid = Some(ShadowGrid::build(&scene.bvh, &self.tables, &scene.lights, cell));
+        self
+    }
+
+    /// What lies between `p` (on segment `skip`) and light `light`: traced, or looked up in the grid.
+    fn shadow_path(&self, scene: &ReferenceScene, light: usize, ray: &Ray, dist: f32, skip: u32) -> ShadowPath {
         if !self.terms.global_forward {
             let n = scene.bvh.occluded(ray, dist, skip) as u32 as f32;
             return ShadowPath::Accumulated {
@@ -69,22 +80,15 @@ impl OfflineDual {
                 sigma_f2: 0.0,
             };
         }
-        let (mut n, mut neg_ln_af, mut sigma_f2) = (0.0, Vec3::ZERO, 0.0);
-        scene.bvh.for_each_crossing(ray, dist, skip, |k| {
-            let theta = ray
-                .dir
-                .dot(scene.bvh.segments[k as usize].tangent())
-                .clamp(-1.0, 1.0)
-                .asin();
-            n += 1.0;
-            neg_ln_af -= lerp_theta(&t.dims, &t.a_f, theta).max(Vec3::splat(1e-6)).ln();
-            sigma_f2 += lerp_theta(&t.dims, &t.beta_f2, theta).element_sum() / 3.0;
-        });
-        ShadowPath::Accumulated { n, neg_ln_af, sigma_f2 }
+        match &self.grid {
+            Some(grid) => grid.path(light, ray.origin),
+            None => traced_shadow_path(&scene.bvh, &self.tables, ray, dist, skip),
+        }
     }
 
     /// F for one light: the chosen terms, with f_back rescaled for [`BackscatterNorm::Printed`]. The shading is
-    /// linear in f_back and s = clamp(n, 0, 1) is 0 or 1 for a traced count, so the rescale is exact.
+    /// linear in f_back and s = clamp(n, 0, 1) is 0 or 1 for a traced count, so the rescale is exact (with the
+    /// grid's fractional n it takes the behind-hair factor wherever n > 0).
     fn shade(&self, a: FiberAngles, path: ShadowPath) -> Vec3 {
         let f = shade(&self.tables, a, path, self.terms);
         if self.norm == BackscatterNorm::Derived || !self.terms.local_backscatter {
@@ -118,9 +122,9 @@ impl Integrator for OfflineDual {
         let p = ray.origin + hit.t * ray.dir;
         let tangent = bvh.segments[hit.segment as usize].tangent();
         let mut radiance = Vec3::ZERO;
-        for light in &scene.lights {
+        for (i, light) in scene.lights.iter().enumerate() {
             let (wi, dist, irradiance) = light_sample(light, p);
-            let path = self.shadow_path(scene, &Ray { origin: p, dir: wi }, dist, hit.segment);
+            let path = self.shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment);
             let a = FiberAngles::from_world(tangent, wi, -ray.dir);
             radiance += self.shade(a, path) * a.theta_i.cos() * irradiance;
         }
