@@ -5,10 +5,11 @@ Not part of `cargo test` (it needs `pip install mitsuba numpy` and minutes of CP
 
     cargo build --release
     python3 tests/mitsuba_compare.py [--bin target/release/hair-lookdev] [--res 128] [--spp 64]
-                                     [--scenes blond_front blond_back brown_side]
+                                     [--scenes blond_front blond_back brown_side] [--points 128]
 
-For each scene it renders a smaller copy (`--res`²) twice with each renderer (seeds 1 and 2), then prints
-relative RMSE over hair pixels (our coverage mask) of ours vs Mitsuba, and the noise floor of each renderer
+Each scene's groom is grown with `--points` points per strand (default 128: a B-spline through the shipped
+32 is visibly smoother than the polyline we trace). For each scene it renders a smaller copy (`--res`²)
+twice with each renderer (seeds 1 and 2), then prints relative RMSE over hair pixels (our coverage mask) of ours vs Mitsuba, and the noise floor of each renderer
 (seed 1 vs seed 2 of the same renderer, which is √2 × one render's noise). If both renderers agree, ours vs
 Mitsuba ≈ √((floor_ours² + floor_mitsuba²)/2); the excess over that is the disagreement. The mean of both
 seeds is compared too (half the noise).

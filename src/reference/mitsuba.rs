@@ -4,7 +4,9 @@
 //! Mapping: strands → a `bsplinecurve` text file (`x y z radius` per control point, an empty line between
 //! strands; each strand's end points repeated three times so the cubic B-spline reaches them). Mitsuba's hair
 //! BSDF "is meant to be used with the bsplinecurve shape": exported as `linearcurve` the same scenes came out
-//! 6–21 % off ours, colour-dependently; as clamped B-splines the mean over hair pixels agrees within 4.5 %;
+//! 6–21 % off ours, colour-dependently. A B-spline through a polyline's points is smoother than the polyline
+//! (a wave sampled 8 points per wavelength keeps 89 % of its amplitude), so compare on densely sampled strands
+//! (`tests/mitsuba_compare.py` uses 128 points per strand, where the two curves agree within 1 %);
 //! Chiang fibre → `hair` with `sigma_a` (per unit radius, as here and in pbrt), `longitudinal_roughness` β_m,
 //! `azimuthal_roughness` β_n, `scale_tilt` α (degrees), `int_ior` η; lights → `directional` (`irradiance`)
 //! and `point` (`intensity`); background → `constant` (seen by camera rays and lighting the hair, as in

@@ -131,7 +131,7 @@ impl Integrator for OfflineDual {
         Estimate {
             radiance,
             hit: true,
-            rays: 1 + scene.lights.len() as u64,
+            rays: 1 + if self.grid.is_some() { 0 } else { scene.lights.len() as u64 },
         }
     }
 }
