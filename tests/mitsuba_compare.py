@@ -70,11 +70,13 @@ def main():
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="hair-mitsuba-"))
     print(f"work dir: {tmp}")
     groom = (ROOT / "assets/grooms/default.groom.ron").read_text()
-    groom = re.sub(r"points_per_strand: \d+", f"points_per_strand: {args.points}", groom)
+    groom, found = re.subn(r"points_per_strand: \d+", f"points_per_strand: {args.points}", groom)
+    assert found == 1, "default.groom.ron has no points_per_strand to replace"
     (tmp / "default.groom.ron").write_text(groom)
     for name in args.scenes:
         src = (ROOT / "assets/scenes" / f"{name}.scene.ron").read_text()
         src = re.sub(r"resolution: \(\d+, \d+\)", f"resolution: ({args.res}, {args.res})", src)
+        assert "../grooms/default.groom.ron" in src, f"{name} does not use the default groom"
         src = src.replace("../grooms/default.groom.ron", str(tmp / "default.groom.ron")).replace("../presets", str(ROOT / "assets/presets"))
         scene = tmp / f"{name}.scene.ron"
         scene.write_text(src)

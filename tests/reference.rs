@@ -170,7 +170,7 @@ fn cli_renders_compares_and_exports() {
     }
     let text = String::from_utf8(text).unwrap();
     assert!(
-        text.contains("mrays_per_s: ") && text.contains("method: Dual"),
+        text.contains("mrays_per_s: ") && text.contains("method: dual\n") && text.contains("grid_traced_nodes: "),
         "{text}"
     );
     let refused = run_to(&args(Method::Path, "p.tiff"), &mut Vec::new()).unwrap_err().to_string();
@@ -204,4 +204,23 @@ fn cli_renders_compares_and_exports() {
             .count()
             > 500 * 12
     );
+}
+
+/// On real hair (40 µm fibres, far thinner than the 0.5 cm cells) the voxel grid keeps traced dual's mean
+/// within 3 % (−1.4 % here, +0.3 % at 32² and 64 spp); averaging crossing counts instead of E[s], E[s T_f]
+/// was +25 %.
+/// Thick test fibres would not do: the grid cannot skip the shaded fibre, whose own shadow then fills its cells.
+#[test]
+fn voxel_grid_keeps_traced_duals_mean_on_real_hair() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/blond_front.scene.ron");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let text = text.replace("resolution: (512, 512)", "resolution: (24, 24)");
+    let desc = Scene::from_ron(text.as_bytes(), &path).unwrap();
+    let scene = ReferenceScene::new(&desc, &desc.strands(&path).unwrap(), desc.fiber_params(&path).unwrap());
+    assert_eq!(scene.camera.width, 24);
+    let dual = OfflineDual::new(&scene, Terms::DUAL);
+    let grid = OfflineDual::new(&scene, Terms::DUAL).voxel_grid(&scene, hair_lookdev::reference::shadow_grid::PAPER_CELL).unwrap();
+    let (dual, grid) = (go(&scene, &dual, 4, 1), go(&scene, &grid, 4, 1));
+    let m = compare(&grid.image, &dual.image, &dual.coverage).unwrap();
+    assert!(m.pixels > 50 && m.bias_overall.abs() < 0.03, "{} px, bias {}", m.pixels, m.bias_overall);
 }

@@ -8,11 +8,8 @@
 
 use std::io::Write;
 use std::path::PathBuf;
-use std::time::Instant;
 
-use clap::ValueEnum;
-
-use super::reference::{Method, ReferenceArgs, ReferenceCliError, integrator, sidecar, write_outputs};
+use super::reference::{Method, ReferenceArgs, ReferenceCliError, integrator, sidecar, timed_integrator, write_outputs};
 use crate::reference::chart::{ChartPoint, points_csv, speed_error_svg};
 use crate::reference::metrics::compare;
 use crate::reference::shadow_grid::PAPER_CELL;
@@ -73,16 +70,14 @@ pub fn run_to(args: &ChartArgs, out: &mut dyn Write) -> Result<(), ReferenceCliE
         for &spp in &args.spp {
             eprintln!("{method:?}, {spp} spp");
             let a = settings(method, spp, 1);
-            let setup = Instant::now();
-            let integrator = integrator(&a, &scene)?;
-            let setup = setup.elapsed().as_secs_f64();
+            let (integrator, setup) = timed_integrator(&a, &scene)?;
             let r = render(&scene, integrator.as_ref(), spp.max(1), 1, 1, |_| {});
             let m = compare(&r.image, &reference.image, &reference.coverage).map_err(|source| ReferenceCliError::Metrics {
                 path: reference_args.out.clone(),
                 source,
             })?;
             let point = ChartPoint {
-                method: method.to_possible_value().map_or_else(String::new, |v| v.get_name().to_owned()),
+                method: method.to_string(),
                 spp: r.spp,
                 seconds: setup + r.seconds,
                 rel_rmse: m.rel_rmse_overall as f64,

@@ -13,7 +13,7 @@ use crate::dual::Terms;
 use crate::reference::image::{ImageError, check_linear_path, write_mask_png};
 use crate::reference::mitsuba::ExportError;
 use crate::reference::offline_dual::{BackscatterNorm, OfflineDual};
-use crate::reference::shadow_grid::PAPER_CELL;
+use crate::reference::shadow_grid::{GridError, PAPER_CELL};
 use crate::reference::tracer::{PathTracer, UnsupportedFiber};
 use crate::reference::{Integrator, ReferenceScene, Rendered, render};
 use crate::scene::SceneError;
@@ -29,6 +29,14 @@ pub enum Method {
     DualGrid,
     /// Single scattering with hard shadows through the hair.
     Single,
+}
+
+impl std::fmt::Display for Method {
+    /// The name on the command line (`dual-grid`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use clap::ValueEnum;
+        f.write_str(self.to_possible_value().as_ref().map_or("", |v| v.get_name()))
+    }
 }
 
 /// Arguments of `reference`.
@@ -105,9 +113,9 @@ pub enum ReferenceCliError {
     /// Stdout could not be written.
     #[error("<stdout>: {0}")]
     Stdout(std::io::Error),
-    /// The voxel grid's cell size is not a positive length.
-    #[error("--cell {0}: the voxel grid's cell must be a positive number of metres")]
-    Cell(f32),
+    /// The voxel grid cannot be built at this cell size.
+    #[error(transparent)]
+    Grid(#[from] GridError),
 }
 
 /// `<out>` with its extension replaced by `suffix` (e.g. `x.exr` → `x.mask.png`).
@@ -140,14 +148,16 @@ pub fn integrator(args: &ReferenceArgs, scene: &ReferenceScene) -> Result<Box<dy
                 .environment(!args.no_environment),
         ),
         Method::Dual => Box::new(OfflineDual::new(scene, Terms::DUAL).backscatter_norm(norm)),
-        Method::DualGrid => {
-            if !(args.cell > 0.0 && args.cell.is_finite()) {
-                return Err(ReferenceCliError::Cell(args.cell));
-            }
-            Box::new(OfflineDual::new(scene, Terms::DUAL).backscatter_norm(norm).voxel_grid(scene, args.cell))
-        }
+        Method::DualGrid => Box::new(OfflineDual::new(scene, Terms::DUAL).backscatter_norm(norm).voxel_grid(scene, args.cell)?),
         Method::Single => Box::new(OfflineDual::new(scene, Terms::SINGLE)),
     })
+}
+
+/// The integrator `args` ask for and the seconds its setup took (baking tables, building the grid).
+pub fn timed_integrator(args: &ReferenceArgs, scene: &ReferenceScene) -> Result<(Box<dyn Integrator>, f64), ReferenceCliError> {
+    let start = Instant::now();
+    let method = integrator(args, scene)?;
+    Ok((method, start.elapsed().as_secs_f64()))
 }
 
 /// Runs `reference`, printing statistics to stdout.
@@ -161,9 +171,7 @@ pub fn run_to(args: &ReferenceArgs, out: &mut dyn Write) -> Result<(), Reference
     let start = Instant::now();
     let scene = ReferenceScene::load(&args.scene)?;
     let build = start.elapsed().as_secs_f64();
-    let setup = Instant::now();
-    let method = integrator(args, &scene)?;
-    let setup = setup.elapsed().as_secs_f64();
+    let (method, setup) = timed_integrator(args, &scene)?;
     let spp = args.spp.unwrap_or(scene.settings.reference_samples).max(1);
     let mut failed = None;
     let r = render(&scene, method.as_ref(), spp, args.seed, args.passes, |r| {
@@ -181,10 +189,11 @@ pub fn run_to(args: &ReferenceArgs, out: &mut dyn Write) -> Result<(), Reference
         return Err(e.into());
     }
     let text = format!(
-        "method: {:?}\nsegments: {}\nbvh_pieces: {}\nload_and_build_s: {build:.3}\nsetup_s: {setup:.3}\nwall_s: {:.3}\nspp: {}\nrays: {}\nmrays_per_s: {:.3}\n",
+        "method: {}\nsegments: {}\nbvh_pieces: {}\nload_and_build_s: {build:.3}\nsetup_s: {setup:.3}\n{}wall_s: {:.3}\nspp: {}\nrays: {}\nmrays_per_s: {:.3}\n",
         args.method,
         scene.bvh.segment_count,
         scene.bvh.segments.len(),
+        method.setup_stats(),
         r.seconds,
         r.spp,
         r.rays,

@@ -13,8 +13,9 @@
 //! segment; hits report the piece, and `skip` ignores every piece of the segment a ray leaves **and of its two
 //! neighbours on the strand**: consecutive capped segments overlap around their shared point, so a ray leaving
 //! one near a joint would otherwise be shadowed by the next (a self-shadow the continuous fibre has not; it made
-//! blond paths 1 % darker than Mitsuba's curves). Hair bends little between points, so a ray from one segment
-//! cannot reach its neighbours any other way.
+//! blond paths 1 % darker than Mitsuba's curves). A neighbour can also shadow for real, on the inside of a
+//! sharp bend; the shipped wavy groom bends up to about 37° between segments at its wave crests, where only
+//! rays grazing the inner side would meet the next segment, and those are skipped too.
 
 use glam::Vec3;
 
@@ -272,7 +273,8 @@ impl SegmentBvh {
         Self::from_pieces(segments, strand, parent, strands.segment_count())
     }
 
-    /// Builds the hierarchy over the given segments as they are, uncut (`strand[i]` is segment i's strand).
+    /// Builds the hierarchy over the given segments as they are, uncut (`strand[i]` is segment i's strand);
+    /// each strand's segments must come in order along it, since rays skip the neighbours i ± 1 on a strand.
     pub fn from_segments(segments: Vec<Segment>, strand: Vec<u32>) -> Self {
         let (parent, count) = ((0..segments.len() as u32).collect(), segments.len());
         Self::from_pieces(segments, strand, parent, count)
@@ -505,6 +507,17 @@ mod tests {
             assert!(!bvh.occluded(&ray, 10.0, from), "{origin} → {dir}");
             assert!(bvh.intersect(&ray, 10.0, from).is_none(), "{origin} → {dir}");
         }
+    }
+
+    /// Two strands laid end to end: a ray leaving the first one's tip is shadowed by the second one's root,
+    /// although their segment indices are consecutive (neighbours are skipped within a strand only).
+    #[test]
+    fn the_next_strand_is_not_a_neighbour() {
+        let (a, b) = ([Vec3::ZERO, Vec3::Y * 0.1], [Vec3::Y * 0.1, Vec3::Y * 0.2]);
+        let bvh = SegmentBvh::new(&crate::strands::Strands::from_polylines([&a[..], &b[..]], 0.01));
+        let from = (0..bvh.segments.len() as u32).find(|&i| bvh.strand[i as usize] == 0).unwrap();
+        let ray = Ray { origin: Vec3::new(0.0, 0.098, 0.0), dir: Vec3::new(0.3, 1.0, 0.0).normalize() };
+        assert!(bvh.occluded(&ray, 10.0, from), "the other strand's root shadows the tip");
     }
 
     #[test]

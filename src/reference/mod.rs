@@ -140,6 +140,11 @@ pub struct Estimate {
 pub trait Integrator: Sync {
     /// Estimates the radiance arriving along `ray`, drawing random numbers from `rng` only.
     fn estimate(&self, scene: &ReferenceScene, ray: &Ray, rng: &mut SplitMix64) -> Estimate;
+
+    /// What the method precomputed, as `key: value` lines for the statistics (none by default).
+    fn setup_stats(&self) -> String {
+        String::new()
+    }
 }
 
 /// A finished (or intermediate) render.

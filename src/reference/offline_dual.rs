@@ -18,10 +18,43 @@ use glam::Vec3;
 
 use super::bvh::{NO_SEGMENT, Ray};
 use super::{Estimate, Integrator, ReferenceScene, light_sample};
-use super::shadow_grid::{ShadowGrid, traced_shadow_path};
+use super::bvh::SegmentBvh;
+use super::shadow_grid::{GridError, RAYS_PER_NODE, ShadowGrid};
+use crate::dual::tables::lerp_theta;
 use crate::dual::{DualTables, ShadowPath, TableDims, Terms, bake_tables, shade};
 use crate::fiber::frame::FiberAngles;
 use crate::strands::groom::SplitMix64;
+
+/// What a shadow ray crosses, summed over the fibres as [`ShadowPath::Accumulated`] holds it: the count n,
+/// Σ −ln a_f (RGB) and Σ β_f² (radians²).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PathSums {
+    /// Fibres crossed (a fraction of rays shadowed, from the grid).
+    pub n: f32,
+    /// Σ −ln a_f(θ_k), RGB.
+    pub neg_ln_af: Vec3,
+    /// Σ β_f²(θ_k), radians².
+    pub sigma_f2: f32,
+}
+
+impl From<PathSums> for ShadowPath {
+    fn from(s: PathSums) -> Self {
+        ShadowPath::Accumulated { n: s.n, neg_ln_af: s.neg_ln_af, sigma_f2: s.sigma_f2 }
+    }
+}
+
+/// Traces the shadow ray and accumulates, for every fibre piece k it crosses outside `skip`'s segment and its
+/// neighbours, −ln a_f(θ_k) and β_f²(θ_k) (channel mean) at the fibre's own inclination θ_k = asin(ω · u_k).
+pub(super) fn trace_sums(bvh: &SegmentBvh, tables: &DualTables, ray: &Ray, dist: f32, skip: u32) -> PathSums {
+    let mut s = PathSums::default();
+    bvh.for_each_crossing(ray, dist, skip, |k| {
+        let theta = ray.dir.dot(bvh.segments[k as usize].tangent()).clamp(-1.0, 1.0).asin();
+        s.n += 1.0;
+        s.neg_ln_af -= lerp_theta(&tables.dims, &tables.a_f, theta).max(Vec3::splat(1e-6)).ln();
+        s.sigma_f2 += lerp_theta(&tables.dims, &tables.beta_f2, theta).element_sum() / 3.0;
+    });
+    s
+}
 
 /// How the local backscatter f_back is normalised.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -65,47 +98,37 @@ impl OfflineDual {
 
     /// Replaces the traced shadow rays by the paper's voxel grid of `cell` metres
     /// ([`ShadowGrid`], built now for the scene's lights).
-    pub fn voxel_grid(mut self, scene: &ReferenceScene, cell: f32) -> Self {
-        self.grid = Some(ShadowGrid::build(&scene.bvh, &self.tables, &scene.lights, cell));
-        self
+    pub fn voxel_grid(mut self, scene: &ReferenceScene, cell: f32) -> Result<Self, GridError> {
+        self.grid = Some(ShadowGrid::build(&scene.bvh, &self.tables, &scene.lights, cell)?);
+        Ok(self)
     }
 
     /// What lies between `p` (on segment `skip`) and light `light`: traced, or looked up in the grid.
-    fn shadow_path(&self, scene: &ReferenceScene, light: usize, ray: &Ray, dist: f32, skip: u32) -> ShadowPath {
+    fn shadow_path(&self, scene: &ReferenceScene, light: usize, ray: &Ray, dist: f32, skip: u32) -> PathSums {
         if !self.terms.global_forward {
             let n = scene.bvh.occluded(ray, dist, skip) as u32 as f32;
-            return ShadowPath::Accumulated {
-                n,
-                neg_ln_af: Vec3::ZERO,
-                sigma_f2: 0.0,
-            };
+            return PathSums { n, ..PathSums::default() };
         }
         match &self.grid {
             Some(grid) => grid.path(light, ray.origin),
-            None => traced_shadow_path(&scene.bvh, &self.tables, ray, dist, skip),
+            None => trace_sums(&scene.bvh, &self.tables, ray, dist, skip),
         }
     }
 
-    /// F for one light: the chosen terms, with f_back rescaled for [`BackscatterNorm::Printed`]. The shading is
-    /// linear in f_back and s = clamp(n, 0, 1) is 0 or 1 for a traced count, so the rescale is exact (with the
-    /// grid's fractional n it takes the behind-hair factor wherever n > 0).
-    fn shade(&self, a: FiberAngles, path: ShadowPath) -> Vec3 {
-        let f = shade(&self.tables, a, path, self.terms);
+    /// F for one light: the chosen terms, with f_back rescaled for [`BackscatterNorm::Printed`]: by 8 where lit
+    /// and 8π behind hair. F is linear in s = clamp(n, 0, 1) (0 or 1 when traced, a fraction from the grid), so
+    /// its lit (n = 0) and behind-hair (n = 1) parts are rescaled apart and mixed by s, exactly.
+    fn shade(&self, a: FiberAngles, path: PathSums) -> Vec3 {
         if self.norm == BackscatterNorm::Derived || !self.terms.local_backscatter {
-            return f;
+            return shade(&self.tables, a, path.into(), self.terms);
         }
-        let without = shade(
-            &self.tables,
-            a,
-            path,
-            Terms {
-                local_backscatter: false,
-                ..self.terms
-            },
-        );
-        let behind = matches!(path, ShadowPath::Accumulated { n, .. } if n > 0.0);
-        let k = if behind { 8.0 * std::f32::consts::PI } else { 8.0 };
-        without + k * (f - without)
+        let rescaled = |n: f32, k: f32| {
+            let part = PathSums { n, ..path }.into();
+            let without = shade(&self.tables, a, part, Terms { local_backscatter: false, ..self.terms });
+            without + k * (shade(&self.tables, a, part, self.terms) - without)
+        };
+        let s = path.n.clamp(0.0, 1.0);
+        (1.0 - s) * rescaled(0.0, 8.0) + s * rescaled(1.0, 8.0 * std::f32::consts::PI)
     }
 }
 
@@ -133,5 +156,19 @@ impl Integrator for OfflineDual {
             hit: true,
             rays: 1 + if self.grid.is_some() { 0 } else { scene.lights.len() as u64 },
         }
+    }
+
+    fn setup_stats(&self) -> String {
+        self.grid.as_ref().map_or_else(String::new, |g| {
+            let n = g.nodes();
+            format!(
+                "grid_nodes: {}x{}x{}\ngrid_traced_nodes: {}\ngrid_rays: {}\n",
+                n.x,
+                n.y,
+                n.z,
+                g.traced_nodes(),
+                g.traced_nodes() * g.lights() * RAYS_PER_NODE as usize
+            )
+        })
     }
 }

@@ -5,18 +5,20 @@
 //! Each grid node stores averages over [`RAYS_PER_NODE`] shadow rays from points jittered uniformly in the
 //! cell centred on it (the average over the rays through that cell, as the paper's voxels hold): the
 //! fraction of rays that cross a fibre, s̄ = E[s], and the means E[s T_f] and E[s σ_f²] of the paper's
-//! T_f = Π a_f and σ_f² = Σ β_f² over those rays. Shading is linear in s and in T_f, so these are the values
-//! to average and interpolate (the mean crossing count would not be: a point where 30 % of rays cross one
-//! fibre is not the same as every ray crossing 0.3 of one). The grid trades a fixed cost (nodes × lights × rays,
-//! independent of image size and samples) for a blur of about one cell.
+//! T_f = Π a_f and σ_f² = Σ β_f² over those rays. Shading is linear in s and in T_f, so averaging those is
+//! exact (σ_f² enters through a Gaussian, so its mean is an approximation); the mean crossing count would not
+//! be: a point where 30 % of rays cross one fibre is not one where every ray crosses 0.3 of one (that version
+//! came out 25 % brighter than traced dual). The grid trades a fixed cost (traced nodes × lights × rays,
+//! independent of image size and samples) for a blur of about 1.5 cells (the jitter box, then the tent of
+//! the interpolation). Storage is dense, capped at [`MAX_NODES`] per light.
 
 use glam::{UVec3, Vec3};
 use rayon::prelude::*;
 
 use super::bvh::{NO_SEGMENT, Ray, SegmentBvh};
 use super::light_sample;
-use crate::dual::{DualTables, ShadowPath};
-use crate::dual::tables::lerp_theta;
+use super::offline_dual::{PathSums, trace_sums};
+use crate::dual::DualTables;
 use crate::scene::Light;
 use crate::strands::groom::SplitMix64;
 
@@ -25,35 +27,23 @@ pub const PAPER_CELL: f32 = 0.005;
 /// Shadow rays averaged per node.
 pub const RAYS_PER_NODE: u32 = 4;
 
-/// Σ over the fibres a shadow ray crosses, as [`ShadowPath::Accumulated`] holds it.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct PathSums {
-    n: f32,
-    neg_ln_af: Vec3,
-    sigma_f2: f32,
-}
+/// Most grid nodes per light (20 bytes each).
+pub const MAX_NODES: u64 = 16 << 20;
 
-impl From<PathSums> for ShadowPath {
-    fn from(s: PathSums) -> Self {
-        ShadowPath::Accumulated { n: s.n, neg_ln_af: s.neg_ln_af, sigma_f2: s.sigma_f2 }
-    }
-}
-
-/// Traces the shadow ray and accumulates, for every fibre piece k it crosses outside `skip`'s segment and its
-/// neighbours, −ln a_f(θ_k) and β_f²(θ_k) (channel mean) at the fibre's own inclination θ_k = asin(ω · u_k).
-pub fn traced_shadow_path(bvh: &SegmentBvh, tables: &DualTables, ray: &Ray, dist: f32, skip: u32) -> ShadowPath {
-    trace_sums(bvh, tables, ray, dist, skip).into()
-}
-
-fn trace_sums(bvh: &SegmentBvh, tables: &DualTables, ray: &Ray, dist: f32, skip: u32) -> PathSums {
-    let mut s = PathSums::default();
-    bvh.for_each_crossing(ray, dist, skip, |k| {
-        let theta = ray.dir.dot(bvh.segments[k as usize].tangent()).clamp(-1.0, 1.0).asin();
-        s.n += 1.0;
-        s.neg_ln_af -= lerp_theta(&tables.dims, &tables.a_f, theta).max(Vec3::splat(1e-6)).ln();
-        s.sigma_f2 += lerp_theta(&tables.dims, &tables.beta_f2, theta).element_sum() / 3.0;
-    });
-    s
+/// Why a grid cannot be built.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum GridError {
+    /// The cell is not a positive length.
+    #[error("--cell {0}: the voxel grid's cell must be a positive number of metres")]
+    Cell(f32),
+    /// The grid would be too large.
+    #[error("--cell {cell}: a grid over the hair would have {nodes} nodes per light, more than {MAX_NODES}; use larger cells")]
+    TooLarge {
+        /// The cell, metres.
+        cell: f32,
+        /// Nodes it would take.
+        nodes: u64,
+    },
 }
 
 /// A node's averages over its shadow rays: E[s], E[s T_f] (RGB, without d_f) and E[s σ_f²], radians².
@@ -83,15 +73,14 @@ impl Moments {
         }
     }
 
-    /// As a shadow path: n = s̄ (the shading's lit/behind weight), T_f and σ_f² given that the ray is shadowed.
-    fn path(self) -> ShadowPath {
+    /// As path sums: n = s̄ (the shading's lit/behind weight), Σ −ln a_f and σ_f² given that the ray is shadowed.
+    fn path(self) -> PathSums {
         if self.shadowed <= 0.0 {
-            return PathSums::default().into();
+            return PathSums::default();
         }
-        let t = self.transmittance / self.shadowed;
-        ShadowPath::Accumulated {
+        PathSums {
             n: self.shadowed,
-            neg_ln_af: -t.max(Vec3::splat(1e-30)).ln(),
+            neg_ln_af: -(self.transmittance / self.shadowed).max(Vec3::splat(1e-30)).ln(),
             sigma_f2: self.variance / self.shadowed,
         }
     }
@@ -105,22 +94,26 @@ pub struct ShadowGrid {
     nodes: UVec3,
     /// Per light, node values in x-fastest order.
     values: Vec<Vec<Moments>>,
-    traced: usize,
+    /// Whether each node was traced (a corner of a cell holding fibre); the others hold zeros.
+    traced: Vec<bool>,
 }
 
 impl ShadowGrid {
-    /// Builds the grid over the fibres' bounds (plus one cell) with cells of `cell` metres, tracing
+    /// Builds the grid over the fibres' bounds with cells of `cell` metres, tracing
     /// [`RAYS_PER_NODE`] jittered shadow rays per node and light at the corners of cells that hold fibre,
     /// in parallel; deterministic.
-    pub fn build(bvh: &SegmentBvh, tables: &DualTables, lights: &[Light], cell: f32) -> Self {
+    pub fn build(bvh: &SegmentBvh, tables: &DualTables, lights: &[Light], cell: f32) -> Result<Self, GridError> {
+        if !(cell > 0.0 && cell.is_finite()) {
+            return Err(GridError::Cell(cell));
+        }
         let (lo, hi) = bvh.bounds();
-        let cell = cell.max(1e-6);
-        let origin = lo - Vec3::splat(cell);
-        let nodes = if lo.cmple(hi).all() {
-            (((hi - origin) / cell).ceil() + Vec3::splat(2.0)).as_uvec3()
-        } else {
-            UVec3::ZERO
-        };
+        let origin = lo;
+        let per_axis = if lo.cmple(hi).all() { ((hi - lo) / cell).floor() + 2.0 } else { Vec3::ZERO };
+        let count = per_axis.to_array().iter().map(|&n| n as f64).product::<f64>();
+        if count > MAX_NODES as f64 {
+            return Err(GridError::TooLarge { cell, nodes: count as u64 });
+        }
+        let nodes = per_axis.as_uvec3();
         let needed = corners_of_occupied_cells(bvh, origin, cell, nodes);
         let values = lights
             .iter()
@@ -144,8 +137,7 @@ impl ShadowGrid {
                     .collect()
             })
             .collect();
-        let traced = needed.iter().filter(|&&n| n).count();
-        Self { origin, cell, nodes, values, traced }
+        Ok(Self { origin, cell, nodes, values, traced: needed })
     }
 
     /// Nodes per axis.
@@ -153,14 +145,19 @@ impl ShadowGrid {
         self.nodes
     }
 
+    /// Lights the grid holds.
+    pub fn lights(&self) -> usize {
+        self.values.len()
+    }
+
     /// Nodes traced (per light).
     pub fn traced_nodes(&self) -> usize {
-        self.traced
+        self.traced.iter().filter(|&&t| t).count()
     }
 
     /// The shadow path to light `light` at `p`: the trilinear interpolation of the eight surrounding nodes'
     /// averages (nothing crossed outside the grid; shaded points, on fibres, are always inside).
-    pub fn path(&self, light: usize, p: Vec3) -> ShadowPath {
+    pub fn path(&self, light: usize, p: Vec3) -> PathSums {
         let g = (p - self.origin) / self.cell;
         let base = g.floor();
         let mut m = Moments::default();
@@ -212,34 +209,40 @@ mod tests {
     use crate::fiber::FiberParams;
     use crate::strands::Strands;
 
-    /// A slab of parallel fibres lit from above: at the bottom layer nearly every ray is shadowed, at the top
-    /// few, and deeper points see more attenuation and more spread.
-    #[test]
-    fn grid_averages_what_lies_between_a_node_and_the_light() {
-        // 3 layers (y = 0, 0.01, 0.02) of 41 fibres along z, 1 mm apart in x, radius 0.4 mm, each layer shifted
-        // by ⅓ mm: a vertical ray crosses each layer with probability 0.8, and the layers' gaps do not overlap.
-        let lines: Vec<[Vec3; 2]> = (0..3)
+    /// `layers` layers (y = 0, 0.01, …) of 41 fibres along z, 1 mm apart in x from `x0`, radius 0.4 mm, each
+    /// layer shifted by ⅓ mm: a vertical ray crosses each layer with probability 0.8, and the layers' gaps do
+    /// not overlap.
+    fn slab(x0: f32, layers: u32) -> Vec<[Vec3; 2]> {
+        (0..layers)
             .flat_map(|l| (0..41).map(move |i| (l, i)))
             .map(|(l, i)| {
-                let (x, y) = (-0.02 + 0.001 * (i as f32 + l as f32 / 3.0), 0.01 * l as f32);
+                let (x, y) = (x0 + 0.001 * (i as f32 + l as f32 / 3.0), 0.01 * l as f32);
                 [Vec3::new(x, y, -0.05), Vec3::new(x, y, 0.05)]
             })
-            .collect();
-        let strands = Strands::from_polylines(lines.iter().map(|l| &l[..]), 4e-4);
-        let bvh = SegmentBvh::new(&strands);
+            .collect()
+    }
+
+    fn grid_over(lines: &[[Vec3; 2]]) -> (SegmentBvh, ShadowGrid) {
+        let bvh = SegmentBvh::new(&Strands::from_polylines(lines.iter().map(|l| &l[..]), 4e-4));
         let tables = bake_tables(&FiberParams::default(), TableDims { theta: 16, ..TableDims::default() });
-        let light = Light::Directional { direction: -Vec3::Y, irradiance: Vec3::ONE };
-        let grid = ShadowGrid::build(&bvh, &tables, &[light], PAPER_CELL);
+        let light = [Light::Directional { direction: -Vec3::Y, irradiance: Vec3::ONE }];
+        let grid = ShadowGrid::build(&bvh, &tables, &light, PAPER_CELL).unwrap();
+        (bvh, grid)
+    }
+
+    /// Lit from above: at the bottom layer nearly every ray is shadowed, at the top few, and deeper points
+    /// see more attenuation and more spread.
+    #[test]
+    fn grid_averages_what_lies_between_a_node_and_the_light() {
+        let (_, grid) = grid_over(&slab(-0.02, 3));
         let mean_at = |y: f32| {
             let mut g = SplitMix64::new(2);
             let k = 200;
-            let (mut n, mut neg_ln, mut var) = (0.0, 0.0, 0.0);
-            for _ in 0..k {
-                let p = Vec3::new(0.03 * g.f32() - 0.015, y, 0.08 * g.f32() - 0.04);
-                let ShadowPath::Accumulated { n: s, neg_ln_af, sigma_f2 } = grid.path(0, p) else { unreachable!() };
-                (n, neg_ln, var) = (n + s, neg_ln + neg_ln_af.x, var + sigma_f2);
-            }
-            (n / k as f32, neg_ln / k as f32, var / k as f32)
+            let sum = (0..k).fold(PathSums::default(), |acc, _| {
+                let p = grid.path(0, Vec3::new(0.03 * g.f32() - 0.015, y, 0.08 * g.f32() - 0.04));
+                PathSums { n: acc.n + p.n, neg_ln_af: acc.neg_ln_af + p.neg_ln_af, sigma_f2: acc.sigma_f2 + p.sigma_f2 }
+            });
+            (sum.n / k as f32, sum.neg_ln_af.x / k as f32, sum.sigma_f2 / k as f32)
         };
         let (bottom, top) = (mean_at(0.0), mean_at(0.02));
         // From the bottom layer every ray crosses one of the two layers above; the top layer is shadowed only
@@ -247,7 +250,54 @@ mod tests {
         assert!(bottom.0 > 0.9 && bottom.0 <= 1.0, "shadowed fraction at the bottom: {bottom:?}");
         assert!(top.0 < 0.7, "shadowed fraction at the top: {top:?}");
         assert!(bottom.1 > top.1 && bottom.2 > top.2, "deeper is darker and wider: {bottom:?} {top:?}");
-        assert_eq!(grid.path(0, Vec3::new(0.0, -0.05, 0.0)), PathSums::default().into(), "outside the grid");
-        assert!(grid.traced_nodes() < (grid.nodes().element_product() as usize), "empty cells are not traced");
+        assert_eq!(grid.path(0, Vec3::new(0.0, -0.05, 0.0)), PathSums::default(), "outside the grid");
+        let tables = bake_tables(&FiberParams::default(), TableDims { theta: 16, ..TableDims::default() });
+        let bvh = SegmentBvh::new(&Strands::from_polylines(slab(0.0, 1).iter().map(|l| &l[..]), 4e-4));
+        assert_eq!(ShadowGrid::build(&bvh, &tables, &[], 0.0).unwrap_err(), GridError::Cell(0.0));
+        let too_fine = ShadowGrid::build(&bvh, &tables, &[], 1e-5).unwrap_err();
+        assert!(matches!(too_fine, GridError::TooLarge { nodes, .. } if nodes > MAX_NODES), "{too_fine}");
+    }
+
+    /// Every point on a fibre looks up traced nodes only, and the empty space between two slabs is not traced.
+    #[test]
+    fn only_cells_holding_fibre_are_traced_and_they_cover_every_fibre_point() {
+        let mut lines = slab(-0.2, 2);
+        lines.extend(slab(0.2, 2));
+        let (bvh, grid) = grid_over(&lines);
+        let total = grid.nodes().element_product() as usize;
+        assert!(grid.traced_nodes() * 3 < total, "{} of {total} traced", grid.traced_nodes());
+        let mut g = SplitMix64::new(9);
+        for _ in 0..5000 {
+            let piece = &bvh.segments[g.below(bvh.segments.len() as u64) as usize];
+            let p = piece.p0.lerp(piece.p1, g.f32()) + piece.r0 * 0.99 * (Vec3::new(g.f32(), g.f32(), 0.0) - 0.5);
+            let base = ((p - grid.origin) / grid.cell).floor().as_uvec3();
+            for corner in 0..8u32 {
+                let c = base + UVec3::new(corner & 1, (corner >> 1) & 1, corner >> 2);
+                assert!(grid.traced[node_to_index(c, grid.nodes)], "{p}: corner {c} untraced");
+            }
+        }
+    }
+
+    /// Node values linear in position come back exactly at any point (trilinear interpolation is exact for
+    /// linear data), including the ratio E[s T_f]/E[s].
+    #[test]
+    fn lookups_interpolate_trilinearly() {
+        let nodes = UVec3::new(4, 5, 6);
+        let count = nodes.element_product() as usize;
+        let linear = |q: Vec3| 0.1 + 0.02 * q.x + 0.03 * q.y + 0.05 * q.z;
+        let values = (0..count)
+            .map(|i| {
+                let q = index_to_node(i, nodes).as_vec3();
+                Moments { shadowed: 0.5, transmittance: Vec3::splat(0.5 * linear(q)), variance: 0.5 * 2.0 * linear(q) }
+            })
+            .collect();
+        let grid = ShadowGrid { origin: Vec3::splat(-1.0), cell: 0.5, nodes, values: vec![values], traced: vec![true; count] };
+        let mut g = SplitMix64::new(4);
+        for _ in 0..200 {
+            let q = Vec3::new(3.0 * g.f32(), 4.0 * g.f32(), 5.0 * g.f32());
+            let p = grid.path(0, grid.origin + grid.cell * q);
+            assert!((p.n - 0.5).abs() < 1e-5, "{p:?}");
+            assert!(((-p.neg_ln_af.y).exp() - linear(q)).abs() < 1e-4 && (p.sigma_f2 - 2.0 * linear(q)).abs() < 1e-4, "{q}: {p:?}");
+        }
     }
 }
