@@ -25,7 +25,7 @@ pub enum Method {
     Path,
     /// The paper's offline dual scattering (traced shadow rays, per-fibre T_f and σ_f²).
     Dual,
-    /// The paper's voxel-grid variant: T_f and σ_f² precomputed on 0.5 cm cells (`--cell`), interpolated.
+    /// The paper's voxel-grid variant: shadowed fraction, T_f and σ_f² averaged on 0.5 cm cells (`--cell`), interpolated.
     DualGrid,
     /// Single scattering with hard shadows through the hair.
     Single,
