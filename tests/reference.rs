@@ -26,11 +26,15 @@ fn scene_ron(sigma_a: &str, lights: &str, background: &str, res: u32) -> String 
     )
 }
 
-fn load(ron: &str) -> ReferenceScene {
-    let path = Path::new("test.scene.ron");
+/// The scene in `ron`, its relative paths resolved against `path`.
+fn load_at(ron: &str, path: &Path) -> ReferenceScene {
     let scene = Scene::from_ron(ron.as_bytes(), path).unwrap();
     let strands = scene.strands(path).unwrap();
     ReferenceScene::new(&scene, &strands, scene.fiber_params(path).unwrap())
+}
+
+fn load(ron: &str) -> ReferenceScene {
+    load_at(ron, Path::new("test.scene.ron"))
 }
 
 fn blond(res: u32) -> ReferenceScene {
@@ -214,9 +218,7 @@ fn cli_renders_compares_and_exports() {
 fn voxel_grid_keeps_traced_duals_mean_on_real_hair() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/blond_front.scene.ron");
     let text = std::fs::read_to_string(&path).unwrap();
-    let text = text.replace("resolution: (512, 512)", "resolution: (24, 24)");
-    let desc = Scene::from_ron(text.as_bytes(), &path).unwrap();
-    let scene = ReferenceScene::new(&desc, &desc.strands(&path).unwrap(), desc.fiber_params(&path).unwrap());
+    let scene = load_at(&text.replace("resolution: (512, 512)", "resolution: (24, 24)"), &path);
     assert_eq!(scene.camera.width, 24);
     let dual = OfflineDual::new(&scene, Terms::DUAL);
     let grid = OfflineDual::new(&scene, Terms::DUAL).voxel_grid(&scene, hair_lookdev::reference::shadow_grid::PAPER_CELL).unwrap();

@@ -494,6 +494,7 @@ mod tests {
     fn a_strand_does_not_shadow_itself_at_its_joints() {
         let line: Vec<Vec3> = (0..5).map(|i| Vec3::new(0.0, i as f32 * 0.1, 0.0)).collect();
         let bvh = SegmentBvh::new(&crate::strands::Strands::from_polylines([&line[..]], 0.01));
+        let from = (0..bvh.segments.len() as u32).find(|&i| bvh.parent[i as usize] == 1).unwrap();
         let mut g = SplitMix64::new(5);
         for k in 0..2000 {
             let y = if k % 2 == 0 { 0.1 + 0.004 * g.f32() } else { 0.2 - 0.004 * g.f32() };
@@ -503,7 +504,6 @@ mod tests {
                 continue; // along the axis inside the tube: no surface ray leaves that way
             }
             let ray = Ray { origin, dir };
-            let from = (0..bvh.segments.len() as u32).find(|&i| bvh.parent[i as usize] == 1).unwrap();
             assert!(!bvh.occluded(&ray, 10.0, from), "{origin} → {dir}");
             assert!(bvh.intersect(&ray, 10.0, from).is_none(), "{origin} → {dir}");
         }

@@ -160,15 +160,9 @@ impl Integrator for OfflineDual {
 
     fn setup_stats(&self) -> String {
         self.grid.as_ref().map_or_else(String::new, |g| {
-            let n = g.nodes();
-            format!(
-                "grid_nodes: {}x{}x{}\ngrid_traced_nodes: {}\ngrid_rays: {}\n",
-                n.x,
-                n.y,
-                n.z,
-                g.traced_nodes(),
-                g.traced_nodes() * g.lights() * RAYS_PER_NODE as usize
-            )
+            let (n, traced) = (g.nodes(), g.traced_nodes());
+            let rays = traced * g.lights() * RAYS_PER_NODE as usize;
+            format!("grid_nodes: {}x{}x{}\ngrid_traced_nodes: {traced}\ngrid_rays: {rays}\n", n.x, n.y, n.z)
         })
     }
 }

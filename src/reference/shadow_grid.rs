@@ -121,8 +121,8 @@ impl ShadowGrid {
                 needed
                     .par_iter()
                     .enumerate()
-                    .map(|(i, &needed)| {
-                        if !needed {
+                    .map(|(i, &traced)| {
+                        if !traced {
                             return Moments::default();
                         }
                         let node = origin + cell * index_to_node(i, nodes).as_vec3();
