@@ -36,6 +36,8 @@ enum Command {
     Reference(cli::reference::ReferenceArgs),
     /// Speed against error of every CPU method versus a path-traced reference, as an SVG chart and CSV.
     Chart(cli::chart::ChartArgs),
+    /// The accuracy suite: every scene with every CPU method against a converged path trace (tables, heat map).
+    Suite(cli::suite::SuiteArgs),
     /// Error of one render against a reference over hair pixels.
     Compare(cli::compare::CompareArgs),
     /// Export a scene for another renderer (Mitsuba 3).
@@ -55,6 +57,7 @@ fn main() -> std::process::ExitCode {
         Command::Bench(args) => cli::bench::run(&args).map_err(|e| e.to_string()),
         Command::Reference(args) => cli::reference::run(&args).map_err(|e| e.to_string()),
         Command::Chart(args) => cli::chart::run(&args).map_err(|e| e.to_string()),
+        Command::Suite(args) => cli::suite::run(&args).map_err(|e| e.to_string()),
         Command::Compare(args) => cli::compare::run(&args).map_err(|e| e.to_string()),
         Command::Export(args) => cli::export::run(&args).map_err(|e| e.to_string()),
     };

@@ -354,7 +354,7 @@ mod tests {
 
     #[test]
     fn shipped_scenes_are_valid_and_share_the_default_groom() {
-        let mut names: Vec<_> = std::fs::read_dir(SCENES).unwrap().map(|e| e.unwrap().path()).collect();
+        let mut names: Vec<_> = std::fs::read_dir(SCENES).unwrap().map(|e| e.unwrap().path()).filter(|p| p.is_file()).collect();
         names.sort();
         assert!(names.len() >= 10, "default + 3 lightings × 3 colours");
         let presets = ["blond", "brown", "black", "platinum", "white"];
@@ -364,9 +364,25 @@ mod tests {
             let FiberSource::Preset(p) = &scene.fiber else { panic!("{path:?}: shipped scenes use presets") };
             let name = p.file_name().unwrap().to_string_lossy();
             assert!(presets.iter().any(|n| name == format!("{n}.fiber.ron")), "{path:?}: {name}");
-            if Scene::resolve(&path, p).exists() {
-                scene.fiber_params(&path).unwrap_or_else(|e| panic!("{e}"));
-            }
+            scene.fiber_params(&path).unwrap_or_else(|e| panic!("{e}"));
+        }
+    }
+
+    /// The accuracy suite: at least 12 valid scenes, spanning the four light directions and five colours.
+    #[test]
+    fn suite_scenes_are_valid_and_span_the_failure_axes() {
+        let dir = Path::new(SCENES).join("suite");
+        let mut names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+        names.sort();
+        assert!(names.len() >= 12, "{} suite scenes", names.len());
+        let stems: Vec<String> = names.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+        for axis in ["_front", "_back", "_side", "_top", "black_", "brown_", "auburn_", "blond_", "white_", "straight", "wavy", "curly", "sparse", "dense"] {
+            assert!(stems.iter().any(|s| s.contains(axis)), "no suite scene for {axis}");
+        }
+        for path in names {
+            let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            scene.fiber_params(&path).unwrap_or_else(|e| panic!("{e}"));
+            assert!(matches!(scene.groom, GroomSource::Procedural(_)), "{path:?}: suite grooms are recipes");
         }
     }
 }

@@ -105,7 +105,8 @@ fn shade(a: Angles, n: f32) -> vec3<f32> {
         let theta_n = azimuthal_inclination(hair.model, a);
         var spread = vec3<f32>(0.0);
         for (var p = 0u; p < 4u; p++) {
-            let m = 0.5 * gaussian(0.5 * (a.theta_i + a.theta_o) - hair.lobe_alpha[p], max(hair.lobe_beta_sq[p] + sigma_f_sq, MIN_VARIANCE));
+            // Fiber::longitudinal_widened: the lobe's own variance plus σ_f² (×4 for d'Eon's v, a θ_i variance).
+            let m = longitudinal(hair.model, p, hair.lobe_alpha[p], hair.lobe_beta_sq[p] + sigma_f_sq, hair.chiang_v[p] + 4.0 * sigma_f_sq, hair.chiang_tilt, a);
             spread += m * lerp_theta_phi(azimuthal_global_base(p), theta_n, a.phi);
         }
         spread *= cos_factor(hair.model, a);

@@ -57,6 +57,7 @@ pub fn run_to(args: &ChartArgs, out: &mut dyn Write) -> Result<(), ReferenceCliE
         no_environment: true,
         rr_depth: 32,
         printed_backscatter: false,
+        aov: None,
         cell: PAPER_CELL,
     };
     eprintln!("reference: path, {} spp", args.reference_spp);

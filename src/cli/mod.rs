@@ -7,4 +7,5 @@ pub mod export;
 pub mod groom;
 pub mod render;
 pub mod reference;
+pub mod suite;
 pub mod tables;

@@ -1,7 +1,8 @@
 //! `hair-lookdev reference --scene <file> --method path|dual|dual-grid|single [--spp N] --out <file.exr>`: render a
 //! scene on the CPU with the path-traced ground truth or an offline twin. Writes the linear image (EXR or PFM),
 //! a tonemapped `<out>.png` and the hair mask `<out>.mask.png` after every pass (intermediate images),
-//! shows a progress bar on stderr and prints `key: value` statistics (wall time, rays, Mrays/s).
+//! shows a progress bar on stderr and prints `key: value` statistics (wall time, rays, Mrays/s). `--aov DIR`
+//! adds the radiance split by dual-model term ([`crate::reference::attribution`]).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -72,6 +73,10 @@ pub struct ReferenceArgs {
     /// Dual-grid: cell size of the voxel grid, metres.
     #[arg(long, default_value_t = PAPER_CELL)]
     pub cell: f32,
+    /// Also write the radiance split by dual-model term (and, for `path`, by event count) as EXRs in this
+    /// folder: `direct`, `lit_multiple`, `shadowed_forward`, `shadowed_back`, `events_1` … `events_4plus`.
+    #[arg(long)]
+    pub aov: Option<PathBuf>,
 }
 
 /// Why `reference`, `compare` or `export` failed; each names its file.
@@ -187,6 +192,9 @@ pub fn run_to(args: &ReferenceArgs, out: &mut dyn Write) -> Result<(), Reference
     eprintln!();
     if let Some(e) = failed {
         return Err(e.into());
+    }
+    if let Some(dir) = &args.aov {
+        r.aovs.write(dir, args.method == Method::Path)?;
     }
     let text = format!(
         "method: {}\nsegments: {}\nbvh_pieces: {}\nload_and_build_s: {build:.3}\nsetup_s: {setup:.3}\n{}wall_s: {:.3}\nspp: {}\nrays: {}\nmrays_per_s: {:.3}\n",

@@ -5,5 +5,5 @@ pub mod series;
 pub mod shading;
 pub mod tables;
 
-pub use shading::{ShadowPath, Terms, shade};
+pub use shading::{ShadeTerms, ShadowPath, Terms, shade, shade_terms};
 pub use tables::{DualTables, TableDims, bake_tables};

@@ -5,7 +5,7 @@
 //! T_f          = d_f · exp(−Σ_k −ln a_f(θ_k))   (or d_f a_f(θ_i)^n for disciplined hair)
 //! σ_f²         = Σ_k β_f²(θ_k)                  (or n β_f²(θ_i))
 //! f_s^dir      = S(ω_i, ω_o), the fibre itself, N_p from the table
-//! f_s^sc       = Σ_p ½g(θ_h − α_p, β_p² + σ_f²) N^G_p(θ, φ) × cos factor
+//! f_s^sc       = Σ_p M_p(θ_i, θ_o; β_p² + σ_f²) N^G_p(θ, φ) × cos factor   (M_p widened, `Fiber::longitudinal_widened`)
 //! f_back^dir   = A_b(θ_d) g(θ_h − Δ_b(θ_d), σ_b²(θ_d))        / (4π cos²θ_d)
 //! f_back^sc    = A_b(θ_d) g(θ_h − Δ_b(θ_d), σ_b²(θ_d) + σ_f²) / (4π cos²θ_d)
 //! F_direct     = (1 − s) (f_s^dir + d_b f_back^dir)
@@ -20,6 +20,11 @@
 //! printed π in F_scatter then convolves a uniform forward spread (density 1/π over a half circle, total 1)
 //! with an azimuthally flat f_back, which leaves f_back unchanged: no π belongs there. Relative to the fibre
 //! the printed form weighs backscatter 2× what this does; the path-traced reference measures which is right.
+//!
+//! M^G_p is the fibre's own lobe with its variance widened by σ_f² (½g for Marschner, d'Eon's normalised lobe
+//! at v_p + 4σ_f² for Chiang), so f_s^sc equals f_s^dir at σ_f² = 0, as the spread of a light that crossed no
+//! fibre must; a unit-area Gaussian times Chiang's 1/cos θ_i did not (it was cos θ_i too dark, 6× at 80°).
+//! N^G_p averages N_p over the half circle centred on the light's azimuth (`dual::tables`).
 //!
 //! The paper's `(T_f − directFraction)·d_f` goes negative on a lit point when T_f already holds d_f; it is read
 //! here as s·T_f with d_f counted once (the T_f → 1 blend of Unity/Unreal, with directFraction = 1 − s).
@@ -93,6 +98,7 @@ fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32) -> (f32, Vec3, f32) {
 /// f_back with extra variance `spread`, per channel (table look-ups at θ_d).
 fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32) -> Vec3 {
     let theta_d = a.theta_d();
+
     let ab = lerp_theta(&t.dims, if terms.all_orders { &t.a_b_all_orders } else { &t.a_b_paper }, theta_d);
     let delta = lerp_theta(&t.dims, &t.delta_b, theta_d);
     let var = lerp_theta(&t.dims, &t.sigma_b2, theta_d);
@@ -101,25 +107,60 @@ fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32) -> Vec
     ab * g / (4.0 * PI * theta_d.cos().powi(2))
 }
 
+/// The four parts of F, as the dual model splits the light (each RGB, 1/sr); [`shade`] is their sum.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ShadeTerms {
+    /// (1 − s) f_s^dir: the fibre itself, lit directly.
+    pub direct: Vec3,
+    /// (1 − s) d_b f_back^dir: local multiple scattering around a lit point.
+    pub lit_multiple: Vec3,
+    /// s T_f f_s^sc: global forward scattering, read by the fibre itself.
+    pub shadowed_forward: Vec3,
+    /// s T_f d_b f_back^sc: global forward scattering, then local backscatter.
+    pub shadowed_back: Vec3,
+}
+
+impl ShadeTerms {
+    /// F = F_direct + F_scatter.
+    pub fn total(&self) -> Vec3 {
+        self.direct + self.lit_multiple + self.shadowed_forward + self.shadowed_back
+    }
+
+    /// The terms as an array in the order of the fields.
+    pub fn to_array(self) -> [Vec3; 4] {
+        [self.direct, self.lit_multiple, self.shadowed_forward, self.shadowed_back]
+    }
+}
+
 /// F = F_direct + F_scatter for light direction ω_i and view ω_o (angles around the fibre), RGB, 1/sr.
 pub fn shade(t: &DualTables, a: FiberAngles, path: ShadowPath, terms: Terms) -> Vec3 {
+    shade_terms(t, a, path, terms).total()
+}
+
+/// [`shade`], term by term.
+pub fn shade_terms(t: &DualTables, a: FiberAngles, path: ShadowPath, terms: Terms) -> ShadeTerms {
     let (s, tf, sigma_f2) = resolve(t, path, a.theta_i);
     let fiber = &t.fiber;
     let direct = fiber.eval_with(a, |p, theta, phi| lerp_theta_phi(&t.dims, &t.azimuthal[p], theta, phi));
     let local = terms.local_backscatter;
-    let mut f = (1.0 - s) * (direct + if local { t.d_b * backscatter(t, terms, a, 0.0) } else { Vec3::ZERO });
+    let mut out = ShadeTerms {
+        direct: (1.0 - s) * direct,
+        lit_multiple: if local { (1.0 - s) * t.d_b * backscatter(t, terms, a, 0.0) } else { Vec3::ZERO },
+        ..ShadeTerms::default()
+    };
     if terms.global_forward && s > 0.0 {
-        let shapes = fiber.lobe_shapes();
         let theta_n = fiber.azimuthal_inclination(a);
         let spread: Vec3 = (0..N_LOBES)
             .map(|p| {
-                let m = 0.5 * gaussian(a.theta_h() - shapes[p].alpha, (shapes[p].beta2 + sigma_f2).max(MIN_VARIANCE));
+                let m = fiber.longitudinal_widened(p, a.theta_i, a.theta_o, sigma_f2);
                 m * lerp_theta_phi(&t.dims, &t.azimuthal_global[p], theta_n, a.phi)
             })
             .sum::<Vec3>()
             * fiber.cos_factor(a);
-        let back = if local { t.d_b * backscatter(t, terms, a, sigma_f2) } else { Vec3::ZERO };
-        f += s * tf * (spread + back);
+        out.shadowed_forward = s * tf * spread;
+        if local {
+            out.shadowed_back = s * tf * t.d_b * backscatter(t, terms, a, sigma_f2);
+        }
     }
-    f
+    out
 }

@@ -100,7 +100,7 @@ pub struct DualTables {
     pub sigma_b2: Vec<Vec3>,
     /// N_p(θ, φ) per lobe, index `theta * dims.phi + phi`, 1/radian.
     pub azimuthal: [Vec<Vec3>; N_LOBES],
-    /// N^G_p(θ, Δφ) = (1/π)∫_{Δφ+π/2}^{Δφ+3π/2} N_p(θ, ψ) dψ: N_p seen through the isotropic forward spread.
+    /// N^G_p(θ, Δφ) = (1/π)∫_{Δφ−π/2}^{Δφ+π/2} N_p(θ, ψ) dψ: N_p seen through the isotropic forward spread.
     pub azimuthal_global: [Vec<Vec3>; N_LOBES],
 }
 
@@ -303,14 +303,17 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
             series::spread_paper(c.af, c.ab, c.beta_f2, c.beta_b2, d_b).clamp(1e-4, MAX_BACKSCATTER_WIDTH as f64).powi(2)
         }));
     }
-    // N^G_p(θ, Δφ): the mean of N_p over the half circle centred opposite the light.
+    // N^G_p(θ, Δφ): the mean of N_p over the half circle centred on the light's azimuth. Forward-scattered light
+    // keeps travelling away from the light, so at the shaded point it arrives from the light's side: its ω_i
+    // (which points back along it) lies within π/2 of the light's azimuth φ_d, and N_p is taken at
+    // φ_i − φ_o = (φ_i − φ_d) + Δφ, with Δφ = φ_d − φ_o the light–view azimuth the table is looked up at.
     for p in 0..N_LOBES {
         for k in 0..n {
             let cum = &cums[p][k];
             for j in 0..dims.phi {
                 let delta = dims.phi_at(j);
-                let lo = antiderivative(cum, dphi, delta + FRAC_PI_2);
-                let hi = antiderivative(cum, dphi, delta + 1.5 * PI);
+                let lo = antiderivative(cum, dphi, delta - FRAC_PI_2);
+                let hi = antiderivative(cum, dphi, delta + FRAC_PI_2);
                 t.azimuthal_global[p].push((hi - lo) / PI);
             }
         }

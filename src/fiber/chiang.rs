@@ -104,9 +104,15 @@ impl Chiang {
 
     /// Longitudinal lobe M_p(θ_i, θ_o), 1/radian.
     pub fn longitudinal(&self, p: usize, theta_i: f32, theta_o: f32) -> f32 {
+        self.longitudinal_widened(p, theta_i, theta_o, 0.0)
+    }
+
+    /// M_p with `extra` (θ_h convention, radians²) added to its variance: d'Eon's lobe at v_p + 4·extra, since
+    /// v is a variance in θ_i, four times the θ_h one. It stays normalised (∫ M cos θ_i dθ_i = 1) however wide.
+    pub fn longitudinal_widened(&self, p: usize, theta_i: f32, theta_o: f32, extra: f32) -> f32 {
         let (si, ci) = theta_i.sin_cos();
         let (so, co) = self.tilted(p, theta_o);
-        deon_lobe(si, ci, so, co, self.v[p])
+        deon_lobe(si, ci, so, co, self.v[p] + 4.0 * extra)
     }
 
     /// The fibre seen from ω_o at offset h: what every ω_i shares at one path vertex (computed once there).

@@ -60,10 +60,15 @@ impl Marschner {
 
     /// M_p(θ_h) = ½ g(θ_h − α_p, β_p²), 1/radian (zero for the residual lobe, which Marschner has not).
     pub fn longitudinal(&self, p: usize, theta_i: f32, theta_o: f32) -> f32 {
+        self.longitudinal_widened(p, theta_i, theta_o, 0.0)
+    }
+
+    /// M_p with `extra` added to its variance β_p² (θ_h convention, radians²): ½g(θ_h − α_p, β_p² + extra).
+    pub fn longitudinal_widened(&self, p: usize, theta_i: f32, theta_o: f32, extra: f32) -> f32 {
         if p >= 3 {
             return 0.0;
         }
         let l = self.lobes[p];
-        0.5 * gaussian(0.5 * (theta_i + theta_o) - l.alpha, l.beta2)
+        0.5 * gaussian(0.5 * (theta_i + theta_o) - l.alpha, l.beta2 + extra)
     }
 }

@@ -95,6 +95,15 @@ impl Fiber {
         }
     }
 
+    /// M_p with `extra` (radians², θ_h convention) added to the lobe's variance: the lobe seen through a
+    /// longitudinal spread of the incident light (dual scattering's M^G_p); `extra = 0` is [`Fiber::longitudinal`].
+    pub fn longitudinal_widened(&self, p: usize, theta_i: f32, theta_o: f32, extra: f32) -> f32 {
+        match self {
+            Self::Marschner(m) => m.longitudinal_widened(p, theta_i, theta_o, extra),
+            Self::Chiang(c) => c.longitudinal_widened(p, theta_i, theta_o, extra),
+        }
+    }
+
     /// The azimuthal kernel, widened to what an `h_nodes`-point far-field quadrature resolves.
     pub fn far_field_kernel(&self, h_nodes: usize) -> AzimuthalKernel {
         let k = match self {

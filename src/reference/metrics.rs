@@ -84,6 +84,35 @@ pub fn compare(test: &Image, reference: &Image, coverage: &[f32]) -> Result<Metr
     })
 }
 
+/// Side of the blocks of [`block_rel_rmse`], pixels.
+pub const BLOCK: u32 = 8;
+
+/// Relative RMSE over `block`×`block` blocks: per block, the sums of a and b over its hair pixels (channels
+/// pooled); over the blocks where at least a quarter of the pixels are hair, √(mean (A − B)²) / mean B. Far
+/// less noisy than per-pixel error where fibres are sub-pixel, so it measures what a model gets wrong.
+pub fn block_rel_rmse(test: &Image, reference: &Image, coverage: &[f32], block: u32) -> Result<f32, MetricsError> {
+    let (a, b) = (test, reference);
+    if (a.width, a.height) != (b.width, b.height) || coverage.len() != b.pixels.len() {
+        return Err(MetricsError::Size(a.width, a.height, b.width, b.height, coverage.len()));
+    }
+    let (bw, bh) = (b.width.div_ceil(block), b.height.div_ceil(block));
+    let mut blocks = vec![(0u32, 0.0f64, 0.0f64); (bw * bh) as usize];
+    for (i, ((pa, pb), c)) in a.pixels.iter().zip(&b.pixels).zip(coverage).enumerate() {
+        if *c >= MASK_THRESHOLD {
+            let (x, y) = (i as u32 % b.width, i as u32 / b.width);
+            let k = &mut blocks[((y / block) * bw + x / block) as usize];
+            (k.0, k.1, k.2) = (k.0 + 1, k.1 + pa.element_sum() as f64, k.2 + pb.element_sum() as f64);
+        }
+    }
+    let used: Vec<_> = blocks.iter().filter(|k| 4 * k.0 >= block * block).collect();
+    if used.is_empty() {
+        return Err(MetricsError::EmptyMask);
+    }
+    let n = used.len() as f64;
+    let mse = used.iter().map(|k| (k.1 - k.2).powi(2)).sum::<f64>() / n;
+    Ok((mse.sqrt() / (used.iter().map(|k| k.2).sum::<f64>() / n)) as f32)
+}
+
 /// Luminance weights (Rec. 709).
 fn luminance(c: Vec3) -> f32 {
     c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
@@ -149,6 +178,12 @@ mod tests {
             compare(&a, &Image::new(1, 1), &[1.0]),
             Err(MetricsError::Size(..))
         ));
+        // One 2×2 block (block = 2): sums 3.0 + 9 outside the mask, vs 3.0 over the three hair pixels.
+        assert!(block_rel_rmse(&a, &b, &mask, 2).unwrap().abs() < 1e-6);
+        let mut c = b.clone();
+        c.pixels[0] = Vec3::splat(1.6);
+        assert!((block_rel_rmse(&c, &b, &mask, 2).unwrap() - 0.2).abs() < 1e-5);
+        assert_eq!(block_rel_rmse(&a, &b, &[0.0; 4], 2), Err(MetricsError::EmptyMask));
         let img = difference_image(&a, &b, &mask, 0.5);
         assert_eq!(
             (&img[0..3], &img[3..6], &img[9..12]),

@@ -6,6 +6,7 @@
 //! in which sample k of pixel p draws from its own random stream `SplitMix64::stream(seed, p, k)`, so that
 //! the image is bit-identical whatever the thread count and however the samples are split into passes.
 
+pub mod attribution;
 pub mod bvh;
 pub mod chart;
 pub mod image;
@@ -25,6 +26,7 @@ use crate::fiber::FiberParams;
 use crate::scene::{CameraDesc, Light, Scene, SceneError};
 use crate::strands::Strands;
 use crate::strands::groom::SplitMix64;
+use attribution::{Aovs, Split};
 use bvh::{Ray, SegmentBvh};
 use image::Image;
 
@@ -134,6 +136,8 @@ pub struct Estimate {
     pub hit: bool,
     /// Rays traced for it (camera, bounce and shadow rays), for Mrays/s.
     pub rays: u64,
+    /// The radiance split by dual-model term and event count ([`attribution`]).
+    pub split: Split,
 }
 
 /// A rendering method: the radiance estimate along one camera ray.
@@ -154,6 +158,8 @@ pub struct Rendered {
     pub image: Image,
     /// Fraction of camera rays that hit a fibre, per pixel (the hair mask).
     pub coverage: Vec<f32>,
+    /// Mean radiance per pixel split by dual-model term and event count.
+    pub aovs: Aovs,
     /// Samples per pixel so far.
     pub spp: u32,
     /// Rays traced so far.
@@ -174,12 +180,13 @@ pub fn render(
 ) -> Rendered {
     let cam = scene.camera;
     let n = (cam.width * cam.height) as usize;
-    let mut sum = vec![(Vec3::ZERO, 0u32); n];
+    let mut sum = vec![(Vec3::ZERO, 0u32, Split::default()); n];
     let (mut rays, start) = (0u64, Instant::now());
     let passes = passes.clamp(1, spp.max(1));
     let mut out = Rendered {
         image: Image::new(cam.width, cam.height),
         coverage: vec![0.0; n],
+        aovs: Aovs::new(cam.width, cam.height),
         spp: 0,
         rays: 0,
         seconds: 0.0,
@@ -191,7 +198,7 @@ pub fn render(
             .enumerate()
             .map(|(y, row)| {
                 let mut rays = 0;
-                for (x, (acc, hits)) in row.iter_mut().enumerate() {
+                for (x, (acc, hits, split)) in row.iter_mut().enumerate() {
                     let pixel = (y * cam.width as usize + x) as u64;
                     for k in k0..k1 {
                         let mut rng = SplitMix64::stream(seed, pixel, k as u64);
@@ -199,6 +206,10 @@ pub fn render(
                         let e = method.estimate(scene, &ray, &mut rng);
                         *acc += e.radiance;
                         *hits += e.hit as u32;
+                        for t in 0..4 {
+                            split.terms[t] += e.split.terms[t];
+                            split.events[t] += e.split.events[t];
+                        }
                         rays += e.rays;
                     }
                 }
@@ -206,9 +217,10 @@ pub fn render(
             })
             .sum::<u64>();
         out.spp = k1;
-        for (i, (acc, hits)) in sum.iter().enumerate() {
+        for (i, (acc, hits, split)) in sum.iter().enumerate() {
             out.image.pixels[i] = *acc / k1 as f32;
             out.coverage[i] = *hits as f32 / k1 as f32;
+            out.aovs.set_mean(i, split, k1);
         }
         (out.rays, out.seconds) = (rays, start.elapsed().as_secs_f64());
         after_pass(&out);

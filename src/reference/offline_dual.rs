@@ -21,7 +21,8 @@ use super::{Estimate, Integrator, ReferenceScene, light_sample};
 use super::bvh::SegmentBvh;
 use super::shadow_grid::{GridError, RAYS_PER_NODE, ShadowGrid};
 use crate::dual::tables::lerp_theta;
-use crate::dual::{DualTables, ShadowPath, TableDims, Terms, bake_tables, shade};
+use super::attribution::Split;
+use crate::dual::{DualTables, ShadeTerms, ShadowPath, TableDims, Terms, bake_tables, shade_terms};
 use crate::fiber::frame::FiberAngles;
 use crate::strands::groom::SplitMix64;
 
@@ -115,20 +116,15 @@ impl OfflineDual {
         }
     }
 
-    /// F for one light: the chosen terms, with f_back rescaled for [`BackscatterNorm::Printed`]: by 8 where lit
-    /// and 8π behind hair. F is linear in s = clamp(n, 0, 1) (0 or 1 when traced, a fraction from the grid), so
-    /// its lit (n = 0) and behind-hair (n = 1) parts are rescaled apart and mixed by s, exactly.
-    fn shade(&self, a: FiberAngles, path: PathSums) -> Vec3 {
-        if self.norm == BackscatterNorm::Derived || !self.terms.local_backscatter {
-            return shade(&self.tables, a, path.into(), self.terms);
+    /// F for one light, term by term, with f_back rescaled for [`BackscatterNorm::Printed`]: by 8 where lit
+    /// and 8π behind hair (the lit and behind-hair parts are apart in the terms, so this is exact for any s).
+    fn shade(&self, a: FiberAngles, path: ShadowPath) -> ShadeTerms {
+        let mut t = shade_terms(&self.tables, a, path, self.terms);
+        if self.norm == BackscatterNorm::Printed {
+            t.lit_multiple *= 8.0;
+            t.shadowed_back *= 8.0 * std::f32::consts::PI;
         }
-        let rescaled = |n: f32, k: f32| {
-            let part = PathSums { n, ..path }.into();
-            let without = shade(&self.tables, a, part, Terms { local_backscatter: false, ..self.terms });
-            without + k * (shade(&self.tables, a, part, self.terms) - without)
-        };
-        let s = path.n.clamp(0.0, 1.0);
-        (1.0 - s) * rescaled(0.0, 8.0) + s * rescaled(1.0, 8.0 * std::f32::consts::PI)
+        t
     }
 }
 
@@ -140,19 +136,23 @@ impl Integrator for OfflineDual {
                 radiance: scene.background,
                 hit: false,
                 rays: 1,
+                split: Split::default(),
             };
         };
         let p = ray.origin + hit.t * ray.dir;
         let tangent = bvh.segments[hit.segment as usize].tangent();
-        let mut radiance = Vec3::ZERO;
+        let mut split = Split::default();
         for (i, light) in scene.lights.iter().enumerate() {
             let (wi, dist, irradiance) = light_sample(light, p);
-            let path = self.shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment);
+            let path = self.shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment).into();
             let a = FiberAngles::from_world(tangent, wi, -ray.dir);
-            radiance += self.shade(a, path) * a.theta_i.cos() * irradiance;
+            for (acc, term) in split.terms.iter_mut().zip(self.shade(a, path).to_array()) {
+                *acc += term * a.theta_i.cos() * irradiance;
+            }
         }
         Estimate {
-            radiance,
+            radiance: split.terms.iter().sum(),
+            split,
             hit: true,
             rays: 1 + if self.grid.is_some() { 0 } else { scene.lights.len() as u64 },
         }

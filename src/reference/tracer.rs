@@ -14,6 +14,7 @@
 use glam::Vec3;
 
 use super::bvh::{NO_SEGMENT, Ray};
+use super::attribution::Split;
 use super::{Estimate, Integrator, ReferenceScene, light_sample};
 use crate::fiber::chiang::Chiang;
 use crate::fiber::frame::FiberDir;
@@ -75,6 +76,9 @@ impl Integrator for PathTracer {
         let (mut ray, mut skip) = (*camera_ray, NO_SEGMENT);
         let (mut radiance, mut beta, mut rays) = (Vec3::ZERO, Vec3::ONE, 0u64);
         let mut hit_first = false;
+        let mut split = Split::default();
+        // Which lights x_1 sees (bit j), and x_1 with the direction the path left it in (for the attribution).
+        let (mut first_lit, mut first) = (0u64, (Vec3::ZERO, Vec3::ZERO));
         for depth in 0..self.max_depth {
             rays += 1;
             let Some(hit) = bvh.intersect(&ray, f32::INFINITY, skip) else {
@@ -88,12 +92,18 @@ impl Integrator for PathTracer {
             let frame = bvh.frame(hit.segment, ray.dir);
             let wo = FiberDir::from_local(frame.to_local(-ray.dir));
             let fiber = self.fiber.at(hit.h, wo);
-            for light in &scene.lights {
+            for (j, light) in scene.lights.iter().enumerate() {
                 let (wi, dist, irradiance) = light_sample(light, p);
                 rays += 1;
                 if irradiance != Vec3::ZERO && !bvh.occluded(&Ray { origin: p, dir: wi }, dist, hit.segment) {
-                    let wi = FiberDir::from_local(frame.to_local(wi));
-                    radiance += beta * fiber.f_cos(wi) * irradiance;
+                    if depth == 0 {
+                        first_lit |= 1 << j.min(63);
+                    }
+                    let c = beta * fiber.f_cos(FiberDir::from_local(frame.to_local(wi))) * irradiance;
+                    radiance += c;
+                    let lit = first_lit & (1 << j.min(63)) != 0;
+                    let light_side = depth > 0 && first.1.dot(light_sample(light, first.0).0) > 0.0;
+                    split.add_path(Split::path_term(depth, lit, light_side), depth + 1, c);
                 }
             }
             let s = fiber.sample([rng.f32(), rng.f32(), rng.f32(), rng.f32()]);
@@ -112,12 +122,16 @@ impl Integrator for PathTracer {
                 origin: p,
                 dir: frame.to_world(s.wi.to_local()).normalize(),
             };
+            if depth == 0 {
+                first = (p, ray.dir);
+            }
             skip = hit.segment;
         }
         Estimate {
             radiance,
             hit: hit_first,
             rays,
+            split,
         }
     }
 }

@@ -1,0 +1,448 @@
+//! `hair-lookdev suite [--scenes PATH ...] [--methods ...] [--spp N] [--reference-spp N] --out DIR`: every
+//! scene of the accuracy suite rendered with every CPU method and compared with a converged path trace.
+//!
+//! Writes `suite.csv` (one row per scene and method), `suite.md` (the README tables: errors worst first, and
+//! each dual term against the path-traced light it models, [`crate::reference::attribution`]), `suite.svg`
+//! (a heat map of |bias| by scene and method) and each render under `<out>/<scene>/`. The path-traced
+//! reference is two half renders of different seeds: their mean is the reference, and half their 8×8-block
+//! difference its own noise. References are cached under `--cache` by a hash of everything they depend on,
+//! so a rerun renders only the methods.
+
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use glam::Vec3;
+
+use super::reference::{Method, ReferenceArgs, ReferenceCliError, integrator};
+use crate::reference::attribution::{Aovs, EVENT_NAMES, TERM_NAMES};
+use crate::reference::image::Image;
+use crate::reference::metrics::{BLOCK, MASK_THRESHOLD, block_rel_rmse, compare};
+use crate::reference::shadow_grid::PAPER_CELL;
+use crate::reference::{ReferenceScene, Rendered, render};
+use crate::scene::Scene;
+
+/// Methods the suite compares with the path tracer.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SuiteMethod {
+    /// Single scattering with hard shadows.
+    Single,
+    /// Offline dual scattering, the project's derived form (the default model).
+    Dual,
+    /// Offline dual scattering with the paper's printed f_back normalisation.
+    DualPrinted,
+    /// Offline dual scattering with the paper's voxel grid of shadow paths (0.5 cm cells).
+    DualGrid,
+}
+
+impl SuiteMethod {
+    fn name(self) -> &'static str {
+        match self {
+            Self::Single => "single",
+            Self::Dual => "dual",
+            Self::DualPrinted => "dual-printed",
+            Self::DualGrid => "dual-grid",
+        }
+    }
+}
+
+/// Arguments of `suite`.
+#[derive(clap::Args, Clone, Debug, PartialEq)]
+pub struct SuiteArgs {
+    /// Scene files or folders of `*.scene.ron` (default `assets/scenes/suite`).
+    #[arg(long, num_args = 1..)]
+    pub scenes: Vec<PathBuf>,
+    /// Methods to compare.
+    #[arg(long, value_enum, num_args = 1.., default_values_t = [SuiteMethod::Single, SuiteMethod::Dual, SuiteMethod::DualPrinted])]
+    pub methods: Vec<SuiteMethod>,
+    /// Samples per pixel of each method.
+    #[arg(long, default_value_t = 16)]
+    pub spp: u32,
+    /// Samples per pixel of the path-traced reference (two halves of different seeds).
+    #[arg(long, default_value_t = 1024)]
+    pub reference_spp: u32,
+    /// Render every scene at this width (height keeps the aspect), e.g. 64 for the 512² shipped scenes.
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Output folder (created).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Where references are cached (default `<out>/reference-cache`).
+    #[arg(long)]
+    pub cache: Option<PathBuf>,
+}
+
+/// One scene's result for one method.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SuiteRow {
+    /// Scene file stem.
+    pub scene: String,
+    /// Method name.
+    pub method: String,
+    /// Signed bias over hair pixels, pooled and per channel.
+    pub bias: f32,
+    /// Per-channel bias.
+    pub bias_rgb: Vec3,
+    /// 8×8-block relative RMSE.
+    pub block_rmse: f32,
+    /// Per-pixel relative RMSE.
+    pub rel_rmse: f32,
+    /// The reference's own 8×8-block noise.
+    pub reference_noise: f32,
+    /// Wall time of the method, seconds (tables included).
+    pub seconds: f64,
+    /// Each term's share of the path-traced hair radiance, and the method's term over the path's.
+    pub terms: [(f32, f32); 4],
+    /// Share of the path-traced hair radiance by fibre events: 1, 2, 3, ≥ 4.
+    pub events: [f32; 4],
+}
+
+/// A scene's path-traced reference: image, coverage, AOVs and own block noise.
+struct Reference {
+    rendered: Rendered,
+    noise: f32,
+}
+
+/// FNV-1a, 64 bits: the cache key of a reference.
+fn fnv1a(bytes: &[u8], mut h: u64) -> u64 {
+    for b in bytes {
+        h = (h ^ *b as u64).wrapping_mul(0x100_0000_01b3);
+    }
+    h
+}
+
+/// Bump when the path tracer's output changes, so cached references are not reused.
+const REFERENCE_VERSION: u32 = 1;
+
+fn write_err(path: &Path) -> impl FnOnce(std::io::Error) -> ReferenceCliError + '_ {
+    move |source| ReferenceCliError::Write { path: path.into(), source }
+}
+
+fn scene_files(args: &SuiteArgs) -> Result<Vec<PathBuf>, ReferenceCliError> {
+    let roots = if args.scenes.is_empty() { vec![PathBuf::from("assets/scenes/suite")] } else { args.scenes.clone() };
+    let mut files = Vec::new();
+    for root in roots {
+        if root.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(&root)
+                .map_err(write_err(&root))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.to_string_lossy().ends_with(".scene.ron"))
+                .collect();
+            found.sort();
+            files.extend(found);
+        } else {
+            files.push(root);
+        }
+    }
+    Ok(files)
+}
+
+fn stem(path: &Path) -> String {
+    let name = path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    name.trim_end_matches(".scene.ron").to_string()
+}
+
+/// Loads a scene at the suite's resolution: (reference scene, cache key).
+fn load(path: &Path, width: Option<u32>, reference_spp: u32) -> Result<(ReferenceScene, u64), ReferenceCliError> {
+    let mut scene = Scene::load(path)?;
+    if let Some(w) = width {
+        let (w0, h0) = scene.camera.resolution;
+        scene.camera.resolution = (w.max(1), ((h0 as u64 * w as u64) / w0.max(1) as u64).max(1) as u32);
+    }
+    let strands = scene.strands(path)?;
+    let fiber = scene.fiber_params(path)?;
+    let mut key = fnv1a(format!("{REFERENCE_VERSION} {reference_spp} {scene:?} {fiber:?}").as_bytes(), 0xcbf2_9ce4_8422_2325);
+    for p in &strands.points {
+        key = fnv1a(le_bytes(*p).as_slice(), key);
+    }
+    Ok((ReferenceScene::new(&scene, &strands, fiber), key))
+}
+
+fn le_bytes(v: Vec3) -> Vec<u8> {
+    v.to_array().iter().flat_map(|c| c.to_le_bytes()).collect()
+}
+
+fn path_args(scene: &Path, out: PathBuf, method: Method, spp: u32, seed: u64, printed: bool) -> ReferenceArgs {
+    ReferenceArgs {
+        scene: scene.to_owned(),
+        method,
+        spp: Some(spp.max(1)),
+        seed,
+        out,
+        passes: 1,
+        no_environment: true,
+        rr_depth: 32,
+        printed_backscatter: printed,
+        cell: PAPER_CELL,
+        aov: None,
+    }
+}
+
+/// Averages two renders of equal sample counts (image, coverage and AOVs).
+fn mean_of(a: Rendered, b: &Rendered) -> Rendered {
+    let mut m = a;
+    for i in 0..m.image.pixels.len() {
+        m.image.pixels[i] = 0.5 * (m.image.pixels[i] + b.image.pixels[i]);
+        m.coverage[i] = 0.5 * (m.coverage[i] + b.coverage[i]);
+        for k in 0..4 {
+            m.aovs.pixels[i].terms[k] = 0.5 * (m.aovs.pixels[i].terms[k] + b.aovs.pixels[i].terms[k]);
+            m.aovs.pixels[i].events[k] = 0.5 * (m.aovs.pixels[i].events[k] + b.aovs.pixels[i].events[k]);
+        }
+    }
+    (m.spp, m.rays, m.seconds) = (m.spp + b.spp, m.rays + b.rays, m.seconds + b.seconds);
+    m
+}
+
+/// The cached reference of a scene, or renders and caches it.
+fn reference(path: &Path, scene: &ReferenceScene, key: u64, spp: u32, cache: &Path) -> Result<Reference, ReferenceCliError> {
+    let dir = cache.join(format!("{key:016x}"));
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let noise_file = dir.join("noise.txt");
+    if let Ok(text) = std::fs::read_to_string(&noise_file) {
+        let noise = text.trim().parse().unwrap_or(f32::NAN);
+        let image = Image::read(&dir.join("reference.exr"))?;
+        let coverage = Image::read(&dir.join("coverage.exr"))?.pixels.iter().map(|p| p.x).collect();
+        let mut aovs = Aovs::new(w, h);
+        for k in 0..8 {
+            let name = crate::reference::attribution::channel_name(k);
+            for (s, p) in aovs.pixels.iter_mut().zip(Image::read(&dir.join(format!("{name}.exr")))?.pixels) {
+                s.set_channel(k, p);
+            }
+        }
+        let rendered = Rendered { image, coverage, aovs, spp, rays: 0, seconds: 0.0 };
+        return Ok(Reference { rendered, noise });
+    }
+    let half = (spp / 2).max(1);
+    let mut halves = Vec::new();
+    for seed in [0x5eed, 0x5eee] {
+        eprintln!("  reference: path, {half} spp, seed {seed:#x}");
+        let args = path_args(path, dir.join("reference.exr"), Method::Path, half, seed, false);
+        halves.push(render(scene, integrator(&args, scene)?.as_ref(), half, seed, 1, |_| {}));
+    }
+    let b = halves.pop().expect("two halves");
+    let a = halves.pop().expect("two halves");
+    let noise = block_rel_rmse(&a.image, &b.image, &a.coverage, BLOCK).unwrap_or(f32::NAN) / 2.0;
+    let r = mean_of(a, &b);
+    std::fs::create_dir_all(&dir).map_err(write_err(&dir))?;
+    r.image.write(&dir.join("reference.exr"))?;
+    let coverage = Image { width: w, height: h, pixels: r.coverage.iter().map(|c| Vec3::splat(*c)).collect() };
+    coverage.write(&dir.join("coverage.exr"))?;
+    r.aovs.write(&dir, true)?;
+    crate::presets::write_atomically(&noise_file, format!("{noise}\n").as_bytes()).map_err(write_err(&noise_file))?;
+    Ok(Reference { rendered: r, noise })
+}
+
+/// Renders one scene's reference (or reads it from the cache) and every method, appending a row per method.
+fn run_scene(args: &SuiteArgs, path: &Path, cache: &Path, out: &mut dyn Write, rows: &mut Vec<SuiteRow>) -> Result<(), ReferenceCliError> {
+    let name = stem(path);
+    eprintln!("{name}");
+    let (scene, key) = load(path, args.width, args.reference_spp)?;
+    let start = Instant::now();
+    let reference = reference(path, &scene, key, args.reference_spp, cache)?;
+    let r = &reference.rendered;
+    let ref_s = start.elapsed().as_secs_f64();
+    let dir = args.out.join(&name);
+    std::fs::create_dir_all(&dir).map_err(write_err(&dir))?;
+    r.image.write_png(&dir.join("path.png"))?;
+    let hair = |i: usize| r.coverage[i] >= MASK_THRESHOLD;
+    let path_terms = r.aovs.sums(hair);
+    let path_total: f32 = path_terms[..4].iter().map(|t| t.element_sum()).sum();
+    writeln!(out, "{name}: reference {} spp ({ref_s:.1} s), own block noise {:.3}", r.spp, reference.noise)
+        .map_err(ReferenceCliError::Stdout)?;
+    for &method in &args.methods {
+        let (m, printed) = match method {
+            SuiteMethod::Single => (Method::Single, false),
+            SuiteMethod::Dual => (Method::Dual, false),
+            SuiteMethod::DualPrinted => (Method::Dual, true),
+            SuiteMethod::DualGrid => (Method::DualGrid, false),
+        };
+        let a = path_args(path, dir.join(format!("{}.exr", method.name())), m, args.spp, 1, printed);
+        let start = Instant::now();
+        let test = render(&scene, integrator(&a, &scene)?.as_ref(), args.spp, 1, 1, |_| {});
+        let seconds = start.elapsed().as_secs_f64();
+        test.image.write(&a.out)?;
+        test.image.write_png(&a.out.with_extension("png"))?;
+        let metric_err = |source| ReferenceCliError::Metrics { path: path.to_owned(), source };
+        let m = compare(&test.image, &r.image, &r.coverage).map_err(metric_err)?;
+        let block = block_rel_rmse(&test.image, &r.image, &r.coverage, BLOCK).map_err(metric_err)?;
+        let test_terms = test.aovs.sums(hair);
+        let row = SuiteRow {
+            scene: name.clone(),
+            method: method.name().to_string(),
+            bias: m.bias_overall,
+            bias_rgb: m.bias,
+            block_rmse: block,
+            rel_rmse: m.rel_rmse_overall,
+            reference_noise: reference.noise,
+            seconds,
+            terms: std::array::from_fn(|k| {
+                let p = path_terms[k].element_sum();
+                (p / path_total.max(1e-20), test_terms[k].element_sum() / p.max(1e-20))
+            }),
+            events: std::array::from_fn(|k| path_terms[4 + k].element_sum() / path_total.max(1e-20)),
+        };
+        writeln!(out, "  {:<14} bias {:+6.1} %  block {:5.1} %  {:.2} s", row.method, 100.0 * row.bias, 100.0 * row.block_rmse, seconds)
+            .map_err(ReferenceCliError::Stdout)?;
+        rows.push(row);
+    }
+    Ok(())
+}
+
+/// Runs the suite, printing one line per render to `out`; returns the rows. A scene that fails is reported
+/// and skipped, and the first failure is returned after the tables of the others are written.
+pub fn run_to(args: &SuiteArgs, out: &mut dyn Write) -> Result<Vec<SuiteRow>, ReferenceCliError> {
+    std::fs::create_dir_all(&args.out).map_err(write_err(&args.out))?;
+    let cache = args.cache.clone().unwrap_or_else(|| args.out.join("reference-cache"));
+    let mut rows = Vec::new();
+    let mut failed = Vec::new();
+    for path in scene_files(args)? {
+        if let Err(e) = run_scene(args, &path, &cache, out, &mut rows) {
+            eprintln!("error: {e} (scene skipped)");
+            failed.push(e);
+        }
+    }
+    let files = [("suite.csv", csv(&rows)), ("suite.md", markdown(&rows, args)), ("suite.svg", heat_map(&rows))];
+    for (file, text) in files {
+        let p = args.out.join(file);
+        crate::presets::write_atomically(&p, text.as_bytes()).map_err(write_err(&p))?;
+    }
+    match failed.into_iter().next() {
+        Some(first) => Err(first),
+        None => Ok(rows),
+    }
+}
+
+/// Runs `suite`, printing to stdout.
+pub fn run(args: &SuiteArgs) -> Result<(), ReferenceCliError> {
+    run_to(args, &mut std::io::stdout().lock()).map(|_| ())
+}
+
+/// One row per scene and method.
+pub fn csv(rows: &[SuiteRow]) -> String {
+    let mut s = String::from("scene,method,bias,bias_r,bias_g,bias_b,block_rmse,rel_rmse,reference_noise,seconds");
+    for t in TERM_NAMES {
+        let _ = write!(s, ",{t}_share,{t}_ratio");
+    }
+    for e in EVENT_NAMES {
+        let _ = write!(s, ",{e}_share");
+    }
+    s.push('\n');
+    for r in rows {
+        let _ = write!(
+            s,
+            "{},{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4}",
+            r.scene, r.method, r.bias, r.bias_rgb.x, r.bias_rgb.y, r.bias_rgb.z, r.block_rmse, r.rel_rmse, r.reference_noise, r.seconds
+        );
+        for (share, ratio) in r.terms {
+            let _ = write!(s, ",{share:.5},{ratio:.5}");
+        }
+        for share in r.events {
+            let _ = write!(s, ",{share:.5}");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// Scenes ordered worst first by the largest |bias| of method `worst_of` (or of any method).
+fn scenes_worst_first(rows: &[SuiteRow], worst_of: &str) -> Vec<String> {
+    let mut scenes: Vec<(String, f32)> = Vec::new();
+    for r in rows.iter().filter(|r| r.method == worst_of || !rows.iter().any(|q| q.method == worst_of)) {
+        match scenes.iter_mut().find(|(s, _)| *s == r.scene) {
+            Some((_, w)) => *w = w.max(r.bias.abs()),
+            None => scenes.push((r.scene.clone(), r.bias.abs())),
+        }
+    }
+    scenes.sort_by(|a, b| b.1.total_cmp(&a.1));
+    scenes.into_iter().map(|(s, _)| s).collect()
+}
+
+/// The README tables: mean bias / 8×8-block RMSE per scene and method (worst first by dual), then each
+/// term's share of the path-traced light and dual's ratio to it.
+pub fn markdown(rows: &[SuiteRow], args: &SuiteArgs) -> String {
+    let methods: Vec<&str> = args.methods.iter().map(|m| m.name()).collect();
+    let scenes = scenes_worst_first(rows, "dual");
+    let cell = |s: &str, m: &str| rows.iter().find(|r| r.scene == s && r.method == m);
+    let mut md = format!(
+        "Mean bias / 8×8-block relative RMSE against a {}-spp path trace ({} spp per method), worst first:\n\n| scene | reference noise |",
+        args.reference_spp, args.spp
+    );
+    for m in &methods {
+        let _ = write!(md, " {m} |");
+    }
+    md.push_str("\n|---|---|");
+    md.push_str(&"---|".repeat(methods.len()));
+    md.push('\n');
+    for s in &scenes {
+        let noise = rows.iter().find(|r| &r.scene == s).map_or(f32::NAN, |r| r.reference_noise);
+        let _ = write!(md, "| {s} | {:.1} % |", 100.0 * noise);
+        for m in &methods {
+            match cell(s, m) {
+                Some(r) => _ = write!(md, " {:+.1} % / {:.1} % |", 100.0 * r.bias, 100.0 * r.block_rmse),
+                None => md.push_str(" – |"),
+            }
+        }
+        md.push('\n');
+    }
+    let _ = write!(md, "| **worst** | |");
+    for m in &methods {
+        let worst = |f: fn(&SuiteRow) -> f32| rows.iter().filter(|r| r.method == *m).map(f).fold(0.0f32, f32::max);
+        let _ = write!(md, " {:.1} % / {:.1} % |", 100.0 * worst(|r| r.bias.abs()), 100.0 * worst(|r| r.block_rmse));
+    }
+    md.push_str("\n\nEach term's share of the path-traced hair radiance, and dual's term over the path's (1 = exact):\n\n| scene |");
+    for t in TERM_NAMES {
+        let _ = write!(md, " {t} |");
+    }
+    md.push_str(" path events 1 / 2 / 3 / ≥4 |\n|---|---|---|---|---|---|\n");
+    for s in &scenes {
+        if let Some(r) = cell(s, "dual") {
+            let _ = write!(md, "| {s} |");
+            for (share, ratio) in r.terms {
+                let _ = write!(md, " {:.0} % · {ratio:.2} |", 100.0 * share);
+            }
+            let e = r.events.map(|x| (100.0 * x).round());
+            let _ = writeln!(md, " {} / {} / {} / {} % |", e[0], e[1], e[2], e[3]);
+        }
+    }
+    md
+}
+
+/// |bias| by scene (rows, worst first) and method (columns), white 0 to red ≥ 50 %, with the values written in.
+pub fn heat_map(rows: &[SuiteRow]) -> String {
+    let mut methods: Vec<&str> = Vec::new();
+    for r in rows {
+        if !methods.contains(&r.method.as_str()) {
+            methods.push(&r.method);
+        }
+    }
+    let scenes = scenes_worst_first(rows, "dual");
+    let (left, top, cw, ch) = (190.0, 40.0, 110.0, 22.0);
+    let (w, h) = (left + cw * methods.len() as f64 + 10.0, top + ch * scenes.len() as f64 + 10.0);
+    let mut svg = format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12"><rect width="100%" height="100%" fill="white"/><text x="8" y="16">mean bias vs path tracing (block RMSE)</text>"#
+    );
+    for (j, m) in methods.iter().enumerate() {
+        let _ = write!(svg, r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{m}</text>"#, left + cw * (j as f64 + 0.5), top - 6.0);
+    }
+    for (i, s) in scenes.iter().enumerate() {
+        let y = top + ch * i as f64;
+        let _ = write!(svg, r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{s}</text>"#, left - 6.0, y + 15.0);
+        for (j, m) in methods.iter().enumerate() {
+            let Some(r) = rows.iter().find(|r| &r.scene == s && r.method == *m) else { continue };
+            let k = (r.bias.abs() / 0.5).clamp(0.0, 1.0);
+            let (g, b) = ((255.0 * (1.0 - k)) as u8, (255.0 * (1.0 - k)) as u8);
+            let x = left + cw * j as f64;
+            let _ = write!(
+                svg,
+                r##"<rect x="{x:.1}" y="{y:.1}" width="{cw}" height="{ch}" fill="rgb(255,{g},{b})" stroke="#fff"/><text x="{:.1}" y="{:.1}" text-anchor="middle">{:+.0} % ({:.0} %)</text>"##,
+                x + 0.5 * cw,
+                y + 15.0,
+                100.0 * r.bias,
+                100.0 * r.block_rmse
+            );
+        }
+    }
+    svg.push_str("</svg>\n");
+    svg
+}
