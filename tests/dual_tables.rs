@@ -191,3 +191,110 @@ fn backscatter_lobe_carries_the_energy_a_b() {
     }));
     assert!(((e - expect) / expect).abs().max_element() < 0.05, "∫ d_b f_back cos = {e}, d_b A_b = {expect}");
 }
+
+/// The all-orders A_b of a random hair volume (`series::medium_all_orders`) against an independent oracle: a
+/// 1-D random walk in units of fibres crossed (exponential free paths, each crossing goes on with a_f, turns
+/// round with a_b, is absorbed otherwise), counting what leaves at the top, times a_f. The layered stack's
+/// all-orders sum would be far off for dark fibres (0.028 against 0.054 at a_f .35, a_b .07).
+#[test]
+fn medium_backscatter_matches_a_random_walk() {
+    let mut rng = hair_lookdev::strands::groom::SplitMix64::new(7);
+    for (af, ab) in [(0.35, 0.07), (0.7, 0.15), (0.8, 0.1), (0.55, 0.3)] {
+        let walks = 200_000;
+        let mut out = 0usize;
+        for _ in 0..walks {
+            let (mut depth, mut down) = (0.0f64, true);
+            loop {
+                let step = -(1.0 - rng.f32() as f64).max(1e-12).ln();
+                depth += if down { step } else { -step };
+                if depth < 0.0 {
+                    out += 1;
+                    break;
+                }
+                let u = rng.f32() as f64;
+                if u < ab {
+                    down = !down;
+                } else if u >= af + ab {
+                    break;
+                }
+            }
+        }
+        let walk = af * out as f64 / walks as f64;
+        let closed = series::medium_all_orders(af, ab);
+        assert!((walk - closed).abs() < 0.01 * closed + 0.001, "a_f {af} a_b {ab}: walk {walk}, closed form {closed}");
+    }
+    assert_eq!(series::medium_all_orders(0.5, 0.0), 0.0);
+    assert!((series::medium_all_orders(0.7, 0.3) - 0.7).abs() < 1e-6, "lossless: all light returns");
+}
+
+/// N^G_p(θ, Δφ) is the mean of N_p over the half circle centred on the light's azimuth, [Δφ − π/2, Δφ + π/2]
+/// (forward-scattered light arrives from the light's side), checked by direct quadrature of N_p to 2 % of the
+/// row's peak; the opposite half circle, which the tables once used, is off by up to 7× on a Chiang fibre.
+#[test]
+fn global_azimuthal_table_averages_the_half_circle_towards_the_light() {
+    for params in [chiang(Vec3::new(0.1, 0.2, 0.4), 0.3), marschner(Vec3::new(0.15, 0.2, 0.3), 7.5)] {
+        let dims = TableDims::default();
+        let t = bake_tables(&params, dims);
+        let fiber = hair_lookdev::fiber::Fiber::new(&params);
+        let h = hair_lookdev::fiber::quadrature::gauss_legendre(dims.h);
+        for k in [dims.theta / 2, dims.theta * 3 / 4] {
+            let theta = dims.theta_at(k);
+            for j in [0, dims.phi / 3, dims.phi - 1] {
+                let delta = dims.phi_at(j);
+                let n = 720;
+                let phis: Vec<f32> = (0..n).map(|i| delta - FRAC_PI_2 + PI * (i as f32 + 0.5) / n as f32).collect();
+                let rows = fiber.azimuthal(theta, &phis, &h);
+                for p in 0..3 {
+                    let mean = rows[p].iter().sum::<Vec3>() / n as f32;
+                    let table = t.azimuthal_global[p][k * dims.phi + j];
+                    let row = &t.azimuthal_global[p][k * dims.phi..(k + 1) * dims.phi];
+                    let scale = row.iter().fold(0.0f32, |m, v| m.max(v.max_element())).max(1e-6);
+                    let err = (table - mean).abs().max_element() / scale;
+                    assert!(err < 0.02, "{}: lobe {p} θ {theta} Δφ {delta}: table {table}, mean {mean}", fiber.model_name());
+                }
+            }
+        }
+    }
+}
+
+/// M^G_p widened by σ_f² is the fibre's own lobe at σ_f² = 0 and stays normalised however wide (Chiang:
+/// ∫ M cos θ_i dθ_i = 1; Marschner: ∫ ½g dθ_i = 1 away from grazing).
+#[test]
+fn widened_lobes_reduce_to_the_fibre_and_stay_normalised() {
+    for params in [chiang(Vec3::splat(0.3), 0.3), marschner(Vec3::splat(0.3), 7.5)] {
+        let f = hair_lookdev::fiber::Fiber::new(&params);
+        let chiang = matches!(f, hair_lookdev::fiber::Fiber::Chiang(_));
+        for p in 0..3 {
+            for (ti, to) in [(0.1f32, -0.2f32), (0.9, 0.3), (-1.2, 0.5)] {
+                assert_eq!(f.longitudinal_widened(p, ti, to, 0.0), f.longitudinal(p, ti, to));
+            }
+            for extra in [0.005f32, 0.02] {
+                let q = hair_lookdev::fiber::quadrature::gauss_legendre(400);
+                let area: f32 = q
+                    .iter()
+                    .map(|n| {
+                        let ti = n.x * FRAC_PI_2;
+                        let m = f.longitudinal_widened(p, ti, 0.1, extra);
+                        n.w * FRAC_PI_2 * if chiang { m * ti.cos() } else { m }
+                    })
+                    .sum();
+                assert!((area - 1.0).abs() < 0.02, "{} lobe {p} +{extra}: area {area}", f.model_name());
+            }
+        }
+    }
+}
+
+/// The local backscatter leaves towards the light's side: f_back's azimuthal shape (1 + cos φ) is largest
+/// facing the light (φ = 0) and vanishes on the far side (φ = π), where back-lit hair is seen.
+#[test]
+fn backscatter_leaves_towards_the_light() {
+    let t = bake_tables(&chiang(Vec3::new(0.1, 0.15, 0.25), 0.3), TableDims::default());
+    let local = Terms { local_backscatter: true, global_forward: false, all_orders: true };
+    let back = |phi: f32| {
+        let a = FiberAngles { theta_i: -0.2, theta_o: 0.25, phi };
+        hair_lookdev::dual::shade_terms(&t, a, ShadowPath::Count { n: 0.0 }, local).lit_multiple
+    };
+    let (front, side, far) = (back(0.0), back(FRAC_PI_2), back(PI));
+    assert!(far.max_element() < 1e-6 * front.max_element(), "far side {far} vs {front}");
+    assert!(((front - 2.0 * side) / front).abs().max_element() < 1e-4, "φ = 0: {front}, π/2: {side}");
+}

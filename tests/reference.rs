@@ -227,3 +227,72 @@ fn voxel_grid_keeps_traced_duals_mean_on_real_hair() {
     let m = compare(&grid.image, &dual.image, &dual.coverage).unwrap();
     assert!(m.pixels > 50 && m.bias_overall.abs() < 0.05, "{} px, bias {}", m.pixels, m.bias_overall);
 }
+
+/// The attribution AOVs account for every path: the four dual-model terms and the event-count bins each sum
+/// to the radiance of the hair (no environment light), and single scattering fills only `direct`.
+#[test]
+fn attribution_splits_add_up_to_the_radiance() {
+    let scene = blond(24);
+    let path = PathTracer::new(&scene.fiber).unwrap().environment(false);
+    let r = go(&scene, &path, 8, 2);
+    let mut multiple = Vec3::ZERO;
+    for (i, s) in r.aovs.pixels.iter().enumerate() {
+        let (terms, events) = (s.terms.iter().sum::<Vec3>(), s.events.iter().sum::<Vec3>());
+        let radiance = r.image.pixels[i] - (1.0 - r.coverage[i]) * scene.background;
+        assert!((terms - radiance).abs().max_element() < 1e-4 * (1.0 + radiance.max_element()), "pixel {i}: {terms} vs {radiance}");
+        assert!((events - terms).abs().max_element() < 1e-4 * (1.0 + terms.max_element()), "pixel {i}: events {events} vs terms {terms}");
+        assert!((s.events[0] - s.terms[0]).abs().max_element() < 1e-5, "one event is the direct term");
+        multiple += s.terms[1] + s.terms[2] + s.terms[3];
+    }
+    assert!(multiple.min_element() > 0.0, "light hair has multiple scattering: {multiple}");
+    let single = go(&scene, &OfflineDual::new(&scene, Terms::SINGLE), 4, 2);
+    assert!(single.aovs.pixels.iter().all(|s| s.terms[1..].iter().all(|t| *t == Vec3::ZERO)));
+}
+
+/// A suite scene at 24²: offline dual within its measured error of the path tracer (−8 % here, −6 % at 64²; −19 %
+/// with N^G over the wrong half circle, which made other suite scenes +77 % / −56 %), single scattering darker.
+#[test]
+fn dual_tracks_the_path_tracer_on_a_suite_scene() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/suite/brown_wavy_back.scene.ron");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let scene = load_at(&text.replace("resolution: (64, 64)", "resolution: (24, 24)"), &path);
+    let reference = go(&scene, &PathTracer::new(&scene.fiber).unwrap().environment(false), 256, 5);
+    let bias = |m: &dyn Integrator| compare(&go(&scene, m, 16, 1).image, &reference.image, &reference.coverage).unwrap().bias_overall;
+    let (dual, single) = (bias(&OfflineDual::new(&scene, Terms::DUAL)), bias(&OfflineDual::new(&scene, Terms::SINGLE)));
+    eprintln!("brown_wavy_back 24²: dual {dual:+.3}, single {single:+.3}");
+    assert!(dual.abs() < 0.10, "dual bias {dual}");
+    assert!(single < dual - 0.08, "single {single} vs dual {dual}");
+}
+
+/// `suite` on one small scene: tables and heat map written, one row per method, and the path-traced reference
+/// taken from the cache on a second run (not rendered again).
+#[test]
+fn suite_writes_its_tables_and_reuses_cached_references() {
+    use hair_lookdev::cli::suite::{SuiteArgs, SuiteMethod, run_to as suite};
+    let dir = scratch("suite");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("small.scene.ron");
+    std::fs::write(&scene, scene_ron("(0.13, 0.21, 0.41)", "Directional(direction: (-0.25, -0.35, 1.0), irradiance: (3, 3, 3))", "(0, 0, 0)", 16)).unwrap();
+    let args = SuiteArgs {
+        scenes: vec![scene],
+        methods: vec![SuiteMethod::Single, SuiteMethod::Dual],
+        spp: 2,
+        reference_spp: 8,
+        width: None,
+        out: dir.join("out"),
+        cache: Some(dir.join("cache")),
+    };
+    let rows = suite(&args, &mut Vec::new()).unwrap();
+    assert_eq!(rows.iter().map(|r| r.method.as_str()).collect::<Vec<_>>(), ["single", "dual"]);
+    let csv = std::fs::read_to_string(dir.join("out/suite.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(std::fs::read_to_string(dir.join("out/suite.md")).unwrap().contains("| small |"));
+    assert!(std::fs::read_to_string(dir.join("out/suite.svg")).unwrap().starts_with("<svg"));
+    let cached: Vec<_> = std::fs::read_dir(dir.join("cache")).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(cached.len(), 1);
+    let stamp = std::fs::metadata(cached[0].join("reference.exr")).unwrap().modified().unwrap();
+    let again = suite(&args, &mut Vec::new()).unwrap();
+    assert_eq!(std::fs::metadata(cached[0].join("reference.exr")).unwrap().modified().unwrap(), stamp);
+    assert_eq!((again[0].bias, again[1].bias), (rows[0].bias, rows[1].bias), "same reference, same errors");
+}

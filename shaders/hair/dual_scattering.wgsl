@@ -67,7 +67,7 @@ fn fiber_direct(a: Angles) -> vec3<f32> {
     return sum * cos_factor(hair.model, a);
 }
 
-// shading::backscatter: f_back with extra variance `spread`.
+// shading::backscatter: f_back with extra variance `spread`, azimuthal shape (1 + cos φ)/(2π).
 fn backscatter(a: Angles, spread: f32) -> vec3<f32> {
     let theta_d = 0.5 * (a.theta_o - a.theta_i);
 #ifdef DUAL_ALL_ORDERS
@@ -84,7 +84,7 @@ fn backscatter(a: Angles, spread: f32) -> vec3<f32> {
         gaussian(th - delta.z, max(var_b.z + spread, MIN_VARIANCE)),
     );
     let c = cos(theta_d);
-    return ab * g / (4.0 * PI * c * c);
+    return ab * g * (1.0 + cos(a.phi)) / (4.0 * PI * c * c);
 }
 
 // shading::shade with ShadowPath::Count { n }: F = F_direct + F_scatter, RGB, 1/sr.

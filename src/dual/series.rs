@@ -38,6 +38,26 @@ pub fn all_orders(af: f64, ab: f64) -> f64 {
     (1.0 + ab * ab - af * af - d.sqrt()) / (2.0 * ab) - ab
 }
 
+/// Backscatter of a random hair volume over all orders, as the default shading uses it: A_b = a_f R with
+/// R = [(1 − a_f) − κ] / a_b, κ = √((1 − a_f)² − a_b²).
+///
+/// Derivation. In a random volume a ray meets fibres at random, so in units of fibres crossed (depth μ) the
+/// downward and upward fluxes D, U obey the two-stream equations dD/dμ = −(1 − a_f)D + a_b U,
+/// −dU/dμ = −(1 − a_f)U + a_b D: each crossing is an event that goes on (a_f), turns round (a_b) or is absorbed.
+/// With D(0) = 1 and U bounded, U(0) = R as above (U ∝ e^{−κμ}), the volume's reflectance over all orders.
+/// Unlike the layered stack of [`all_orders`] it lets light reach the fibres behind the shaded one through
+/// the gaps beside it instead of only through it, which is what the path tracer shows at lit points
+/// (dark hair: R ≈ a_b/2 against the stack's a_f a_b). The returned light then passes the shaded fibre
+/// towards the light's side, forward for it: the factor a_f. Lossless (a_f + a_b = 1): κ = 0, R = 1, A_b = a_f.
+pub fn medium_all_orders(af: f64, ab: f64) -> f64 {
+    if ab <= 0.0 {
+        return 0.0;
+    }
+    let c = (1.0 - af).max(0.0);
+    let kappa = (c * c - ab * ab).max(0.0).sqrt();
+    (af * (c - kappa) / ab).clamp(0.0, 1.0)
+}
+
 /// Δ_b of the 1+3-backscatter model, exactly: Σ_paths w·shift / (A_1 + A_3), in the units of α.
 pub fn shift_exact(af: f64, ab: f64, alpha_f: f64, alpha_b: f64) -> f64 {
     let x = af * af;

@@ -6,17 +6,21 @@
 //! σ_f²         = Σ_k β_f²(θ_k)                  (or n β_f²(θ_i))
 //! f_s^dir      = S(ω_i, ω_o), the fibre itself, N_p from the table
 //! f_s^sc       = Σ_p M_p(θ_i, θ_o; β_p² + σ_f²) N^G_p(θ, φ) × cos factor   (M_p widened, `Fiber::longitudinal_widened`)
-//! f_back^dir   = A_b(θ_d) g(θ_h − Δ_b(θ_d), σ_b²(θ_d))        / (4π cos²θ_d)
-//! f_back^sc    = A_b(θ_d) g(θ_h − Δ_b(θ_d), σ_b²(θ_d) + σ_f²) / (4π cos²θ_d)
+//! f_back^dir   = A_b(θ_d) g(θ_h − Δ_b(θ_d), σ_b²(θ_d))        (1 + cos φ) / (4π cos²θ_d)
+//! f_back^sc    = A_b(θ_d) g(θ_h − Δ_b(θ_d), σ_b²(θ_d) + σ_f²) (1 + cos φ) / (4π cos²θ_d)
 //! F_direct     = (1 − s) (f_s^dir + d_b f_back^dir)
 //! F_scatter    = s · T_f · (f_s^sc + d_b f_back^sc)
 //! L_o          = (F_direct + F_scatter) cos θ_i L_light
 //! ```
 //! Normalisation, derived rather than copied: every lobe here has unit area over θ_i (½g in θ_h, as the
-//! fibre's M_p), so that ∫ S cos θ_i dω_i is an energy fraction. f_back is azimuthally uniform over the whole
-//! circle, so ∫ f_back cos θ_i dω_i ≈ 2π · A_b/(4π) · 2 = A_b: the backscattered energy is A_b, as its
-//! definition says (to 5 % for narrow lobes; wide ones, σ_b ≈ 0.3 rad, lose ~30 % to the cos²θ_i/cos²θ_d
-//! of the form; both measured in `tests/dual_tables.rs`). The printed 2A_b g/(π cos²θ_d) integrates to 4A_b with g in θ_h (erratum 3) and the
+//! fibre's M_p), so that ∫ S cos θ_i dω_i is an energy fraction. f_back's azimuthal shape (1 + cos φ)/(2π)
+//! has unit mean over the circle, so ∫ f_back cos θ_i dω_i ≈ 2π · A_b/(4π) · 2 = A_b: the backscattered energy
+//! is A_b, as its definition says. The shape, rather than the paper's uniform 1/(2π): light sent back by
+//! the hair behind the shaded fibre leaves towards the light's side (φ = 0), none of it towards the far
+//! side (φ = π); uniform, it lit back-lit hair from the wrong side (the path tracer's light there is 12–15×
+//! smaller) and gave front-lit hair half what it gets. The cosine keeps it smooth in φ (no seam in the
+//! real-time image as the light turns). The energy is A_b to 5 % for narrow lobes ( wide ones, σ_b ≈ 0.3 rad,
+//! lose ~30 % to the cos²θ_i/cos²θ_d of the form; both measured in `tests/dual_tables.rs`). The printed 2A_b g/(π cos²θ_d) integrates to 4A_b with g in θ_h (erratum 3) and the
 //! printed π in F_scatter then convolves a uniform forward spread (density 1/π over a half circle, total 1)
 //! with an azimuthally flat f_back, which leaves f_back unchanged: no π belongs there. Relative to the fibre
 //! the printed form weighs backscatter 2× what this does; the path-traced reference measures which is right.
@@ -66,13 +70,13 @@ pub struct Terms {
     pub local_backscatter: bool,
     /// Global multiple scattering: the F_scatter term for points behind hair.
     pub global_forward: bool,
-    /// A_b over all orders instead of the paper's A_1 + A_3.
+    /// A_b over all orders in a random volume (`series::medium_all_orders`) instead of the paper's A_1 + A_3.
     pub all_orders: bool,
 }
 
 impl Terms {
-    /// Full dual scattering, as the paper.
-    pub const DUAL: Terms = Terms { local_backscatter: true, global_forward: true, all_orders: false };
+    /// Full dual scattering, with A_b over all orders (the default; `all_orders: false` is the paper's A_1 + A_3).
+    pub const DUAL: Terms = Terms { local_backscatter: true, global_forward: true, all_orders: true };
     /// Single scattering with hard shadows through the hair.
     pub const SINGLE: Terms = Terms { local_backscatter: false, global_forward: false, all_orders: false };
 }
@@ -95,8 +99,19 @@ fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32) -> (f32, Vec3, f32) {
     (n.clamp(0.0, 1.0), t.d_f * (-neg_ln).exp(), sigma_f2)
 }
 
-/// f_back with extra variance `spread`, per channel (table look-ups at θ_d).
-fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32) -> Vec3 {
+/// The form of the local backscatter f_back.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BackscatterNorm {
+    /// (1 + cos φ) A_b g / (4π cos²θ_d), whose integral over ω_i is A_b (the module doc): the default, and
+    /// the GPU's.
+    Derived,
+    /// As printed in the paper: 2A_b g/(π cos²θ_d), azimuthally uniform, with the extra π in F_scatter: 8× a
+    /// uniform derived f_back where lit and 8π× behind hair. For measuring the paper's published form.
+    Printed,
+}
+
+/// f_back with extra variance `spread`, per channel (table look-ups at θ_d), in the given form.
+fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32, norm: BackscatterNorm) -> Vec3 {
     let theta_d = a.theta_d();
 
     let ab = lerp_theta(&t.dims, if terms.all_orders { &t.a_b_all_orders } else { &t.a_b_paper }, theta_d);
@@ -104,7 +119,11 @@ fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32) -> Vec
     let var = lerp_theta(&t.dims, &t.sigma_b2, theta_d);
     let th = a.theta_h();
     let g = Vec3::from_array(std::array::from_fn(|c| gaussian(th - delta[c], (var[c] + spread).max(MIN_VARIANCE))));
-    ab * g / (4.0 * PI * theta_d.cos().powi(2))
+    let shape = match norm {
+        BackscatterNorm::Derived => (1.0 + a.phi.cos()) / (4.0 * PI),
+        BackscatterNorm::Printed => 2.0 / PI,
+    };
+    ab * g * shape / theta_d.cos().powi(2)
 }
 
 /// The four parts of F, as the dual model splits the light (each RGB, 1/sr); [`shade`] is their sum.
@@ -139,13 +158,18 @@ pub fn shade(t: &DualTables, a: FiberAngles, path: ShadowPath, terms: Terms) -> 
 
 /// [`shade`], term by term.
 pub fn shade_terms(t: &DualTables, a: FiberAngles, path: ShadowPath, terms: Terms) -> ShadeTerms {
+    shade_terms_with(t, a, path, terms, BackscatterNorm::Derived)
+}
+
+/// [`shade_terms`] with f_back in the given form.
+pub fn shade_terms_with(t: &DualTables, a: FiberAngles, path: ShadowPath, terms: Terms, norm: BackscatterNorm) -> ShadeTerms {
     let (s, tf, sigma_f2) = resolve(t, path, a.theta_i);
     let fiber = &t.fiber;
     let direct = fiber.eval_with(a, |p, theta, phi| lerp_theta_phi(&t.dims, &t.azimuthal[p], theta, phi));
     let local = terms.local_backscatter;
     let mut out = ShadeTerms {
         direct: (1.0 - s) * direct,
-        lit_multiple: if local { (1.0 - s) * t.d_b * backscatter(t, terms, a, 0.0) } else { Vec3::ZERO },
+        lit_multiple: if local { (1.0 - s) * t.d_b * backscatter(t, terms, a, 0.0, norm) } else { Vec3::ZERO },
         ..ShadeTerms::default()
     };
     if terms.global_forward && s > 0.0 {
@@ -159,7 +183,8 @@ pub fn shade_terms(t: &DualTables, a: FiberAngles, path: ShadowPath, terms: Term
             * fiber.cos_factor(a);
         out.shadowed_forward = s * tf * spread;
         if local {
-            out.shadowed_back = s * tf * t.d_b * backscatter(t, terms, a, sigma_f2);
+            let pi = if norm == BackscatterNorm::Printed { PI } else { 1.0 };
+            out.shadowed_back = s * tf * t.d_b * pi * backscatter(t, terms, a, sigma_f2, norm);
         }
     }
     out

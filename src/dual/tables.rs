@@ -92,7 +92,7 @@ pub struct DualTables {
     pub beta_b2: Vec<Vec3>,
     /// Ā_b = A_1 + A_3 (the paper), clamped to [0, 1].
     pub a_b_paper: Vec<Vec3>,
-    /// Ā_b summed over all orders (`series::all_orders`), clamped to [0, 1].
+    /// Ā_b over all orders in a random hair volume (`series::medium_all_orders`), clamped to [0, 1]: the default.
     pub a_b_all_orders: Vec<Vec3>,
     /// Δ̄_b(θ), radians, clamped to ±[`MAX_BACKSCATTER_SHIFT`].
     pub delta_b: Vec<Vec3>,
@@ -297,7 +297,7 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
             }))
         };
         t.a_b_paper.push(per_channel(&|c| (series::a1(c.af, c.ab) + series::a3(c.af, c.ab)).clamp(0.0, 1.0)));
-        t.a_b_all_orders.push(per_channel(&|c| series::all_orders(c.af, c.ab).clamp(0.0, 1.0)));
+        t.a_b_all_orders.push(per_channel(&|c| series::medium_all_orders(c.af, c.ab)));
         t.delta_b.push(per_channel(&|c| series::shift_paper(c.af, c.ab, c.alpha_f, c.alpha_b).clamp(-max_shift, max_shift)));
         t.sigma_b2.push(per_channel(&|c| {
             series::spread_paper(c.af, c.ab, c.beta_f2, c.beta_b2, d_b).clamp(1e-4, MAX_BACKSCATTER_WIDTH as f64).powi(2)

@@ -22,7 +22,9 @@ use super::bvh::SegmentBvh;
 use super::shadow_grid::{GridError, RAYS_PER_NODE, ShadowGrid};
 use crate::dual::tables::lerp_theta;
 use super::attribution::Split;
-use crate::dual::{DualTables, ShadeTerms, ShadowPath, TableDims, Terms, bake_tables, shade_terms};
+pub use crate::dual::shading::BackscatterNorm;
+use crate::dual::shading::shade_terms_with;
+use crate::dual::{DualTables, ShadowPath, TableDims, Terms, bake_tables};
 use crate::fiber::frame::FiberAngles;
 use crate::strands::groom::SplitMix64;
 
@@ -57,16 +59,6 @@ pub(super) fn trace_sums(bvh: &SegmentBvh, tables: &DualTables, ray: &Ray, dist:
     s
 }
 
-/// How the local backscatter f_back is normalised.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BackscatterNorm {
-    /// As `crate::dual::shading`: A_b g/(4π cos²θ_d), whose integral over ω_i is A_b.
-    Derived,
-    /// As printed in the paper: 2A_b g/(π cos²θ_d), with the extra π in F_scatter — 8× (lit points) and 8π×
-    /// (points behind hair) the derived f_back. For measuring which one the path tracer agrees with.
-    Printed,
-}
-
 /// Offline dual or single scattering: the baked tables and which terms to shade with.
 #[derive(Clone, Debug)]
 pub struct OfflineDual {
@@ -91,9 +83,13 @@ impl OfflineDual {
         }
     }
 
-    /// Chooses the f_back normalisation (default [`BackscatterNorm::Derived`]).
+    /// Chooses the f_back form (default [`BackscatterNorm::Derived`]); [`BackscatterNorm::Printed`] also takes
+    /// the paper's A_1 + A_3, so that it is the paper's published local term.
     pub fn backscatter_norm(mut self, norm: BackscatterNorm) -> Self {
         self.norm = norm;
+        if norm == BackscatterNorm::Printed {
+            self.terms.all_orders = false;
+        }
         self
     }
 
@@ -115,17 +111,6 @@ impl OfflineDual {
             None => trace_sums(&scene.bvh, &self.tables, ray, dist, skip),
         }
     }
-
-    /// F for one light, term by term, with f_back rescaled for [`BackscatterNorm::Printed`]: by 8 where lit
-    /// and 8π behind hair (the lit and behind-hair parts are apart in the terms, so this is exact for any s).
-    fn shade(&self, a: FiberAngles, path: ShadowPath) -> ShadeTerms {
-        let mut t = shade_terms(&self.tables, a, path, self.terms);
-        if self.norm == BackscatterNorm::Printed {
-            t.lit_multiple *= 8.0;
-            t.shadowed_back *= 8.0 * std::f32::consts::PI;
-        }
-        t
-    }
 }
 
 impl Integrator for OfflineDual {
@@ -146,7 +131,7 @@ impl Integrator for OfflineDual {
             let (wi, dist, irradiance) = light_sample(light, p);
             let path = self.shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment).into();
             let a = FiberAngles::from_world(tangent, wi, -ray.dir);
-            for (acc, term) in split.terms.iter_mut().zip(self.shade(a, path).to_array()) {
+            for (acc, term) in split.terms.iter_mut().zip(shade_terms_with(&self.tables, a, path, self.terms, self.norm).to_array()) {
                 *acc += term * a.theta_i.cos() * irradiance;
             }
         }
