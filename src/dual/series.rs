@@ -67,7 +67,7 @@ pub fn shift_exact(af: f64, ab: f64, alpha_f: f64, alpha_b: f64) -> f64 {
     (alpha_b * (s1_b + s3_b) + alpha_f * (s1_f + s3_f)) / (a1(af, ab) + a3(af, ab))
 }
 
-/// The paper's Δ_b with PHYSICS.md's corrected denominators and the sign of the α_b term fixed:
+/// The paper's Δ_b with the corrected denominators (docs/physics.md) and the sign of the α_b term fixed:
 /// Δ_b ≈ α_b (1 + 2a_b²/(1−a_f²)²) + α_f (2(1−a_f²)² + 4a_f²a_b²)/(1−a_f²)³.
 pub fn shift_paper(af: f64, ab: f64, alpha_f: f64, alpha_b: f64) -> f64 {
     let q = 1.0 - af * af;
@@ -92,7 +92,7 @@ pub fn spread_exact(af: f64, ab: f64, beta_f2: f64, beta_b2: f64) -> f64 {
     sum / (a1(af, ab) + a3(af, ab))
 }
 
-/// The paper's σ_b (PHYSICS.md erratum 2): (1 + d_b a_f²)(a_b√(2β_f²+β_b²) + a_b³√(2β_f²+3β_b²)) /
+/// The paper's σ_b (docs/physics.md, item 2): (1 + d_b a_f²)(a_b√(2β_f²+β_b²) + a_b³√(2β_f²+3β_b²)) /
 /// (a_b + a_b³(2β_f + 3β_b)); its a_b → 0 limit where a_b vanishes.
 pub fn spread_paper(af: f64, ab: f64, beta_f2: f64, beta_b2: f64, d_b: f64) -> f64 {
     let density = 1.0 + d_b * af * af;

@@ -1,4 +1,4 @@
-//! Dual-scattering shading of one sample: the CPU twin of `shaders/dual_scattering.wgsl`.
+//! Dual-scattering shading of one sample: the CPU twin of `shaders/hair/dual_scattering.wgsl`.
 //!
 //! ```text
 //! s            = clamp(n, 0, 1)                 soft "behind hair" fraction (no popping as lights move)

@@ -1,6 +1,6 @@
 //! `bake_tables`: every precomputed quantity dual scattering needs, per RGB channel over the inclination θ.
 //!
-//! Conventions (PHYSICS.md erratum 4): a_f, a_b and the averages are indexed by the light's inclination θ_i;
+//! Conventions (docs/physics.md, item 4): a_f, a_b and the averages are indexed by the light's inclination θ_i;
 //! A_b, Δ_b, σ_b² by θ_d; N_p and N^G_p by the model's azimuthal inclination (θ_d Marschner, θ_o Chiang).
 //! The same θ axis serves all: θ_k = Θ sin(π u_k / 2) with u_k evenly spaced in [−1, 1] and Θ =
 //! [`MAX_INCLINATION`], so nodes crowd towards grazing angles, where η', the chord 1/cos θ_t and hence A_b
@@ -19,7 +19,7 @@ use crate::fiber::frame::MAX_INCLINATION;
 use crate::fiber::quadrature::{Node, gauss_legendre};
 use crate::fiber::{Fiber, FiberParams, LobeShape};
 
-/// a_f and a_b are clamped to this before A_b, Δ_b, σ_b: the closed forms diverge as a_f → 1 (PHYSICS.md anchors).
+/// a_f and a_b are clamped to this before A_b, Δ_b, σ_b: the closed forms diverge as a_f → 1 (docs/physics.md).
 pub const MAX_ATTENUATION: f32 = 0.99;
 /// |Δ_b| is clamped to 30°: beyond it (a_f ≳ 0.97) a Gaussian in angle means nothing.
 pub const MAX_BACKSCATTER_SHIFT: f32 = FRAC_PI_6;
