@@ -13,6 +13,9 @@ fn skip(why: &str) {
     eprintln!("\n!!!!! SKIPPED app_window: {why} !!!!!\n");
 }
 
+/// Seconds the window self-test may take before it counts as stuck.
+const TIMEOUT_S: u64 = 600;
+
 struct Xvfb(Child);
 impl Drop for Xvfb {
     fn drop(&mut self) {
@@ -40,11 +43,24 @@ fn window_opens_shows_panel_and_hair_and_a_slider_change_alters_the_image() {
     std::fs::create_dir_all(&dir).unwrap();
     let (before, after) = (dir.join("before.png"), dir.join("after.png"));
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/small_window.scene.ron");
-    let status = Command::new(env!("CARGO_BIN_EXE_hair-lookdev"))
+    let mut app = Command::new(env!("CARGO_BIN_EXE_hair-lookdev"))
         .args(["gui", "--scene", scene.to_str().unwrap(), "--screenshot-test", before.to_str().unwrap(), after.to_str().unwrap()])
         .env("DISPLAY", &display)
-        .status()
+        .spawn()
         .unwrap();
+    // A stuck app fails the test instead of hanging CI (the self-test takes 1–4 minutes on lavapipe here).
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(TIMEOUT_S);
+    let status = loop {
+        if let Some(status) = app.try_wait().unwrap() {
+            break status;
+        }
+        if std::time::Instant::now() > deadline {
+            let _ = app.kill();
+            let _ = app.wait();
+            panic!("the app did not exit within {TIMEOUT_S} s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    };
     assert!(status.success(), "the app exits cleanly");
     let (a, b) = (load(&before), load(&after));
     assert_eq!(a.dimensions(), b.dimensions());

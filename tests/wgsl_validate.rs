@@ -71,6 +71,9 @@ fn the_deep_opacity_compute_shader_validates() {
 #[test]
 fn the_library_lists_every_shader_file() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/hair");
-    let on_disk = std::fs::read_dir(dir).unwrap().count();
-    assert_eq!(on_disk, LIBRARY.len(), "every file in shaders/hair/ is registered in render::shaders::LIBRARY");
+    let mut on_disk: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| format!("shaders/hair/{}", e.unwrap().file_name().to_string_lossy())).collect();
+    let mut listed: Vec<String> = LIBRARY.iter().map(|(p, _)| p.to_string()).collect();
+    on_disk.sort();
+    listed.sort();
+    assert_eq!(on_disk, listed, "every file in shaders/hair/ is registered in render::shaders::LIBRARY, by name");
 }

@@ -37,14 +37,17 @@ pub fn save(path: &Path, look: &FiberParams) -> Result<(), FiberFileError> {
     write_atomically(path, look.to_ron().as_bytes()).map_err(|source| FiberFileError::Io { path: path.to_owned(), source })
 }
 
-/// Writes `bytes` to `<path>.tmp`, then renames it over `path`: a failed write never leaves a half file and
-/// never replaces a good one.
+/// Writes `bytes` to `<path>.tmp`, then renames it over `path`: a failed write never leaves a half file,
+/// never replaces a good one, and leaves no temporary file behind.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
+    let result = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if result.is_err() && tmp.is_file() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 #[cfg(test)]
@@ -56,6 +59,28 @@ mod tests {
         for (name, _) in SHIPPED {
             assert!(shipped(name).is_some(), "{name}");
         }
+    }
+
+    /// A write that fails (the temporary path is taken by a folder) or a rename that fails (the target is a
+    /// non-empty folder) gives an error, leaves the old bytes as they were and no temporary file.
+    #[test]
+    fn failed_saves_keep_the_old_file_and_leave_no_temporary() {
+        let dir = std::env::temp_dir().join(format!("hair-lookdev-atomic-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let look = shipped("blond").unwrap();
+        let path = dir.join("keep.fiber.ron");
+        std::fs::write(&path, b"old bytes").unwrap();
+        std::fs::create_dir_all(dir.join("keep.fiber.ron.tmp/x")).unwrap();
+        assert!(save(&path, &look).is_err(), "write into a folder");
+        assert_eq!(std::fs::read(&path).unwrap(), b"old bytes");
+        std::fs::remove_dir_all(dir.join("keep.fiber.ron.tmp")).unwrap();
+        let folder = dir.join("folder.fiber.ron");
+        std::fs::create_dir_all(folder.join("inside")).unwrap();
+        let e = save(&folder, &look).unwrap_err().to_string();
+        assert!(e.contains("folder.fiber.ron"), "{e}");
+        assert!(folder.join("inside").is_dir(), "the target is untouched");
+        assert!(!dir.join("folder.fiber.ron.tmp").exists(), "no temporary left behind");
     }
 
     #[test]
