@@ -86,7 +86,7 @@ fn interpolation_error(params: &FiberParams) -> (f32, f32, f32) {
 
 #[test]
 fn default_resolution_is_close_to_a_four_times_finer_bake() {
-    // Measured (table max for |θ| ≤ 85°, grazing band, shading mean): reported in the README.
+    // Measured (table max for |θ| ≤ 80°, grazing band 80°–89.5°, shading mean): reported in the README.
     for params in [chiang(Vec3::new(0.2, 0.3, 0.5), 0.3), FiberParams::default(), marschner(Vec3::new(0.03, 0.07, 0.15), 5.0)] {
         let (table, grazing, shading) = interpolation_error(&params);
         assert!(table < 0.025, "{:?}: table interpolation error {table}", params.model);
@@ -161,6 +161,9 @@ fn closed_forms_stay_finite_and_clamped_as_a_f_tends_to_one() {
         let spread = series::spread_paper(clamped, ab, 0.01, 0.02, 0.7);
         assert!(a_b.is_finite() && (0.0..=1.0).contains(&a_b) && shift.is_finite() && spread.is_finite(), "a_f {af}");
         assert!(series::all_orders(af, ab).is_finite() && series::all_orders(af, ab) <= af + 1e-9);
+        // The default all-orders form needs no clamp: finite and ≤ a_f up to the lossless limit itself.
+        let medium = series::medium_all_orders(af, ab);
+        assert!(medium.is_finite() && (0.0..=af + 1e-9).contains(&medium), "a_f {af}: medium A_b {medium}");
     }
 }
 
