@@ -169,7 +169,7 @@ fn closed_forms_stay_finite_and_clamped_as_a_f_tends_to_one() {
 
 #[test]
 fn backscatter_lobe_carries_the_energy_a_b() {
-    // ∫ f_back cos θ_i dω_i = A_b: the normalisation derived in `dual::shading` (the printed form gives 4 A_b).
+    // ∫ f_back cos θ_i dω_i = A_b: the normalisation derived in `dual::shading` (the printed form gives 8 A_b).
     // Narrow lobes, so the cos²θ_i / cos²θ_d factor of the form stays near 1 (wide ones lose up to ~30 % to it).
     let params = chiang(Vec3::new(0.1, 0.15, 0.25), 0.1);
     let t = bake_tables(&params, TableDims::default());

@@ -16,7 +16,7 @@ use std::time::Instant;
 use glam::Vec3;
 
 use super::reference::{Method, ReferenceArgs, ReferenceCliError, integrator};
-use crate::reference::attribution::{Aovs, EVENT_NAMES, TERM_NAMES};
+use crate::reference::attribution::{Aovs, EVENT_NAMES, Split, TERM_NAMES};
 use crate::reference::image::Image;
 use crate::reference::metrics::{BLOCK, MASK_THRESHOLD, block_rel_rmse, compare};
 use crate::reference::shadow_grid::PAPER_CELL;
@@ -37,6 +37,16 @@ pub enum SuiteMethod {
 }
 
 impl SuiteMethod {
+    /// The `reference` method it renders with, and whether with the printed f_back.
+    fn reference_method(self) -> (Method, bool) {
+        match self {
+            Self::Single => (Method::Single, false),
+            Self::Dual => (Method::Dual, false),
+            Self::DualPrinted => (Method::Dual, true),
+            Self::DualGrid => (Method::DualGrid, false),
+        }
+    }
+
     fn name(self) -> &'static str {
         match self {
             Self::Single => "single",
@@ -153,14 +163,10 @@ fn load(path: &Path, width: Option<u32>, reference_spp: u32) -> Result<(Referenc
     let strands = scene.strands(path)?;
     let fiber = scene.fiber_params(path)?;
     let mut key = fnv1a(format!("{REFERENCE_VERSION} {reference_spp} {scene:?} {fiber:?}").as_bytes(), 0xcbf2_9ce4_8422_2325);
-    for p in &strands.points {
-        key = fnv1a(le_bytes(*p).as_slice(), key);
+    for c in strands.points.iter().flat_map(|p| p.to_array()) {
+        key = fnv1a(&c.to_le_bytes(), key);
     }
     Ok((ReferenceScene::new(&scene, &strands, fiber), key))
-}
-
-fn le_bytes(v: Vec3) -> Vec<u8> {
-    v.to_array().iter().flat_map(|c| c.to_le_bytes()).collect()
 }
 
 fn path_args(scene: &Path, out: PathBuf, method: Method, spp: u32, seed: u64, printed: bool) -> ReferenceArgs {
@@ -185,10 +191,10 @@ fn mean_of(a: Rendered, b: &Rendered) -> Rendered {
     for i in 0..m.image.pixels.len() {
         m.image.pixels[i] = 0.5 * (m.image.pixels[i] + b.image.pixels[i]);
         m.coverage[i] = 0.5 * (m.coverage[i] + b.coverage[i]);
-        for k in 0..4 {
-            m.aovs.pixels[i].terms[k] = 0.5 * (m.aovs.pixels[i].terms[k] + b.aovs.pixels[i].terms[k]);
-            m.aovs.pixels[i].events[k] = 0.5 * (m.aovs.pixels[i].events[k] + b.aovs.pixels[i].events[k]);
-        }
+        let mut mean = Split::default();
+        mean.add_scaled(&m.aovs.pixels[i], 0.5);
+        mean.add_scaled(&b.aovs.pixels[i], 0.5);
+        m.aovs.pixels[i] = mean;
     }
     (m.spp, m.rays, m.seconds) = (m.spp + b.spp, m.rays + b.rays, m.seconds + b.seconds);
     m
@@ -251,12 +257,7 @@ fn run_scene(args: &SuiteArgs, path: &Path, cache: &Path, out: &mut dyn Write, r
     writeln!(out, "{name}: reference {} spp ({ref_s:.1} s), own block noise {:.3}", r.spp, reference.noise)
         .map_err(ReferenceCliError::Stdout)?;
     for &method in &args.methods {
-        let (m, printed) = match method {
-            SuiteMethod::Single => (Method::Single, false),
-            SuiteMethod::Dual => (Method::Dual, false),
-            SuiteMethod::DualPrinted => (Method::Dual, true),
-            SuiteMethod::DualGrid => (Method::DualGrid, false),
-        };
+        let (m, printed) = method.reference_method();
         let a = path_args(path, dir.join(format!("{}.exr", method.name())), m, args.spp, 1, printed);
         let start = Instant::now();
         let test = render(&scene, integrator(&a, &scene)?.as_ref(), args.spp, 1, 1, |_| {});

@@ -19,11 +19,13 @@
 //! the hair behind the shaded fibre leaves towards the light's side (φ = 0), none of it towards the far
 //! side (φ = π); uniform, it lit back-lit hair from the wrong side (the path tracer's light there is 12–15×
 //! smaller) and gave front-lit hair half what it gets. The cosine keeps it smooth in φ (no seam in the
-//! real-time image as the light turns). The energy is A_b to 5 % for narrow lobes ( wide ones, σ_b ≈ 0.3 rad,
-//! lose ~30 % to the cos²θ_i/cos²θ_d of the form; both measured in `tests/dual_tables.rs`). The printed 2A_b g/(π cos²θ_d) integrates to 4A_b with g in θ_h (erratum 3) and the
-//! printed π in F_scatter then convolves a uniform forward spread (density 1/π over a half circle, total 1)
-//! with an azimuthally flat f_back, which leaves f_back unchanged: no π belongs there. Relative to the fibre
-//! the printed form weighs backscatter 2× what this does; the path-traced reference measures which is right.
+//! real-time image as the light turns). The energy is A_b to 5 % for narrow lobes (wide ones, σ_b ≈ 0.3 rad,
+//! lose ~30 % to the cos²θ_i/cos²θ_d of the form; both measured in `tests/dual_tables.rs`). The printed
+//! 2A_b g/(π cos²θ_d) integrates to 8A_b with g in θ_h (erratum 3), and the printed π in F_scatter then
+//! convolves a uniform forward spread (density 1/π over a half circle, total 1) with an azimuthally flat
+//! f_back, which leaves f_back unchanged: no π belongs there. So the printed form weighs backscatter 8× (lit)
+//! and 8π× (behind hair) what a uniform f_back of energy A_b does ([`BackscatterNorm::Printed`]); the
+//! path-traced reference measures which is right (README, "Accuracy").
 //!
 //! M^G_p is the fibre's own lobe with its variance widened by σ_f² (½g for Marschner, d'Eon's normalised lobe
 //! at v_p + 4σ_f² for Chiang), so f_s^sc equals f_s^dir at σ_f² = 0, as the spread of a light that crossed no
@@ -113,7 +115,6 @@ pub enum BackscatterNorm {
 /// f_back with extra variance `spread`, per channel (table look-ups at θ_d), in the given form.
 fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32, norm: BackscatterNorm) -> Vec3 {
     let theta_d = a.theta_d();
-
     let ab = lerp_theta(&t.dims, if terms.all_orders { &t.a_b_all_orders } else { &t.a_b_paper }, theta_d);
     let delta = lerp_theta(&t.dims, &t.delta_b, theta_d);
     let var = lerp_theta(&t.dims, &t.sigma_b2, theta_d);

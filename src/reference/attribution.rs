@@ -68,7 +68,8 @@ impl Split {
         if k < 4 { self.terms[k] = v } else { self.events[k - 4] = v }
     }
 
-    fn add_scaled(&mut self, o: &Split, k: f32) {
+    /// Adds `k` times another split, term by term and bin by bin.
+    pub fn add_scaled(&mut self, o: &Split, k: f32) {
         for i in 0..4 {
             self.terms[i] += o.terms[i] * k;
             self.events[i] += o.events[i] * k;

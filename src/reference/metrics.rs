@@ -51,12 +51,18 @@ pub enum MetricsError {
     EmptyMask,
 }
 
-/// Compares `test` with `reference` over the pixels whose `coverage` ≥ [`MASK_THRESHOLD`].
-pub fn compare(test: &Image, reference: &Image, coverage: &[f32]) -> Result<Metrics, MetricsError> {
-    let (a, b) = (test, reference);
+/// The two images and the coverage mask must have the same size.
+fn check_sizes(a: &Image, b: &Image, coverage: &[f32]) -> Result<(), MetricsError> {
     if (a.width, a.height) != (b.width, b.height) || coverage.len() != b.pixels.len() {
         return Err(MetricsError::Size(a.width, a.height, b.width, b.height, coverage.len()));
     }
+    Ok(())
+}
+
+/// Compares `test` with `reference` over the pixels whose `coverage` ≥ [`MASK_THRESHOLD`].
+pub fn compare(test: &Image, reference: &Image, coverage: &[f32]) -> Result<Metrics, MetricsError> {
+    let (a, b) = (test, reference);
+    check_sizes(a, b, coverage)?;
     let (mut n, mut sq, mut abs, mut diff, mut sum) = (0usize, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, Vec3::ZERO);
     for ((pa, pb), _) in a
         .pixels
@@ -92,9 +98,7 @@ pub const BLOCK: u32 = 8;
 /// less noisy than per-pixel error where fibres are sub-pixel, so it measures what a model gets wrong.
 pub fn block_rel_rmse(test: &Image, reference: &Image, coverage: &[f32], block: u32) -> Result<f32, MetricsError> {
     let (a, b) = (test, reference);
-    if (a.width, a.height) != (b.width, b.height) || coverage.len() != b.pixels.len() {
-        return Err(MetricsError::Size(a.width, a.height, b.width, b.height, coverage.len()));
-    }
+    check_sizes(a, b, coverage)?;
     let (bw, bh) = (b.width.div_ceil(block), b.height.div_ceil(block));
     let mut blocks = vec![(0u32, 0.0f64, 0.0f64); (bw * bh) as usize];
     for (i, ((pa, pb), c)) in a.pixels.iter().zip(&b.pixels).zip(coverage).enumerate() {

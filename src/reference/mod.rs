@@ -206,10 +206,7 @@ pub fn render(
                         let e = method.estimate(scene, &ray, &mut rng);
                         *acc += e.radiance;
                         *hits += e.hit as u32;
-                        for t in 0..4 {
-                            split.terms[t] += e.split.terms[t];
-                            split.events[t] += e.split.events[t];
-                        }
+                        split.add_scaled(&e.split, 1.0);
                         rays += e.rays;
                     }
                 }

@@ -3,8 +3,8 @@
 //! For each camera ray's first fibre hit and each light, a shadow ray is traced to the light. Dual scattering
 //! counts every fibre k it crosses and accumulates Σ −ln a_f(θ_k) (RGB) and Σ β_f²(θ_k) (channel mean) at each
 //! crossed fibre's own light inclination θ_k = asin(ω_i · u_k) — the paper's definition of T_f and σ_f², with
-//! no deep-opacity-map discretisation — then shades with [`crate::dual::shade`] (`ShadowPath::Accumulated`):
-//! `L = Σ_lights F(ω_i, ω_o) cos θ_i E`. Single scattering is [`Terms::SINGLE`] of the same shading: the fibre
+//! no deep-opacity-map discretisation — then shades term by term with
+//! [`crate::dual::shading::shade_terms_with`] (`ShadowPath::Accumulated`): `L = Σ_lights F(ω_i, ω_o) cos θ_i E`. Single scattering is [`Terms::SINGLE`] of the same shading: the fibre
 //! alone (far field from the tables) where the shadow ray is clear, nothing behind hair. Background radiance
 //! is seen by camera rays only (neither method models environment light on the hair).
 //!
