@@ -8,12 +8,23 @@ use std::hint::black_box;
 
 fn bake(c: &mut Criterion) {
     let marschner = FiberParams::default();
-    let chiang = FiberParams { model: FiberModel::Chiang(ChiangLobes::default()), ..FiberParams::default() };
+    let chiang = FiberParams {
+        model: FiberModel::Chiang(ChiangLobes::default()),
+        ..FiberParams::default()
+    };
     let d = TableDims::default();
-    let small = TableDims { theta: 32, phi: 32, h: 16 };
+    let small = TableDims {
+        theta: 32,
+        phi: 32,
+        h: 16,
+    };
     for (name, params) in [("marschner", &marschner), ("chiang", &chiang)] {
-        c.bench_function(&format!("bake_tables/{name}/default_64x64x32"), |b| b.iter(|| bake_tables(black_box(params), d)));
-        c.bench_function(&format!("bake_tables/{name}/small_32x32x16"), |b| b.iter(|| bake_tables(black_box(params), small)));
+        c.bench_function(&format!("bake_tables/{name}/default_64x64x32"), |b| {
+            b.iter(|| bake_tables(black_box(params), d))
+        });
+        c.bench_function(&format!("bake_tables/{name}/small_32x32x16"), |b| {
+            b.iter(|| bake_tables(black_box(params), small))
+        });
     }
 }
 

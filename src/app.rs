@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 
 use bevy::camera::Hdr;
-use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
 use bevy::core_pipeline::prepass::DepthPrepass;
+use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Screenshot, save_to_disk};
 use bevy_egui::input::EguiWantsInput;
@@ -121,16 +121,27 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
     let window_size = (request.camera.resolution.0 + 360, request.camera.resolution.1.max(600));
     let mut app = App::new();
     app.add_plugins(DefaultPlugins.set(WindowPlugin {
-        primary_window: Some(Window { title: "hair-lookdev".into(), resolution: window_size.into(), ..default() }),
+        primary_window: Some(Window {
+            title: "hair-lookdev".into(),
+            resolution: window_size.into(),
+            ..default()
+        }),
         ..default()
     }))
     .add_plugins(EguiPlugin::default())
-    .insert_resource(EguiGlobalSettings { auto_create_primary_context: false, ..default() })
+    .insert_resource(EguiGlobalSettings {
+        auto_create_primary_context: false,
+        ..default()
+    })
     .add_plugins(HairRenderPlugin)
     .insert_resource(request.look.clone())
     .insert_resource(request.deep_opacity.clone())
     .insert_resource(LookEditor::new(&request.look.fiber))
-    .insert_resource(ClearColor(Color::linear_rgb(request.background.x, request.background.y, request.background.z)))
+    .insert_resource(ClearColor(Color::linear_rgb(
+        request.background.x,
+        request.background.y,
+        request.background.z,
+    )))
     .insert_resource(rig)
     .insert_resource(lights)
     .insert_resource(StartupRequest(request))
@@ -138,7 +149,13 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
     .add_systems(Update, (orbit_with_mouse, apply_view, apply_lights))
     .add_systems(EguiPrimaryContextPass, ui::panel);
     if let Some((before, after)) = options.screenshot_test {
-        app.insert_resource(ScreenshotTest { before, after, frame: 0, phase: 0 }).add_systems(Update, screenshot_test);
+        app.insert_resource(ScreenshotTest {
+            before,
+            after,
+            frame: 0,
+            phase: 0,
+        })
+        .add_systems(Update, screenshot_test);
     }
     app.run();
     Ok(())
@@ -152,12 +169,23 @@ fn setup(
     mut standard: ResMut<Assets<StandardMaterial>>,
 ) {
     let r = &start.0;
-    commands.insert_resource(ui::GroomStats { strands: r.strands.strand_count(), segments: r.strands.segment_count() });
+    commands.insert_resource(ui::GroomStats {
+        strands: r.strands.strand_count(),
+        segments: r.strands.segment_count(),
+    });
     spawn_hair(&mut commands, &mut assets, &r.strands, &r.lights, &settings);
     if let Some(head) = r.head {
         spawn_head(&mut commands, &mut assets, &mut standard, head);
     }
-    commands.spawn((Camera3d::default(), Camera { order: 0, ..default() }, Hdr, Msaa::Off, DepthPrepass, PrimaryEguiContext, Transform::default()));
+    commands.spawn((
+        Camera3d::default(),
+        Camera { order: 0, ..default() },
+        Hdr,
+        Msaa::Off,
+        DepthPrepass,
+        PrimaryEguiContext,
+        Transform::default(),
+    ));
 }
 
 /// Left drag orbits the camera, right drag orbits the first light, the wheel zooms (not over the panel).
@@ -232,7 +260,9 @@ fn screenshot_test(
     }
     match test.phase {
         0 if bakes.finished >= 1 => {
-            commands.spawn(Screenshot::primary_window()).observe(save_to_disk(test.before.clone()));
+            commands
+                .spawn(Screenshot::primary_window())
+                .observe(save_to_disk(test.before.clone()));
             (test.phase, test.frame) = (1, 0);
         }
         1 => {
@@ -246,7 +276,9 @@ fn screenshot_test(
             (test.phase, test.frame) = (2, 0);
         }
         2 if bakes.finished >= 2 && drawn => {
-            commands.spawn(Screenshot::primary_window()).observe(save_to_disk(test.after.clone()));
+            commands
+                .spawn(Screenshot::primary_window())
+                .observe(save_to_disk(test.after.clone()));
             (test.phase, test.frame) = (3, 0);
         }
         3 if test.frame > 60 => {

@@ -45,7 +45,10 @@ enum Command {
 }
 
 fn main() -> std::process::ExitCode {
-    let command = Cli::parse().command.unwrap_or(Command::Gui { scene: None, screenshot_test: None });
+    let command = Cli::parse().command.unwrap_or(Command::Gui {
+        scene: None,
+        screenshot_test: None,
+    });
     let result = match command {
         Command::Gui { scene, screenshot_test } => {
             let screenshot_test = screenshot_test.map(|v| (v[0].clone(), v[1].clone()));

@@ -125,7 +125,11 @@ pub struct RenderSettings {
 
 impl Default for RenderSettings {
     fn default() -> Self {
-        Self { deep_opacity_layers: 4, theta_samples: 64, reference_samples: 256 }
+        Self {
+            deep_opacity_layers: 4,
+            theta_samples: 64,
+            reference_samples: 256,
+        }
     }
 }
 
@@ -174,13 +178,21 @@ pub enum SceneError {
 }
 
 fn field(field: impl Into<String>, value: impl ToString, expected: impl Into<String>) -> FieldError {
-    FieldError { field: field.into(), value: value.to_string(), expected: expected.into() }
+    FieldError {
+        field: field.into(),
+        value: value.to_string(),
+        expected: expected.into(),
+    }
 }
 
 /// A recipe error as a scene field error under `groom.`.
 fn recipe_field(e: GroomError) -> FieldError {
     match e {
-        GroomError::Field { field: f, value, expected } => field(format!("groom.{f}"), value, expected),
+        GroomError::Field {
+            field: f,
+            value,
+            expected,
+        } => field(format!("groom.{f}"), value, expected),
         other => field("groom", "", other.to_string()),
     }
 }
@@ -206,15 +218,23 @@ fn check_rgb(name: &str, v: Vec3) -> Result<(), FieldError> {
 impl Scene {
     /// Reads, parses and validates a scene file.
     pub fn load(path: &Path) -> Result<Self, SceneError> {
-        let bytes = std::fs::read(path).map_err(|source| SceneError::Io { path: path.into(), source })?;
+        let bytes = std::fs::read(path).map_err(|source| SceneError::Io {
+            path: path.into(),
+            source,
+        })?;
         Self::from_ron(&bytes, path)
     }
 
     /// Parses and validates a scene from RON bytes; `path` names the file in errors.
     pub fn from_ron(bytes: &[u8], path: &Path) -> Result<Self, SceneError> {
-        let scene: Self =
-            ron::de::from_bytes(bytes).map_err(|e| SceneError::Parse { path: path.into(), source: Box::new(e) })?;
-        scene.validate().map_err(|source| SceneError::Field { path: path.into(), source })?;
+        let scene: Self = ron::de::from_bytes(bytes).map_err(|e| SceneError::Parse {
+            path: path.into(),
+            source: Box::new(e),
+        })?;
+        scene.validate().map_err(|source| SceneError::Field {
+            path: path.into(),
+            source,
+        })?;
         Ok(scene)
     }
 
@@ -224,7 +244,8 @@ impl Scene {
             r.validate().map_err(recipe_field)?;
         }
         if let FiberSource::Inline(p) = &self.fiber {
-            p.validate().map_err(|e| field(format!("fiber.{}", e.field), e.value, e.expected))?;
+            p.validate()
+                .map_err(|e| field(format!("fiber.{}", e.field), e.value, e.expected))?;
         }
         let c = &self.camera;
         check_vec("camera.position", c.position, |_| true, "must be finite")?;
@@ -235,12 +256,19 @@ impl Scene {
             return Err(field("camera.target", c.target, "must differ from camera.position"));
         }
         if view.normalize().cross(c.up.normalize_or_zero()).length() < 1e-3 {
-            return Err(field("camera.up", c.up, "must be non-zero and not parallel to the view direction"));
+            return Err(field(
+                "camera.up",
+                c.up,
+                "must be non-zero and not parallel to the view direction",
+            ));
         }
         if !(c.fov_y_deg.is_finite() && c.fov_y_deg > 0.0 && c.fov_y_deg < 180.0) {
             return Err(field("camera.fov_y_deg", c.fov_y_deg, "must be in (0, 180)"));
         }
-        for (name, v) in [("camera.resolution.0", c.resolution.0), ("camera.resolution.1", c.resolution.1)] {
+        for (name, v) in [
+            ("camera.resolution.0", c.resolution.0),
+            ("camera.resolution.1", c.resolution.1),
+        ] {
             if !(1..=16384).contains(&v) {
                 return Err(field(name, v, "must be in [1, 16384] pixels"));
             }
@@ -248,7 +276,12 @@ impl Scene {
         for (i, light) in self.lights.iter().enumerate() {
             match light {
                 Light::Directional { direction, irradiance } => {
-                    check_vec(&format!("lights[{i}].direction"), *direction, |_| true, "must be finite")?;
+                    check_vec(
+                        &format!("lights[{i}].direction"),
+                        *direction,
+                        |_| true,
+                        "must be finite",
+                    )?;
                     if direction.length() < 1e-6 {
                         return Err(field(format!("lights[{i}].direction"), direction, "must be non-zero"));
                     }
@@ -263,7 +296,11 @@ impl Scene {
         check_rgb("background", self.background)?;
         let r = &self.render;
         if !(1..=8).contains(&r.deep_opacity_layers) {
-            return Err(field("render.deep_opacity_layers", r.deep_opacity_layers, "must be in [1, 8]"));
+            return Err(field(
+                "render.deep_opacity_layers",
+                r.deep_opacity_layers,
+                "must be in [1, 8]",
+            ));
         }
         if !(8..=1024).contains(&r.theta_samples) {
             return Err(field("render.theta_samples", r.theta_samples, "must be in [8, 1024]"));
@@ -283,9 +320,10 @@ impl Scene {
     pub fn strands(&self, scene_path: &Path) -> Result<Strands, SceneError> {
         match &self.groom {
             GroomSource::File(p) => Ok(read_file(&Self::resolve(scene_path, p))?),
-            GroomSource::Procedural(recipe) => {
-                recipe.generate().map_err(|e| SceneError::Field { path: scene_path.into(), source: recipe_field(e) })
-            }
+            GroomSource::Procedural(recipe) => recipe.generate().map_err(|e| SceneError::Field {
+                path: scene_path.into(),
+                source: recipe_field(e),
+            }),
         }
     }
 
@@ -295,12 +333,18 @@ impl Scene {
             FiberSource::Inline(p) => Ok(p.clone()),
             FiberSource::Preset(p) => {
                 let path = Self::resolve(scene_path, p);
-                let bytes = std::fs::read(&path).map_err(|source| SceneError::Io { path: path.clone(), source })?;
-                let params: FiberParams = ron::de::from_bytes(&bytes)
-                    .map_err(|e| SceneError::Parse { path: path.clone(), source: Box::new(e) })?;
-                params
-                    .validate()
-                    .map_err(|e| SceneError::Field { path, source: field(e.field, e.value, e.expected) })?;
+                let bytes = std::fs::read(&path).map_err(|source| SceneError::Io {
+                    path: path.clone(),
+                    source,
+                })?;
+                let params: FiberParams = ron::de::from_bytes(&bytes).map_err(|e| SceneError::Parse {
+                    path: path.clone(),
+                    source: Box::new(e),
+                })?;
+                params.validate().map_err(|e| SceneError::Field {
+                    path,
+                    source: field(e.field, e.value, e.expected),
+                })?;
                 Ok(params)
             }
         }
@@ -341,29 +385,59 @@ mod tests {
 
     #[test]
     fn bad_fields_are_named() {
-        assert_eq!(field_of(&inline("").replace("fov_y_deg: 30", "fov_y_deg: 0")), "camera.fov_y_deg");
-        assert_eq!(field_of(&inline("").replace("(2, 2, 2)", "(2, -2, 2)")), "lights[1].intensity.g");
-        assert_eq!(field_of(&inline("").replace("length: 0.2", "length: -1")), "groom.length");
-        assert_eq!(field_of(&inline("").replace("beta_m: 0.3", "beta_m: 7")), "fiber.model.beta_m");
-        assert_eq!(field_of(&inline("").replace("target: (0, 0, 0)", "target: (0, 0, 1)")), "camera.target");
+        assert_eq!(
+            field_of(&inline("").replace("fov_y_deg: 30", "fov_y_deg: 0")),
+            "camera.fov_y_deg"
+        );
+        assert_eq!(
+            field_of(&inline("").replace("(2, 2, 2)", "(2, -2, 2)")),
+            "lights[1].intensity.g"
+        );
+        assert_eq!(
+            field_of(&inline("").replace("length: 0.2", "length: -1")),
+            "groom.length"
+        );
+        assert_eq!(
+            field_of(&inline("").replace("beta_m: 0.3", "beta_m: 7")),
+            "fiber.model.beta_m"
+        );
+        assert_eq!(
+            field_of(&inline("").replace("target: (0, 0, 0)", "target: (0, 0, 1)")),
+            "camera.target"
+        );
         assert_eq!(field_of(&inline("render: (theta_samples: 2)")), "render.theta_samples");
         assert_eq!(field_of(&inline("background: (0.1, inf, 0)")), "background.g");
         let e = Scene::from_ron(inline("ligths: []").as_bytes(), Path::new("t.scene.ron")).unwrap_err();
-        assert!(matches!(e, SceneError::Parse { .. }) && e.to_string().contains("ligths"), "{e}");
+        assert!(
+            matches!(e, SceneError::Parse { .. }) && e.to_string().contains("ligths"),
+            "{e}"
+        );
     }
 
     #[test]
     fn shipped_scenes_are_valid_and_share_the_default_groom() {
-        let mut names: Vec<_> = std::fs::read_dir(SCENES).unwrap().map(|e| e.unwrap().path()).filter(|p| p.is_file()).collect();
+        let mut names: Vec<_> = std::fs::read_dir(SCENES)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.is_file())
+            .collect();
         names.sort();
         assert!(names.len() >= 10, "default + 3 lightings × 3 colours");
         let presets = ["blond", "brown", "black", "platinum", "white"];
         for path in names {
             let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-            assert!(matches!(&scene.groom, GroomSource::File(p) if Scene::resolve(&path, p).exists()), "{path:?}");
-            let FiberSource::Preset(p) = &scene.fiber else { panic!("{path:?}: shipped scenes use presets") };
+            assert!(
+                matches!(&scene.groom, GroomSource::File(p) if Scene::resolve(&path, p).exists()),
+                "{path:?}"
+            );
+            let FiberSource::Preset(p) = &scene.fiber else {
+                panic!("{path:?}: shipped scenes use presets")
+            };
             let name = p.file_name().unwrap().to_string_lossy();
-            assert!(presets.iter().any(|n| name == format!("{n}.fiber.ron")), "{path:?}: {name}");
+            assert!(
+                presets.iter().any(|n| name == format!("{n}.fiber.ron")),
+                "{path:?}: {name}"
+            );
             scene.fiber_params(&path).unwrap_or_else(|e| panic!("{e}"));
         }
     }
@@ -375,14 +449,23 @@ mod tests {
         let mut names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
         names.sort();
         assert!(names.len() >= 12, "{} suite scenes", names.len());
-        let stems: Vec<String> = names.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
-        for axis in ["_front", "_back", "_side", "_top", "black_", "brown_", "auburn_", "blond_", "white_", "straight", "wavy", "curly", "sparse", "dense"] {
+        let stems: Vec<String> = names
+            .iter()
+            .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+            .collect();
+        for axis in [
+            "_front", "_back", "_side", "_top", "black_", "brown_", "auburn_", "blond_", "white_", "straight", "wavy",
+            "curly", "sparse", "dense",
+        ] {
             assert!(stems.iter().any(|s| s.contains(axis)), "no suite scene for {axis}");
         }
         for path in names {
             let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
             scene.fiber_params(&path).unwrap_or_else(|e| panic!("{e}"));
-            assert!(matches!(scene.groom, GroomSource::Procedural(_)), "{path:?}: suite grooms are recipes");
+            assert!(
+                matches!(scene.groom, GroomSource::Procedural(_)),
+                "{path:?}: suite grooms are recipes"
+            );
         }
     }
 }

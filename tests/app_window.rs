@@ -25,7 +25,9 @@ impl Drop for Xvfb {
 }
 
 fn load(path: &Path) -> image::RgbaImage {
-    image::load_from_memory(&std::fs::read(path).unwrap()).unwrap().to_rgba8()
+    image::load_from_memory(&std::fs::read(path).unwrap())
+        .unwrap()
+        .to_rgba8()
 }
 
 #[test]
@@ -34,7 +36,10 @@ fn window_opens_shows_panel_and_hair_and_a_slider_change_alters_the_image() {
         return skip("no Vulkan driver (apt-get install mesa-vulkan-drivers)");
     }
     let display = format!(":{}", 90 + std::process::id() % 9);
-    let Ok(xvfb) = Command::new("Xvfb").args([display.as_str(), "-screen", "0", "1024x768x24", "-nolisten", "tcp"]).spawn() else {
+    let Ok(xvfb) = Command::new("Xvfb")
+        .args([display.as_str(), "-screen", "0", "1024x768x24", "-nolisten", "tcp"])
+        .spawn()
+    else {
         return skip("no Xvfb (apt-get install xvfb)");
     };
     let _xvfb = Xvfb(xvfb);
@@ -44,7 +49,14 @@ fn window_opens_shows_panel_and_hair_and_a_slider_change_alters_the_image() {
     let (before, after) = (dir.join("before.png"), dir.join("after.png"));
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/small_window.scene.ron");
     let mut app = Command::new(env!("CARGO_BIN_EXE_hair-lookdev"))
-        .args(["gui", "--scene", scene.to_str().unwrap(), "--screenshot-test", before.to_str().unwrap(), after.to_str().unwrap()])
+        .args([
+            "gui",
+            "--scene",
+            scene.to_str().unwrap(),
+            "--screenshot-test",
+            before.to_str().unwrap(),
+            after.to_str().unwrap(),
+        ])
         .env("DISPLAY", &display)
         .spawn()
         .unwrap();
@@ -65,15 +77,31 @@ fn window_opens_shows_panel_and_hair_and_a_slider_change_alters_the_image() {
     let (a, b) = (load(&before), load(&after));
     assert_eq!(a.dimensions(), b.dimensions());
     // The panel (left 300 px) carries text and widgets: far from a flat fill.
-    let panel: Vec<u8> = a.enumerate_pixels().filter(|(x, _, _)| *x < 300).map(|(_, _, p)| p[0]).collect();
+    let panel: Vec<u8> = a
+        .enumerate_pixels()
+        .filter(|(x, _, _)| *x < 300)
+        .map(|(_, _, p)| p[0])
+        .collect();
     let distinct = panel.iter().copied().collect::<std::collections::BTreeSet<u8>>().len();
     assert!(distinct > 20, "panel shows widgets: {distinct} grey levels");
     // The hair: the view (right of the panel) differs from the background, and changes with the slider.
-    let view = |img: &image::RgbaImage| -> Vec<f32> { img.enumerate_pixels().filter(|(x, _, _)| *x >= 370).map(|(_, _, p)| p[0] as f32 + p[1] as f32 + p[2] as f32).collect() };
+    let view = |img: &image::RgbaImage| -> Vec<f32> {
+        img.enumerate_pixels()
+            .filter(|(x, _, _)| *x >= 370)
+            .map(|(_, _, p)| p[0] as f32 + p[1] as f32 + p[2] as f32)
+            .collect()
+    };
     let (va, vb) = (view(&a), view(&b));
     let bg = va[0];
     let hair = va.iter().filter(|v| (**v - bg).abs() > 30.0).count();
-    assert!(hair > va.len() / 20, "hair covers the view: {hair} of {} pixels", va.len());
+    assert!(
+        hair > va.len() / 20,
+        "hair covers the view: {hair} of {} pixels",
+        va.len()
+    );
     let changed = va.iter().zip(&vb).filter(|(x, y)| (**x - **y).abs() > 6.0).count();
-    assert!(changed > hair / 20, "the β change alters the image: {changed} pixels changed");
+    assert!(
+        changed > hair / 20,
+        "the β change alters the image: {changed} pixels changed"
+    );
 }

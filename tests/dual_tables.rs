@@ -10,7 +10,11 @@ use std::f32::consts::{FRAC_PI_2, PI};
 
 fn chiang(sigma_a: Vec3, beta: f32) -> FiberParams {
     FiberParams {
-        model: FiberModel::Chiang(ChiangLobes { beta_m: beta, beta_n: beta, alpha_deg: 2.0 }),
+        model: FiberModel::Chiang(ChiangLobes {
+            beta_m: beta,
+            beta_n: beta,
+            alpha_deg: 2.0,
+        }),
         absorption: Absorption::SigmaA(sigma_a),
         ..FiberParams::default()
     }
@@ -37,7 +41,11 @@ fn lossless_chiang_splits_all_energy_between_front_and_back() {
     let t = bake_tables(&chiang(Vec3::ZERO, 0.3), TableDims::default());
     for k in 0..t.dims.theta {
         let sum = t.a_f[k] + t.a_b[k];
-        assert!((sum - Vec3::ONE).abs().max_element() < 0.01, "θ {}°: a_f + a_b = {sum}", t.dims.theta_at(k).to_degrees());
+        assert!(
+            (sum - Vec3::ONE).abs().max_element() < 0.01,
+            "θ {}°: a_f + a_b = {sum}",
+            t.dims.theta_at(k).to_degrees()
+        );
     }
 }
 
@@ -59,13 +67,28 @@ fn paper_a1_plus_a3_truncation_error() {
 fn interpolation_error(params: &FiberParams) -> (f32, f32, f32) {
     let coarse = bake_tables(params, TableDims::default());
     let d = TableDims::default();
-    let fine = bake_tables(params, TableDims { theta: 4 * d.theta, phi: 4 * d.phi, h: 4 * d.h });
+    let fine = bake_tables(
+        params,
+        TableDims {
+            theta: 4 * d.theta,
+            phi: 4 * d.phi,
+            h: 4 * d.h,
+        },
+    );
     let (mut table_err, mut grazing_err) = (0.0f32, 0.0f32);
     for k in 0..fine.dims.theta {
         let theta = fine.dims.theta_at(k);
-        for (c, f) in [(&coarse.a_f, &fine.a_f), (&coarse.a_b, &fine.a_b), (&coarse.a_b_paper, &fine.a_b_paper)] {
+        for (c, f) in [
+            (&coarse.a_f, &fine.a_f),
+            (&coarse.a_b, &fine.a_b),
+            (&coarse.a_b_paper, &fine.a_b_paper),
+        ] {
             let diff = ((lerp_theta(&coarse.dims, c, theta) - f[k]).abs() / f[k].max(Vec3::splat(1e-3))).max_element();
-            let band = if theta.abs() <= 80f32.to_radians() { &mut table_err } else { &mut grazing_err };
+            let band = if theta.abs() <= 80f32.to_radians() {
+                &mut table_err
+            } else {
+                &mut grazing_err
+            };
             *band = band.max(diff);
         }
     }
@@ -74,8 +97,15 @@ fn interpolation_error(params: &FiberParams) -> (f32, f32, f32) {
     for i in 0..24 {
         for j in 0..24 {
             for &n in &[0.0, 3.0] {
-                let a = FiberAngles { theta_i: -1.3 + 2.6 * i as f32 / 23.0, theta_o: 0.4 - 0.6 * j as f32 / 23.0, phi: -PI + 2.0 * PI * j as f32 / 23.0 };
-                let (x, y) = (shade(&coarse, a, ShadowPath::Count { n }, Terms::DUAL), shade(&fine, a, ShadowPath::Count { n }, Terms::DUAL));
+                let a = FiberAngles {
+                    theta_i: -1.3 + 2.6 * i as f32 / 23.0,
+                    theta_o: 0.4 - 0.6 * j as f32 / 23.0,
+                    phi: -PI + 2.0 * PI * j as f32 / 23.0,
+                };
+                let (x, y) = (
+                    shade(&coarse, a, ShadowPath::Count { n }, Terms::DUAL),
+                    shade(&fine, a, ShadowPath::Count { n }, Terms::DUAL),
+                );
                 num += (x - y).abs().element_sum();
                 den += y.element_sum();
             }
@@ -87,13 +117,28 @@ fn interpolation_error(params: &FiberParams) -> (f32, f32, f32) {
 #[test]
 fn default_resolution_is_close_to_a_four_times_finer_bake() {
     // Measured (table max for |θ| ≤ 80°, grazing band 80°–89.5°, shading mean): reported in the README.
-    for params in [chiang(Vec3::new(0.2, 0.3, 0.5), 0.3), FiberParams::default(), marschner(Vec3::new(0.03, 0.07, 0.15), 5.0)] {
+    for params in [
+        chiang(Vec3::new(0.2, 0.3, 0.5), 0.3),
+        FiberParams::default(),
+        marschner(Vec3::new(0.03, 0.07, 0.15), 5.0),
+    ] {
         let (table, grazing, shading) = interpolation_error(&params);
         assert!(table < 0.025, "{:?}: table interpolation error {table}", params.model);
         // Beyond 80° Marschner's lobes are clipped at θ_i = ±90° and A_b amplifies a_f's error 2/(1 − a_f²)-fold.
-        assert!(grazing < 0.15, "{:?}: grazing-band interpolation error {grazing}", params.model);
-        assert!(shading < 0.01, "{:?}: shading mean relative error {shading}", params.model);
-        println!("{:?}: table {table:.4}, grazing {grazing:.4}, shading {shading:.4}", params.model);
+        assert!(
+            grazing < 0.15,
+            "{:?}: grazing-band interpolation error {grazing}",
+            params.model
+        );
+        assert!(
+            shading < 0.01,
+            "{:?}: shading mean relative error {shading}",
+            params.model
+        );
+        println!(
+            "{:?}: table {table:.4}, grazing {grazing:.4}, shading {shading:.4}",
+            params.model
+        );
     }
 }
 
@@ -103,7 +148,15 @@ fn assert_sane(t: &DualTables, what: &str) {
             assert!(x.is_finite() && x.min_element() >= 0.0, "{what}: {name}[{k}] = {x}");
         }
     };
-    for (v, name) in [(&t.a_f, "a_f"), (&t.a_b, "a_b"), (&t.beta_f2, "beta_f2"), (&t.beta_b2, "beta_b2"), (&t.a_b_paper, "A_b"), (&t.a_b_all_orders, "A_b_all"), (&t.sigma_b2, "sigma_b2")] {
+    for (v, name) in [
+        (&t.a_f, "a_f"),
+        (&t.a_b, "a_b"),
+        (&t.beta_f2, "beta_f2"),
+        (&t.beta_b2, "beta_b2"),
+        (&t.a_b_paper, "A_b"),
+        (&t.a_b_all_orders, "A_b_all"),
+        (&t.sigma_b2, "sigma_b2"),
+    ] {
         nonneg(v, name);
     }
     for p in 0..4 {
@@ -112,19 +165,56 @@ fn assert_sane(t: &DualTables, what: &str) {
     }
     for k in 0..t.dims.theta {
         assert!(t.alpha_f[k].is_finite() && t.alpha_b[k].is_finite(), "{what}: α");
-        assert!(t.a_b_paper[k].max_element() <= 1.0 && t.a_b_all_orders[k].max_element() <= 1.0, "{what}: A_b clamp");
-        assert!(t.delta_b[k].abs().max_element() <= MAX_BACKSCATTER_SHIFT + 1e-6, "{what}: Δ_b clamp");
-        assert!(t.sigma_b2[k].max_element().sqrt() <= MAX_BACKSCATTER_WIDTH + 1e-6, "{what}: σ_b clamp");
+        assert!(
+            t.a_b_paper[k].max_element() <= 1.0 && t.a_b_all_orders[k].max_element() <= 1.0,
+            "{what}: A_b clamp"
+        );
+        assert!(
+            t.delta_b[k].abs().max_element() <= MAX_BACKSCATTER_SHIFT + 1e-6,
+            "{what}: Δ_b clamp"
+        );
+        assert!(
+            t.sigma_b2[k].max_element().sqrt() <= MAX_BACKSCATTER_WIDTH + 1e-6,
+            "{what}: σ_b clamp"
+        );
     }
     let near_pole = FRAC_PI_2 - 0.1f32.to_radians();
     let thetas = [-near_pole, -1.2, -0.3, 0.0, 0.5, 1.4, near_pole];
     for &ti in &thetas {
         for &to in &thetas {
             for &phi in &[0.0, 0.7, 2.0, PI] {
-                for path in [ShadowPath::Count { n: 0.0 }, ShadowPath::Count { n: 0.5 }, ShadowPath::Count { n: 40.0 }, ShadowPath::Accumulated { n: 5.0, neg_ln_af: Vec3::splat(0.4), sigma_f2: 0.1 }] {
-                    for terms in [Terms::DUAL, Terms::SINGLE, Terms { all_orders: true, ..Terms::DUAL }] {
-                        let f = shade(t, FiberAngles { theta_i: ti, theta_o: to, phi }, path, terms);
-                        assert!(f.is_finite() && f.min_element() >= 0.0, "{what}: shade({ti}, {to}, {phi}, {path:?}) = {f}");
+                for path in [
+                    ShadowPath::Count { n: 0.0 },
+                    ShadowPath::Count { n: 0.5 },
+                    ShadowPath::Count { n: 40.0 },
+                    ShadowPath::Accumulated {
+                        n: 5.0,
+                        neg_ln_af: Vec3::splat(0.4),
+                        sigma_f2: 0.1,
+                    },
+                ] {
+                    for terms in [
+                        Terms::DUAL,
+                        Terms::SINGLE,
+                        Terms {
+                            all_orders: true,
+                            ..Terms::DUAL
+                        },
+                    ] {
+                        let f = shade(
+                            t,
+                            FiberAngles {
+                                theta_i: ti,
+                                theta_o: to,
+                                phi,
+                            },
+                            path,
+                            terms,
+                        );
+                        assert!(
+                            f.is_finite() && f.min_element() >= 0.0,
+                            "{what}: shade({ti}, {to}, {phi}, {path:?}) = {f}"
+                        );
                     }
                 }
             }
@@ -134,7 +224,11 @@ fn assert_sane(t: &DualTables, what: &str) {
 
 #[test]
 fn stable_where_methods_break() {
-    let small = TableDims { theta: 32, phi: 32, h: 16 };
+    let small = TableDims {
+        theta: 32,
+        phi: 32,
+        h: 16,
+    };
     let cases = [
         ("chiang lossless", chiang(Vec3::ZERO, 0.3)),
         ("chiang σ_a 1e-4", chiang(Vec3::splat(1e-4), 0.3)),
@@ -159,11 +253,17 @@ fn closed_forms_stay_finite_and_clamped_as_a_f_tends_to_one() {
         let a_b = series::a1(clamped, ab) + series::a3(clamped, ab);
         let shift = series::shift_paper(clamped, ab, 0.05, -0.1);
         let spread = series::spread_paper(clamped, ab, 0.01, 0.02, 0.7);
-        assert!(a_b.is_finite() && (0.0..=1.0).contains(&a_b) && shift.is_finite() && spread.is_finite(), "a_f {af}");
+        assert!(
+            a_b.is_finite() && (0.0..=1.0).contains(&a_b) && shift.is_finite() && spread.is_finite(),
+            "a_f {af}"
+        );
         assert!(series::all_orders(af, ab).is_finite() && series::all_orders(af, ab) <= af + 1e-9);
         // The default all-orders form needs no clamp: finite and ≤ a_f up to the lossless limit itself.
         let medium = series::medium_all_orders(af, ab);
-        assert!(medium.is_finite() && (0.0..=af + 1e-9).contains(&medium), "a_f {af}: medium A_b {medium}");
+        assert!(
+            medium.is_finite() && (0.0..=af + 1e-9).contains(&medium),
+            "a_f {af}: medium A_b {medium}"
+        );
     }
 }
 
@@ -173,7 +273,11 @@ fn backscatter_lobe_carries_the_energy_a_b() {
     // Narrow lobes, so the cos²θ_i / cos²θ_d factor of the form stays near 1 (wide ones lose up to ~30 % to it).
     let params = chiang(Vec3::new(0.1, 0.15, 0.25), 0.1);
     let t = bake_tables(&params, TableDims::default());
-    let local = Terms { local_backscatter: true, global_forward: false, all_orders: false };
+    let local = Terms {
+        local_backscatter: true,
+        global_forward: false,
+        all_orders: false,
+    };
     let theta_o = 0.3f32;
     let q = hair_lookdev::fiber::quadrature::gauss_legendre(200);
     let mut e = Vec3::ZERO;
@@ -181,8 +285,13 @@ fn backscatter_lobe_carries_the_energy_a_b() {
         let ti = n.x * FRAC_PI_2;
         for j in 0..90 {
             let phi = -PI + 2.0 * PI * (j as f32 + 0.5) / 90.0;
-            let a = FiberAngles { theta_i: ti, theta_o, phi };
-            let back = shade(&t, a, ShadowPath::Count { n: 0.0 }, local) - shade(&t, a, ShadowPath::Count { n: 0.0 }, Terms::SINGLE);
+            let a = FiberAngles {
+                theta_i: ti,
+                theta_o,
+                phi,
+            };
+            let back = shade(&t, a, ShadowPath::Count { n: 0.0 }, local)
+                - shade(&t, a, ShadowPath::Count { n: 0.0 }, Terms::SINGLE);
             e += back * (n.w * FRAC_PI_2 * 2.0 * PI / 90.0 * ti.cos().powi(2));
         }
     }
@@ -192,7 +301,10 @@ fn backscatter_lobe_carries_the_energy_a_b() {
         let (theta_i, theta_d) = (2.0 * delta[c] - theta_o, theta_o - delta[c]);
         t.d_b * lerp_theta(&t.dims, &t.a_b_paper, theta_d)[c] * (theta_i.cos() / theta_d.cos()).powi(2)
     }));
-    assert!(((e - expect) / expect).abs().max_element() < 0.05, "∫ d_b f_back cos = {e}, d_b A_b = {expect}");
+    assert!(
+        ((e - expect) / expect).abs().max_element() < 0.05,
+        "∫ d_b f_back cos = {e}, d_b A_b = {expect}"
+    );
 }
 
 /// The all-orders A_b of a random hair volume (`series::medium_all_orders`) against an independent oracle: a
@@ -224,10 +336,16 @@ fn medium_backscatter_matches_a_random_walk() {
         }
         let walk = af * out as f64 / walks as f64;
         let closed = series::medium_all_orders(af, ab);
-        assert!((walk - closed).abs() < 0.01 * closed + 0.001, "a_f {af} a_b {ab}: walk {walk}, closed form {closed}");
+        assert!(
+            (walk - closed).abs() < 0.01 * closed + 0.001,
+            "a_f {af} a_b {ab}: walk {walk}, closed form {closed}"
+        );
     }
     assert_eq!(series::medium_all_orders(0.5, 0.0), 0.0);
-    assert!((series::medium_all_orders(0.7, 0.3) - 0.7).abs() < 1e-6, "lossless: all light returns");
+    assert!(
+        (series::medium_all_orders(0.7, 0.3) - 0.7).abs() < 1e-6,
+        "lossless: all light returns"
+    );
 }
 
 /// N^G_p(θ, Δφ) is the mean of N_p over the half circle centred on the light's azimuth, [Δφ − π/2, Δφ + π/2]
@@ -235,7 +353,10 @@ fn medium_backscatter_matches_a_random_walk() {
 /// row's peak; the opposite half circle, which the tables once used, is off by up to 7× on a Chiang fibre.
 #[test]
 fn global_azimuthal_table_averages_the_half_circle_towards_the_light() {
-    for params in [chiang(Vec3::new(0.1, 0.2, 0.4), 0.3), marschner(Vec3::new(0.15, 0.2, 0.3), 7.5)] {
+    for params in [
+        chiang(Vec3::new(0.1, 0.2, 0.4), 0.3),
+        marschner(Vec3::new(0.15, 0.2, 0.3), 7.5),
+    ] {
         let dims = TableDims::default();
         let t = bake_tables(&params, dims);
         let fiber = hair_lookdev::fiber::Fiber::new(&params);
@@ -245,7 +366,9 @@ fn global_azimuthal_table_averages_the_half_circle_towards_the_light() {
             for j in [0, dims.phi / 3, dims.phi - 1] {
                 let delta = dims.phi_at(j);
                 let n = 720;
-                let phis: Vec<f32> = (0..n).map(|i| delta - FRAC_PI_2 + PI * (i as f32 + 0.5) / n as f32).collect();
+                let phis: Vec<f32> = (0..n)
+                    .map(|i| delta - FRAC_PI_2 + PI * (i as f32 + 0.5) / n as f32)
+                    .collect();
                 let rows = fiber.azimuthal(theta, &phis, &h);
                 for p in 0..3 {
                     let mean = rows[p].iter().sum::<Vec3>() / n as f32;
@@ -253,7 +376,11 @@ fn global_azimuthal_table_averages_the_half_circle_towards_the_light() {
                     let row = &t.azimuthal_global[p][k * dims.phi..(k + 1) * dims.phi];
                     let scale = row.iter().fold(0.0f32, |m, v| m.max(v.max_element())).max(1e-6);
                     let err = (table - mean).abs().max_element() / scale;
-                    assert!(err < 0.02, "{}: lobe {p} θ {theta} Δφ {delta}: table {table}, mean {mean}", fiber.model_name());
+                    assert!(
+                        err < 0.02,
+                        "{}: lobe {p} θ {theta} Δφ {delta}: table {table}, mean {mean}",
+                        fiber.model_name()
+                    );
                 }
             }
         }
@@ -281,7 +408,11 @@ fn widened_lobes_reduce_to_the_fibre_and_stay_normalised() {
                         n.w * FRAC_PI_2 * if chiang { m * ti.cos() } else { m }
                     })
                     .sum();
-                assert!((area - 1.0).abs() < 0.02, "{} lobe {p} +{extra}: area {area}", f.model_name());
+                assert!(
+                    (area - 1.0).abs() < 0.02,
+                    "{} lobe {p} +{extra}: area {area}",
+                    f.model_name()
+                );
             }
         }
     }
@@ -292,12 +423,26 @@ fn widened_lobes_reduce_to_the_fibre_and_stay_normalised() {
 #[test]
 fn backscatter_leaves_towards_the_light() {
     let t = bake_tables(&chiang(Vec3::new(0.1, 0.15, 0.25), 0.3), TableDims::default());
-    let local = Terms { local_backscatter: true, global_forward: false, all_orders: true };
+    let local = Terms {
+        local_backscatter: true,
+        global_forward: false,
+        all_orders: true,
+    };
     let back = |phi: f32| {
-        let a = FiberAngles { theta_i: -0.2, theta_o: 0.25, phi };
+        let a = FiberAngles {
+            theta_i: -0.2,
+            theta_o: 0.25,
+            phi,
+        };
         hair_lookdev::dual::shade_terms(&t, a, ShadowPath::Count { n: 0.0 }, local).lit_multiple
     };
     let (front, side, far) = (back(0.0), back(FRAC_PI_2), back(PI));
-    assert!(far.max_element() < 1e-6 * front.max_element(), "far side {far} vs {front}");
-    assert!(((front - 2.0 * side) / front).abs().max_element() < 1e-4, "φ = 0: {front}, π/2: {side}");
+    assert!(
+        far.max_element() < 1e-6 * front.max_element(),
+        "far side {far} vs {front}"
+    );
+    assert!(
+        ((front - 2.0 * side) / front).abs().max_element() < 1e-4,
+        "φ = 0: {front}, π/2: {side}"
+    );
 }

@@ -4,7 +4,7 @@ use glam::Vec3;
 use hair_lookdev::fiber::chiang::Chiang;
 use hair_lookdev::fiber::frame::{FiberAngles, FiberDir};
 use hair_lookdev::fiber::quadrature::gauss_legendre;
-use hair_lookdev::fiber::{ChiangLobes, Fiber, FiberModel, FiberParams, MarschnerLobes, Absorption};
+use hair_lookdev::fiber::{Absorption, ChiangLobes, Fiber, FiberModel, FiberParams, MarschnerLobes};
 use std::f32::consts::{FRAC_PI_2, PI, TAU};
 
 /// ∫ F(θ_i, φ) cos²θ_i dθ_i dφ over the sphere: Gauss–Legendre in θ_i, midpoint in φ (stratified).
@@ -22,7 +22,14 @@ fn sphere_integral(n_theta: usize, n_phi: usize, f: impl Fn(f32, f32) -> Vec3) -
 }
 
 fn chiang(sigma_a: Vec3, alpha_deg: f32) -> Chiang {
-    Chiang::new(&ChiangLobes { alpha_deg, ..ChiangLobes::default() }, sigma_a, 1.55)
+    Chiang::new(
+        &ChiangLobes {
+            alpha_deg,
+            ..ChiangLobes::default()
+        },
+        sigma_a,
+        1.55,
+    )
 }
 
 #[test]
@@ -47,8 +54,18 @@ fn white_furnace_far_field_integrates_to_one() {
     let fiber = Fiber::new(&params);
     for &to in &[-45.0f32, 0.0, 20.0, 60.0] {
         let to = to.to_radians();
-        let e = sphere_integral(128, 180, |ti, phi| fiber.eval(FiberAngles { theta_i: ti, theta_o: to, phi }));
-        assert!((e - Vec3::ONE).abs().max_element() < 0.01, "θo {}°: {e}", to.to_degrees());
+        let e = sphere_integral(128, 180, |ti, phi| {
+            fiber.eval(FiberAngles {
+                theta_i: ti,
+                theta_o: to,
+                phi,
+            })
+        });
+        assert!(
+            (e - Vec3::ONE).abs().max_element() < 0.01,
+            "θo {}°: {e}",
+            to.to_degrees()
+        );
     }
 }
 
@@ -56,7 +73,11 @@ fn white_furnace_far_field_integrates_to_one() {
 fn marschner_is_reciprocal() {
     let mut params = FiberParams::default();
     if let FiberModel::Marschner(m) = &mut params.model {
-        *m = MarschnerLobes { alpha_tt_deg: Some(3.0), beta_trt_deg: Some(12.0), ..m.clone() };
+        *m = MarschnerLobes {
+            alpha_tt_deg: Some(3.0),
+            beta_trt_deg: Some(12.0),
+            ..m.clone()
+        };
     }
     let fiber = Fiber::new(&params);
     let mut checked = 0;
@@ -70,7 +91,10 @@ fn marschner_is_reciprocal() {
         if f.max_element() > 1e-6 {
             checked += 1;
         }
-        assert!((f - g).abs().max_element() <= 1e-4 * f.max_element().max(1e-6), "{a:?}: {f} vs {g}");
+        assert!(
+            (f - g).abs().max_element() <= 1e-4 * f.max_element().max(1e-6),
+            "{a:?}: {f} vs {g}"
+        );
     }
     assert!(checked > 20, "the sweep must hit the lobes");
 }
@@ -79,15 +103,25 @@ fn marschner_is_reciprocal() {
 fn chiang_is_reciprocal_on_the_specular_cone_without_tilt() {
     // pbrt's model takes A_p and the tilt at θ_o, so exact reciprocity holds only for θ_i = −θ_o and α = 0.
     let params = FiberParams {
-        model: FiberModel::Chiang(ChiangLobes { alpha_deg: 0.0, ..ChiangLobes::default() }),
+        model: FiberModel::Chiang(ChiangLobes {
+            alpha_deg: 0.0,
+            ..ChiangLobes::default()
+        }),
         absorption: Absorption::SigmaA(Vec3::new(0.2, 0.4, 0.8)),
         ..FiberParams::default()
     };
     let fiber = Fiber::new(&params);
     for &(t, phi) in &[(0.1f32, 0.3f32), (0.7, 2.5), (-1.1, -1.0), (1.4, 3.0)] {
-        let a = FiberAngles { theta_i: -t, theta_o: t, phi };
+        let a = FiberAngles {
+            theta_i: -t,
+            theta_o: t,
+            phi,
+        };
         let (f, g) = (fiber.eval(a), fiber.eval(a.swapped()));
-        assert!((f - g).abs().max_element() <= 1e-5 * f.max_element(), "{a:?}: {f} vs {g}");
+        assert!(
+            (f - g).abs().max_element() <= 1e-5 * f.max_element(),
+            "{a:?}: {f} vs {g}"
+        );
     }
 }
 
@@ -110,7 +144,9 @@ fn sampling_matches_quadrature() {
     for &(to, h) in &[(0.5f32, 0.3f32), (-1.0, -0.8), (0.0, 0.0)] {
         let wo = FiberDir::new(to, 1.0);
         let quad = sphere_integral(256, 360, |ti, phi| c.eval_near(h, FiberDir::new(ti, phi + wo.phi), wo));
-        let pdf_total = sphere_integral(256, 360, |ti, phi| Vec3::splat(c.pdf(h, FiberDir::new(ti, phi + wo.phi), wo) / ti.cos()));
+        let pdf_total = sphere_integral(256, 360, |ti, phi| {
+            Vec3::splat(c.pdf(h, FiberDir::new(ti, phi + wo.phi), wo) / ti.cos())
+        });
         let n = 200_000;
         let mc: Vec3 = (0..n)
             .map(|_| {
@@ -119,7 +155,10 @@ fn sampling_matches_quadrature() {
             })
             .sum::<Vec3>()
             / n as f32;
-        assert!(((mc - quad) / quad).abs().max_element() < 0.02, "θo {to} h {h}: sampled {mc} vs quadrature {quad}");
+        assert!(
+            ((mc - quad) / quad).abs().max_element() < 0.02,
+            "θo {to} h {h}: sampled {mc} vs quadrature {quad}"
+        );
         assert!((pdf_total.x - 1.0).abs() < 0.01, "pdf integrates to {}", pdf_total.x);
     }
 }

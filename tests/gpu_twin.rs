@@ -23,21 +23,47 @@ fn have_adapter(test: &str) -> bool {
     if icds > 0 {
         return true;
     }
-    assert!(std::env::var("HAIR_LOOKDEV_REQUIRE_GPU").is_err(), "{test}: no Vulkan driver, and HAIR_LOOKDEV_REQUIRE_GPU is set");
+    assert!(
+        std::env::var("HAIR_LOOKDEV_REQUIRE_GPU").is_err(),
+        "{test}: no Vulkan driver, and HAIR_LOOKDEV_REQUIRE_GPU is set"
+    );
     eprintln!("\n!!!!! SKIPPED {test}: no Vulkan driver installed (apt-get install mesa-vulkan-drivers) !!!!!\n");
     false
 }
 
 fn request(fiber: FiberParams, debug_inputs: bool) -> RenderRequest {
     // Thick, dense strands so that the deep opacity maps count several fibres in front of most pixels.
-    let recipe = GroomRecipe { strands: 4000, points_per_strand: 16, radius: 4e-4, seed: 3, ..GroomRecipe::default() };
+    let recipe = GroomRecipe {
+        strands: 4000,
+        points_per_strand: 16,
+        radius: 4e-4,
+        seed: 3,
+        ..GroomRecipe::default()
+    };
     RenderRequest {
         strands: recipe.generate().unwrap(),
-        look: HairLook { fiber, terms: Terms::DUAL, dims: TableDims::default() },
-        lights: vec![HairLight { direction: Vec3::new(1.0, 0.4, 0.6).normalize(), irradiance: Vec3::new(3.0, 2.8, 2.6), deep_opacity: true }],
-        camera: CameraDesc { position: Vec3::new(0.0, -0.05, -0.7), target: Vec3::new(0.0, -0.05, 0.0), up: Vec3::Y, fov_y_deg: 40.0, resolution: (128, 96) },
+        look: HairLook {
+            fiber,
+            terms: Terms::DUAL,
+            dims: TableDims::default(),
+        },
+        lights: vec![HairLight {
+            direction: Vec3::new(1.0, 0.4, 0.6).normalize(),
+            irradiance: Vec3::new(3.0, 2.8, 2.6),
+            deep_opacity: true,
+        }],
+        camera: CameraDesc {
+            position: Vec3::new(0.0, -0.05, -0.7),
+            target: Vec3::new(0.0, -0.05, 0.0),
+            up: Vec3::Y,
+            fov_y_deg: 40.0,
+            resolution: (128, 96),
+        },
         background: Vec3::ZERO,
-        deep_opacity: DeepOpacitySettings { resolution: 256, ..DeepOpacitySettings::default() },
+        deep_opacity: DeepOpacitySettings {
+            resolution: 256,
+            ..DeepOpacitySettings::default()
+        },
         debug_inputs,
         head: None,
     }
@@ -53,7 +79,11 @@ fn compare(fiber: &FiberParams, inputs: &Capture, radiance: &Capture, light: &Ha
         }
         hair += 1;
         max_n = max_n.max(i[3]);
-        let a = FiberAngles { theta_i: i[0], theta_o: i[1], phi: i[2] };
+        let a = FiberAngles {
+            theta_i: i[0],
+            theta_o: i[1],
+            phi: i[2],
+        };
         let cpu = shade(&tables, a, ShadowPath::Count { n: i[3] }, Terms::DUAL) * a.theta_i.cos() * light.irradiance;
         let gpu = Vec3::new(r[0], r[1], r[2]);
         num += (gpu - cpu).abs().element_sum() as f64;
@@ -67,15 +97,23 @@ fn gpu_shading_matches_the_cpu_twin() {
     if !have_adapter("gpu_shading_matches_the_cpu_twin") {
         return;
     }
-    for fiber in [FiberParams::default(), FiberParams { model: FiberModel::Chiang(ChiangLobes::default()), ..FiberParams::default() }] {
+    for fiber in [
+        FiberParams::default(),
+        FiberParams {
+            model: FiberModel::Chiang(ChiangLobes::default()),
+            ..FiberParams::default()
+        },
+    ] {
         let inputs = render(request(fiber.clone(), true)).expect("debug render");
         let radiance = render(request(fiber.clone(), false)).expect("radiance render");
         let light = request(fiber.clone(), false).lights[0].clone();
         let (err, hair, max_n) = compare(&fiber, &inputs, &radiance, &light);
-        eprintln!("{:?}: {hair} hair pixels, max n {max_n:.1}, mean relative error {err:.5}", fiber.model);
+        eprintln!(
+            "{:?}: {hair} hair pixels, max n {max_n:.1}, mean relative error {err:.5}",
+            fiber.model
+        );
         assert!(hair > 500, "the hair must cover the image: {hair} pixels");
         assert!(max_n > 1.0, "deep opacity maps must shadow some pixels: max n {max_n}");
         assert!(err < 0.02, "GPU vs CPU mean relative error {err}");
     }
 }
-

@@ -13,7 +13,16 @@ fn scratch(name: &str) -> PathBuf {
 
 fn stats(file: PathBuf) -> BTreeMap<String, String> {
     let mut out = Vec::new();
-    run_to(&GroomArgs { file, stats: true, export_hair: None, export_gltf: None }, &mut out).unwrap();
+    run_to(
+        &GroomArgs {
+            file,
+            stats: true,
+            export_hair: None,
+            export_gltf: None,
+        },
+        &mut out,
+    )
+    .unwrap();
     String::from_utf8(out)
         .unwrap()
         .lines()
@@ -38,11 +47,22 @@ fn stats_and_exports_round_trip() {
     };
     run_to(&args, &mut out).unwrap();
     let from_recipe = stats(recipe);
-    for key in ["strands", "points", "segments", "bounds_min", "bounds_max", "memory_bytes"] {
+    for key in [
+        "strands",
+        "points",
+        "segments",
+        "bounds_min",
+        "bounds_max",
+        "memory_bytes",
+    ] {
         assert!(from_recipe.contains_key(key), "missing {key}");
     }
     assert_eq!(
-        (from_recipe["strands"].as_str(), from_recipe["points"].as_str(), from_recipe["segments"].as_str()),
+        (
+            from_recipe["strands"].as_str(),
+            from_recipe["points"].as_str(),
+            from_recipe["segments"].as_str()
+        ),
         ("200", "2400", "2200")
     );
     assert_eq!(from_recipe["bounds_min"].split(' ').count(), 3);
@@ -61,11 +81,32 @@ fn shipped_default_scene_loads_its_groom() {
 fn bad_files_fail_with_the_file_named() {
     let bad = scratch("bad.hair");
     std::fs::write(&bad, b"HAIR\xff\xff\xff\xff").unwrap();
-    let args = GroomArgs { file: bad.clone(), stats: true, export_hair: None, export_gltf: None };
+    let args = GroomArgs {
+        file: bad.clone(),
+        stats: true,
+        export_hair: None,
+        export_gltf: None,
+    };
     let e = run_to(&args, &mut Vec::new()).unwrap_err().to_string();
     assert!(e.contains("bad.hair") && e.contains("truncated"), "{e}");
-    let args = GroomArgs { file: scratch("missing.gltf"), ..args };
-    assert!(run_to(&args, &mut Vec::new()).unwrap_err().to_string().contains("missing.gltf"));
-    let args = GroomArgs { file: scratch("notes.txt"), ..args };
-    assert!(run_to(&args, &mut Vec::new()).unwrap_err().to_string().contains("unknown groom format"));
+    let args = GroomArgs {
+        file: scratch("missing.gltf"),
+        ..args
+    };
+    assert!(
+        run_to(&args, &mut Vec::new())
+            .unwrap_err()
+            .to_string()
+            .contains("missing.gltf")
+    );
+    let args = GroomArgs {
+        file: scratch("notes.txt"),
+        ..args
+    };
+    assert!(
+        run_to(&args, &mut Vec::new())
+            .unwrap_err()
+            .to_string()
+            .contains("unknown groom format")
+    );
 }

@@ -18,14 +18,28 @@ use hair_lookdev::ui::LookEditor;
 fn app() -> App {
     let mut app = App::new();
     app.add_plugins((MinimalPlugins, AssetPlugin::default(), LookPlugin));
-    let strands = Strands::from_polylines([&[Vec3::ZERO, Vec3::new(0.0, -0.1, 0.0), Vec3::new(0.01, -0.2, 0.0)][..]], 4e-5);
+    let strands = Strands::from_polylines(
+        [&[Vec3::ZERO, Vec3::new(0.0, -0.1, 0.0), Vec3::new(0.01, -0.2, 0.0)][..]],
+        4e-5,
+    );
     let lights = vec![
-        HairLight { direction: Vec3::Z, irradiance: Vec3::ONE, deep_opacity: true },
-        HairLight { direction: Vec3::X, irradiance: Vec3::ONE, deep_opacity: true },
+        HairLight {
+            direction: Vec3::Z,
+            irradiance: Vec3::ONE,
+            deep_opacity: true,
+        },
+        HairLight {
+            direction: Vec3::X,
+            irradiance: Vec3::ONE,
+            deep_opacity: true,
+        },
     ];
-    app.add_systems(Startup, move |mut commands: Commands, mut assets: HairAssets, settings: Res<DeepOpacitySettings>| {
-        spawn_hair(&mut commands, &mut assets, &strands, &lights, &settings);
-    });
+    app.add_systems(
+        Startup,
+        move |mut commands: Commands, mut assets: HairAssets, settings: Res<DeepOpacitySettings>| {
+            spawn_hair(&mut commands, &mut assets, &strands, &lights, &settings);
+        },
+    );
     app
 }
 
@@ -66,10 +80,23 @@ fn one_bake_per_edit_and_the_tables_reach_the_material() {
     }
     assert_eq!(bakes(&app).started, 2, "exactly one bake for one edit");
     let handle = app.world().resource::<HairMaterialHandle>().0.clone();
-    let material = app.world().resource::<Assets<HairMaterial>>().get(&handle).unwrap().clone();
+    let material = app
+        .world()
+        .resource::<Assets<HairMaterial>>()
+        .get(&handle)
+        .unwrap()
+        .clone();
     let expect = LobeConstants::of(&hair_lookdev::fiber::Fiber::new(&fiber));
-    assert_eq!(material.uniform.lobe_alpha, expect.alpha, "the new tables' lobes reach the material");
-    assert!(app.world().resource::<Assets<bevy::render::storage::ShaderBuffer>>().get(&material.tables).is_some());
+    assert_eq!(
+        material.uniform.lobe_alpha, expect.alpha,
+        "the new tables' lobes reach the material"
+    );
+    assert!(
+        app.world()
+            .resource::<Assets<bevy::render::storage::ShaderBuffer>>()
+            .get(&material.tables)
+            .is_some()
+    );
 }
 
 #[test]
@@ -87,16 +114,27 @@ fn a_drag_of_sixty_steps_bakes_at_most_sixty_times() {
         app.update();
     }
     let last = app.world().resource::<HairLook>().fiber.clone();
-    update_until(&mut app, |w| w.resource::<TableBakes>().started == w.resource::<TableBakes>().finished);
+    update_until(&mut app, |w| {
+        w.resource::<TableBakes>().started == w.resource::<TableBakes>().finished
+    });
     for _ in 0..10 {
         app.update();
     }
-    update_until(&mut app, |w| w.resource::<TableBakes>().started == w.resource::<TableBakes>().finished);
+    update_until(&mut app, |w| {
+        w.resource::<TableBakes>().started == w.resource::<TableBakes>().finished
+    });
     let b = bakes(&app);
     assert!(b.started <= 61 && b.started >= 2, "bakes {b:?}");
     // The last edit always lands: the final tables are for the final slider position.
-    let tables = app.world().resource::<hair_lookdev::render::luts::CurrentTables>().0.clone();
-    assert_eq!(tables.fiber.lobe_shapes(), hair_lookdev::fiber::Fiber::new(&last).lobe_shapes());
+    let tables = app
+        .world()
+        .resource::<hair_lookdev::render::luts::CurrentTables>()
+        .0
+        .clone();
+    assert_eq!(
+        tables.fiber.lobe_shapes(),
+        hair_lookdev::fiber::Fiber::new(&last).lobe_shapes()
+    );
 }
 
 #[test]
@@ -139,7 +177,11 @@ fn presets_load_into_the_look_and_bad_ones_change_nothing() {
     app.world_mut().insert_resource(look.clone());
     // Bad preset: error, and neither the draft nor the look moves.
     let bad = dir.join("bad.fiber.ron");
-    std::fs::write(&bad, "(model: Chiang((beta_m: -1.0)), absorption: SigmaA((0.1, 0.1, 0.1)))").unwrap();
+    std::fs::write(
+        &bad,
+        "(model: Chiang((beta_m: -1.0)), absorption: SigmaA((0.1, 0.1, 0.1)))",
+    )
+    .unwrap();
     let before: FiberParams = editor.draft.clone();
     assert!(presets::load_into(&bad, &mut editor.draft).is_err());
     assert_eq!(editor.draft, before);

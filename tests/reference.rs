@@ -121,19 +121,44 @@ fn scratch(name: &str) -> PathBuf {
 #[test]
 fn chart_measures_every_method_against_the_reference() {
     let scene = scratch("chart.scene.ron");
-    std::fs::write(&scene, scene_ron("(0.13, 0.21, 0.41)", "Directional(direction: (-0.25, -0.35, 1.0), irradiance: (3, 3, 3))", "(0.02, 0.02, 0.025)", 24)).unwrap();
-    let args = ChartArgs { scene, out: scratch("chart.svg"), reference_spp: 64, spp: vec![1, 8], methods: vec![Method::Single, Method::Dual, Method::DualGrid, Method::Path] };
+    std::fs::write(
+        &scene,
+        scene_ron(
+            "(0.13, 0.21, 0.41)",
+            "Directional(direction: (-0.25, -0.35, 1.0), irradiance: (3, 3, 3))",
+            "(0.02, 0.02, 0.025)",
+            24,
+        ),
+    )
+    .unwrap();
+    let args = ChartArgs {
+        scene,
+        out: scratch("chart.svg"),
+        reference_spp: 64,
+        spp: vec![1, 8],
+        methods: vec![Method::Single, Method::Dual, Method::DualGrid, Method::Path],
+    };
     let mut text = Vec::new();
     hair_lookdev::cli::chart::run_to(&args, &mut text).unwrap();
     let text = String::from_utf8(text).unwrap();
     let rows: Vec<Vec<&str>> = text.lines().skip(2).map(|l| l.split(' ').collect()).collect();
     assert_eq!(rows.len(), 8, "{text}");
-    let error = |method: &str, spp: &str| rows.iter().find(|r| r[0] == method && r[1] == spp).unwrap()[3].parse::<f32>().unwrap();
-    assert!(error("path", "8") < error("path", "1"), "the path tracer converges towards its reference\n{text}");
+    let error = |method: &str, spp: &str| {
+        rows.iter().find(|r| r[0] == method && r[1] == spp).unwrap()[3]
+            .parse::<f32>()
+            .unwrap()
+    };
+    assert!(
+        error("path", "8") < error("path", "1"),
+        "the path tracer converges towards its reference\n{text}"
+    );
     assert!(error("single", "8") > 0.0 && error("dual", "8") > 0.0 && error("dual-grid", "8") > 0.0);
     let svg = std::fs::read_to_string(scratch("chart.svg")).unwrap();
     assert_eq!(svg.matches("<circle").count(), 8);
-    assert_eq!(std::fs::read_to_string(scratch("chart.csv")).unwrap().lines().count(), 9);
+    assert_eq!(
+        std::fs::read_to_string(scratch("chart.csv")).unwrap().lines().count(),
+        9
+    );
     assert!(scratch("chart.reference.exr").exists());
 }
 
@@ -178,9 +203,14 @@ fn cli_renders_compares_and_exports() {
         text.contains("mrays_per_s: ") && text.contains("method: dual\n") && text.contains("grid_traced_nodes: "),
         "{text}"
     );
-    let refused = run_to(&args(Method::Path, "p.tiff"), &mut Vec::new()).unwrap_err().to_string();
+    let refused = run_to(&args(Method::Path, "p.tiff"), &mut Vec::new())
+        .unwrap_err()
+        .to_string();
     assert!(refused.contains("p.tiff") && refused.contains(".exr"), "{refused}");
-    let no_cell = ReferenceArgs { cell: -0.01, ..args(Method::DualGrid, "g2.pfm") };
+    let no_cell = ReferenceArgs {
+        cell: -0.01,
+        ..args(Method::DualGrid, "g2.pfm")
+    };
     let refused = run_to(&no_cell, &mut Vec::new()).unwrap_err().to_string();
     assert!(refused.contains("--cell -0.01"), "{refused}");
     let cmp = CompareArgs {
@@ -193,7 +223,11 @@ fn cli_renders_compares_and_exports() {
     let m = metrics(&cmp).unwrap();
     assert!(m.pixels > 0 && m.rel_rmse_overall.is_finite() && scratch("diff.png").exists());
     // EXR and PFM compare alike: single scattering (EXR) against the path tracer (PFM).
-    let single = metrics(&CompareArgs { a: scratch("s.exr"), ..cmp.clone() }).unwrap();
+    let single = metrics(&CompareArgs {
+        a: scratch("s.exr"),
+        ..cmp.clone()
+    })
+    .unwrap();
     assert!(single.pixels == m.pixels && single.rel_rmse_overall.is_finite() && single.bias_overall < 0.0);
     let export = hair_lookdev::cli::export::ExportArgs {
         mitsuba: true,
@@ -222,10 +256,17 @@ fn voxel_grid_keeps_traced_duals_mean_on_real_hair() {
     let scene = load_at(&text.replace("resolution: (512, 512)", "resolution: (24, 24)"), &path);
     assert_eq!(scene.camera.width, 24);
     let dual = OfflineDual::new(&scene, Terms::DUAL);
-    let grid = OfflineDual::new(&scene, Terms::DUAL).voxel_grid(&scene, hair_lookdev::reference::shadow_grid::PAPER_CELL).unwrap();
+    let grid = OfflineDual::new(&scene, Terms::DUAL)
+        .voxel_grid(&scene, hair_lookdev::reference::shadow_grid::PAPER_CELL)
+        .unwrap();
     let (dual, grid) = (go(&scene, &dual, 4, 1), go(&scene, &grid, 4, 1));
     let m = compare(&grid.image, &dual.image, &dual.coverage).unwrap();
-    assert!(m.pixels > 50 && m.bias_overall.abs() < 0.05, "{} px, bias {}", m.pixels, m.bias_overall);
+    assert!(
+        m.pixels > 50 && m.bias_overall.abs() < 0.05,
+        "{} px, bias {}",
+        m.pixels,
+        m.bias_overall
+    );
 }
 
 /// The attribution AOVs account for every path: the four dual-model terms and the event-count bins each sum
@@ -239,14 +280,32 @@ fn attribution_splits_add_up_to_the_radiance() {
     for (i, s) in r.aovs.pixels.iter().enumerate() {
         let (terms, events) = (s.terms.iter().sum::<Vec3>(), s.events.iter().sum::<Vec3>());
         let radiance = r.image.pixels[i] - (1.0 - r.coverage[i]) * scene.background;
-        assert!((terms - radiance).abs().max_element() < 1e-4 * (1.0 + radiance.max_element()), "pixel {i}: {terms} vs {radiance}");
-        assert!((events - terms).abs().max_element() < 1e-4 * (1.0 + terms.max_element()), "pixel {i}: events {events} vs terms {terms}");
-        assert!((s.events[0] - s.terms[0]).abs().max_element() < 1e-5, "one event is the direct term");
+        assert!(
+            (terms - radiance).abs().max_element() < 1e-4 * (1.0 + radiance.max_element()),
+            "pixel {i}: {terms} vs {radiance}"
+        );
+        assert!(
+            (events - terms).abs().max_element() < 1e-4 * (1.0 + terms.max_element()),
+            "pixel {i}: events {events} vs terms {terms}"
+        );
+        assert!(
+            (s.events[0] - s.terms[0]).abs().max_element() < 1e-5,
+            "one event is the direct term"
+        );
         multiple += s.terms[1] + s.terms[2] + s.terms[3];
     }
-    assert!(multiple.min_element() > 0.0, "light hair has multiple scattering: {multiple}");
+    assert!(
+        multiple.min_element() > 0.0,
+        "light hair has multiple scattering: {multiple}"
+    );
     let single = go(&scene, &OfflineDual::new(&scene, Terms::SINGLE), 4, 2);
-    assert!(single.aovs.pixels.iter().all(|s| s.terms[1..].iter().all(|t| *t == Vec3::ZERO)));
+    assert!(
+        single
+            .aovs
+            .pixels
+            .iter()
+            .all(|s| s.terms[1..].iter().all(|t| *t == Vec3::ZERO))
+    );
 }
 
 /// A suite scene at 24²: offline dual within its measured error of the path tracer (−8 % here, −6 % at 64²; −19 %
@@ -256,9 +315,21 @@ fn dual_tracks_the_path_tracer_on_a_suite_scene() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/suite/brown_wavy_back.scene.ron");
     let text = std::fs::read_to_string(&path).unwrap();
     let scene = load_at(&text.replace("resolution: (64, 64)", "resolution: (24, 24)"), &path);
-    let reference = go(&scene, &PathTracer::new(&scene.fiber).unwrap().environment(false), 256, 5);
-    let bias = |m: &dyn Integrator| compare(&go(&scene, m, 16, 1).image, &reference.image, &reference.coverage).unwrap().bias_overall;
-    let (dual, single) = (bias(&OfflineDual::new(&scene, Terms::DUAL)), bias(&OfflineDual::new(&scene, Terms::SINGLE)));
+    let reference = go(
+        &scene,
+        &PathTracer::new(&scene.fiber).unwrap().environment(false),
+        256,
+        5,
+    );
+    let bias = |m: &dyn Integrator| {
+        compare(&go(&scene, m, 16, 1).image, &reference.image, &reference.coverage)
+            .unwrap()
+            .bias_overall
+    };
+    let (dual, single) = (
+        bias(&OfflineDual::new(&scene, Terms::DUAL)),
+        bias(&OfflineDual::new(&scene, Terms::SINGLE)),
+    );
     eprintln!("brown_wavy_back 24²: dual {dual:+.3}, single {single:+.3}");
     assert!(dual.abs() < 0.10, "dual bias {dual}");
     assert!(single < dual - 0.08, "single {single} vs dual {dual}");
@@ -273,7 +344,16 @@ fn suite_writes_its_tables_and_reuses_cached_references() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let scene = dir.join("small.scene.ron");
-    std::fs::write(&scene, scene_ron("(0.13, 0.21, 0.41)", "Directional(direction: (-0.25, -0.35, 1.0), irradiance: (3, 3, 3))", "(0, 0, 0)", 16)).unwrap();
+    std::fs::write(
+        &scene,
+        scene_ron(
+            "(0.13, 0.21, 0.41)",
+            "Directional(direction: (-0.25, -0.35, 1.0), irradiance: (3, 3, 3))",
+            "(0, 0, 0)",
+            16,
+        ),
+    )
+    .unwrap();
     let args = SuiteArgs {
         scenes: vec![scene],
         methods: vec![SuiteMethod::Single, SuiteMethod::Dual],
@@ -284,15 +364,42 @@ fn suite_writes_its_tables_and_reuses_cached_references() {
         cache: Some(dir.join("cache")),
     };
     let rows = suite(&args, &mut Vec::new()).unwrap();
-    assert_eq!(rows.iter().map(|r| r.method.as_str()).collect::<Vec<_>>(), ["single", "dual"]);
+    assert_eq!(
+        rows.iter().map(|r| r.method.as_str()).collect::<Vec<_>>(),
+        ["single", "dual"]
+    );
     let csv = std::fs::read_to_string(dir.join("out/suite.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
-    assert!(std::fs::read_to_string(dir.join("out/suite.md")).unwrap().contains("| small |"));
-    assert!(std::fs::read_to_string(dir.join("out/suite.svg")).unwrap().starts_with("<svg"));
-    let cached: Vec<_> = std::fs::read_dir(dir.join("cache")).unwrap().map(|e| e.unwrap().path()).collect();
+    assert!(
+        std::fs::read_to_string(dir.join("out/suite.md"))
+            .unwrap()
+            .contains("| small |")
+    );
+    assert!(
+        std::fs::read_to_string(dir.join("out/suite.svg"))
+            .unwrap()
+            .starts_with("<svg")
+    );
+    let cached: Vec<_> = std::fs::read_dir(dir.join("cache"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
     assert_eq!(cached.len(), 1);
-    let stamp = std::fs::metadata(cached[0].join("reference.exr")).unwrap().modified().unwrap();
+    let stamp = std::fs::metadata(cached[0].join("reference.exr"))
+        .unwrap()
+        .modified()
+        .unwrap();
     let again = suite(&args, &mut Vec::new()).unwrap();
-    assert_eq!(std::fs::metadata(cached[0].join("reference.exr")).unwrap().modified().unwrap(), stamp);
-    assert_eq!((again[0].bias, again[1].bias), (rows[0].bias, rows[1].bias), "same reference, same errors");
+    assert_eq!(
+        std::fs::metadata(cached[0].join("reference.exr"))
+            .unwrap()
+            .modified()
+            .unwrap(),
+        stamp
+    );
+    assert_eq!(
+        (again[0].bias, again[1].bias),
+        (rows[0].bias, rows[1].bias),
+        "same reference, same errors"
+    );
 }

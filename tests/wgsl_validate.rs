@@ -8,7 +8,12 @@ use hair_lookdev::render::shaders::{ENTRIES, LIBRARY};
 use naga_oil::compose::{ComposableModuleDescriptor, Composer, NagaModuleDescriptor, ShaderDefValue};
 
 /// Library modules with no Bevy imports (ribbon.wgsl needs Bevy's view and mesh bindings).
-const PURE: [&str; 4] = ["shaders/hair/types.wgsl", "shaders/hair/fiber.wgsl", "shaders/hair/dual_scattering.wgsl", "shaders/hair/deep_opacity.wgsl"];
+const PURE: [&str; 4] = [
+    "shaders/hair/types.wgsl",
+    "shaders/hair/fiber.wgsl",
+    "shaders/hair/dual_scattering.wgsl",
+    "shaders/hair/deep_opacity.wgsl",
+];
 
 /// A fragment entry point that calls everything the material calls.
 const ENTRY: &str = r#"
@@ -25,10 +30,19 @@ fn main(@location(0) p: vec3<f32>, @location(1) t: vec3<f32>) -> @location(0) ve
 
 #[test]
 fn every_library_and_def_combination_validates() {
-    let defs = ["DUAL_LOCAL_BACKSCATTER", "DUAL_GLOBAL_FORWARD", "DUAL_ALL_ORDERS", "HAIR_DEBUG_INPUTS"];
+    let defs = [
+        "DUAL_LOCAL_BACKSCATTER",
+        "DUAL_GLOBAL_FORWARD",
+        "DUAL_ALL_ORDERS",
+        "HAIR_DEBUG_INPUTS",
+    ];
     for mask in 0..(1u32 << defs.len()) {
-        let mut shader_defs: HashMap<String, ShaderDefValue> =
-            defs.iter().enumerate().filter(|(i, _)| mask & (1 << i) != 0).map(|(_, d)| (d.to_string(), ShaderDefValue::Bool(true))).collect();
+        let mut shader_defs: HashMap<String, ShaderDefValue> = defs
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| mask & (1 << i) != 0)
+            .map(|(_, d)| (d.to_string(), ShaderDefValue::Bool(true)))
+            .collect();
         shader_defs.insert("MATERIAL_BIND_GROUP".into(), ShaderDefValue::UInt(3));
         let mut composer = Composer::default();
         for (path, source) in LIBRARY.iter().filter(|(p, _)| PURE.contains(p)) {
@@ -42,14 +56,22 @@ fn every_library_and_def_combination_validates() {
                 panic!("{path} (defs {mask:04b}): {}", e.emit_to_string(&composer));
             }
         }
-        let made = composer.make_naga_module(NagaModuleDescriptor { source: ENTRY, file_path: "entry.wgsl", shader_defs, ..Default::default() });
+        let made = composer.make_naga_module(NagaModuleDescriptor {
+            source: ENTRY,
+            file_path: "entry.wgsl",
+            shader_defs,
+            ..Default::default()
+        });
         let module = match made {
             Ok(m) => m,
             Err(e) => panic!("entry (defs {mask:04b}): {}", e.emit_to_string(&composer)),
         };
-        naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("validation (defs {mask:04b}): {e:?}"));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("validation (defs {mask:04b}): {e:?}"));
     }
 }
 
@@ -57,23 +79,50 @@ fn every_library_and_def_combination_validates() {
 fn the_deep_opacity_compute_shader_validates() {
     let mut composer = Composer::default();
     let (path, types) = LIBRARY.iter().find(|(p, _)| p.ends_with("types.wgsl")).unwrap();
-    composer.add_composable_module(ComposableModuleDescriptor { source: types, file_path: path, ..Default::default() }).unwrap();
-    let (_, path, source) = ENTRIES.iter().find(|(_, p, _)| p.ends_with("deep_opacity_accumulate.wgsl")).unwrap();
+    composer
+        .add_composable_module(ComposableModuleDescriptor {
+            source: types,
+            file_path: path,
+            ..Default::default()
+        })
+        .unwrap();
+    let (_, path, source) = ENTRIES
+        .iter()
+        .find(|(_, p, _)| p.ends_with("deep_opacity_accumulate.wgsl"))
+        .unwrap();
     let module = composer
-        .make_naga_module(NagaModuleDescriptor { source, file_path: path, ..Default::default() })
+        .make_naga_module(NagaModuleDescriptor {
+            source,
+            file_path: path,
+            ..Default::default()
+        })
         .unwrap_or_else(|e| panic!("{path}: {}", e.emit_to_string(&composer)));
-    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{path}: {e:?}"));
-    assert!(module.entry_points.iter().any(|e| e.name == "accumulate" && e.stage == naga::ShaderStage::Compute));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::default(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{path}: {e:?}"));
+    assert!(
+        module
+            .entry_points
+            .iter()
+            .any(|e| e.name == "accumulate" && e.stage == naga::ShaderStage::Compute)
+    );
 }
 
 #[test]
 fn the_library_lists_every_shader_file() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/hair");
-    let mut on_disk: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| format!("shaders/hair/{}", e.unwrap().file_name().to_string_lossy())).collect();
+    let mut on_disk: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| format!("shaders/hair/{}", e.unwrap().file_name().to_string_lossy()))
+        .collect();
     let mut listed: Vec<String> = LIBRARY.iter().map(|(p, _)| p.to_string()).collect();
     on_disk.sort();
     listed.sort();
-    assert_eq!(on_disk, listed, "every file in shaders/hair/ is registered in render::shaders::LIBRARY, by name");
+    assert_eq!(
+        on_disk, listed,
+        "every file in shaders/hair/ is registered in render::shaders::LIBRARY, by name"
+    );
 }

@@ -28,7 +28,10 @@ pub fn run(args: &BenchArgs) -> Result<(), RenderError> {
     let (w, h) = request.camera.resolution;
     let segments = request.strands.segment_count();
     let c = measure(request, args.frames, args.rounds)?;
-    println!("scene: {w}x{h}, {segments} segments, {} rounds of {} frames each (medians)", args.rounds, args.frames);
+    println!(
+        "scene: {w}x{h}, {segments} segments, {} rounds of {} frames each (medians)",
+        args.rounds, args.frames
+    );
     println!("frame_dual_ms: {:.2}", c.dual_ms);
     println!("frame_single_ms: {:.2}", c.single_ms);
     println!("depth_pass_ms: {:.2}", c.depth_pass_ms);

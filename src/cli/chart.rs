@@ -9,7 +9,9 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use super::reference::{Method, ReferenceArgs, ReferenceCliError, integrator, sidecar, timed_integrator, write_outputs};
+use super::reference::{
+    Method, ReferenceArgs, ReferenceCliError, integrator, sidecar, timed_integrator, write_outputs,
+};
 use crate::reference::chart::{ChartPoint, points_csv, speed_error_svg};
 use crate::reference::metrics::compare;
 use crate::reference::shadow_grid::PAPER_CELL;
@@ -44,7 +46,10 @@ pub fn run(args: &ChartArgs) -> Result<(), ReferenceCliError> {
 pub fn run_to(args: &ChartArgs, out: &mut dyn Write) -> Result<(), ReferenceCliError> {
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
         let source = std::io::Error::new(std::io::ErrorKind::NotFound, "the output folder does not exist");
-        return Err(ReferenceCliError::Write { path: dir.to_owned(), source });
+        return Err(ReferenceCliError::Write {
+            path: dir.to_owned(),
+            source,
+        });
     }
     let scene = ReferenceScene::load(&args.scene)?;
     let settings = |method, spp: u32, seed| ReferenceArgs {
@@ -62,10 +67,18 @@ pub fn run_to(args: &ChartArgs, out: &mut dyn Write) -> Result<(), ReferenceCliE
     };
     eprintln!("reference: path, {} spp", args.reference_spp);
     let reference_args = settings(Method::Path, args.reference_spp, 0x5eed);
-    let reference = render(&scene, integrator(&reference_args, &scene)?.as_ref(), args.reference_spp.max(1), 0x5eed, 1, |_| {});
+    let reference = render(
+        &scene,
+        integrator(&reference_args, &scene)?.as_ref(),
+        args.reference_spp.max(1),
+        0x5eed,
+        1,
+        |_| {},
+    );
     write_outputs(&reference, &reference_args.out)?;
     let mut points = Vec::new();
-    writeln!(out, "reference: path {} spp {:.2} s", reference.spp, reference.seconds).map_err(ReferenceCliError::Stdout)?;
+    writeln!(out, "reference: path {} spp {:.2} s", reference.spp, reference.seconds)
+        .map_err(ReferenceCliError::Stdout)?;
     writeln!(out, "method spp seconds rel_rmse bias").map_err(ReferenceCliError::Stdout)?;
     for &method in &args.methods {
         for &spp in &args.spp {
@@ -73,9 +86,11 @@ pub fn run_to(args: &ChartArgs, out: &mut dyn Write) -> Result<(), ReferenceCliE
             let a = settings(method, spp, 1);
             let (integrator, setup) = timed_integrator(&a, &scene)?;
             let r = render(&scene, integrator.as_ref(), spp.max(1), 1, 1, |_| {});
-            let m = compare(&r.image, &reference.image, &reference.coverage).map_err(|source| ReferenceCliError::Metrics {
-                path: reference_args.out.clone(),
-                source,
+            let m = compare(&r.image, &reference.image, &reference.coverage).map_err(|source| {
+                ReferenceCliError::Metrics {
+                    path: reference_args.out.clone(),
+                    source,
+                }
             })?;
             let point = ChartPoint {
                 method: method.to_string(),
@@ -84,14 +99,25 @@ pub fn run_to(args: &ChartArgs, out: &mut dyn Write) -> Result<(), ReferenceCliE
                 rel_rmse: m.rel_rmse_overall as f64,
                 bias: m.bias_overall as f64,
             };
-            writeln!(out, "{} {} {:.3} {:.4} {:+.4}", point.method, point.spp, point.seconds, point.rel_rmse, point.bias)
-                .map_err(ReferenceCliError::Stdout)?;
+            writeln!(
+                out,
+                "{} {} {:.3} {:.4} {:+.4}",
+                point.method, point.spp, point.seconds, point.rel_rmse, point.bias
+            )
+            .map_err(ReferenceCliError::Stdout)?;
             points.push(point);
         }
     }
-    let title = format!("{}: error vs a {}-spp path-traced reference", args.scene.display(), reference.spp);
+    let title = format!(
+        "{}: error vs a {}-spp path-traced reference",
+        args.scene.display(),
+        reference.spp
+    );
     let write = |path: &PathBuf, text: String| {
-        crate::presets::write_atomically(path, text.as_bytes()).map_err(|source| ReferenceCliError::Write { path: path.clone(), source })
+        crate::presets::write_atomically(path, text.as_bytes()).map_err(|source| ReferenceCliError::Write {
+            path: path.clone(),
+            source,
+        })
     };
     write(&args.out, speed_error_svg(&title, &points))?;
     write(&sidecar(&args.out, "csv"), points_csv(&points))

@@ -72,24 +72,44 @@ pub fn run_to(args: &GroomArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let strands = load(&args.file)?;
     if args.stats {
         let text: String = stats(&strands).iter().map(|(k, v)| format!("{k}: {v}\n")).collect();
-        out.write_all(text.as_bytes()).map_err(|source| CliError::Write { path: "-".into(), source })?;
+        out.write_all(text.as_bytes()).map_err(|source| CliError::Write {
+            path: "-".into(),
+            source,
+        })?;
     }
     if let Some(path) = &args.export_hair {
-        let bytes = hair_file::write(&strands).map_err(|source| CliError::ExportHair { path: path.clone(), source })?;
-        std::fs::write(path, bytes).map_err(|source| CliError::Write { path: path.clone(), source })?;
+        let bytes = hair_file::write(&strands).map_err(|source| CliError::ExportHair {
+            path: path.clone(),
+            source,
+        })?;
+        std::fs::write(path, bytes).map_err(|source| CliError::Write {
+            path: path.clone(),
+            source,
+        })?;
     }
     if let Some(path) = &args.export_gltf {
-        let json = gltf::write(&strands, StripLayout::PrimitivePerStrand)
-            .map_err(|source| CliError::ExportGltf { path: path.clone(), source })?;
-        std::fs::write(path, json).map_err(|source| CliError::Write { path: path.clone(), source })?;
+        let json = gltf::write(&strands, StripLayout::PrimitivePerStrand).map_err(|source| CliError::ExportGltf {
+            path: path.clone(),
+            source,
+        })?;
+        std::fs::write(path, json).map_err(|source| CliError::Write {
+            path: path.clone(),
+            source,
+        })?;
     }
     Ok(())
 }
 
 /// The strands of a groom file, or of a scene file's groom.
 pub fn load(path: &Path) -> Result<Strands, CliError> {
-    let is_scene = path.file_name().is_some_and(|n| n.to_string_lossy().to_ascii_lowercase().ends_with(".scene.ron"));
-    if is_scene { Ok(Scene::load(path)?.strands(path)?) } else { Ok(read_file(path)?) }
+    let is_scene = path
+        .file_name()
+        .is_some_and(|n| n.to_string_lossy().to_ascii_lowercase().ends_with(".scene.ron"));
+    if is_scene {
+        Ok(Scene::load(path)?.strands(path)?)
+    } else {
+        Ok(read_file(path)?)
+    }
 }
 
 /// The `--stats` lines as (key, value): strands, points, segments, bounds_min, bounds_max (x y z, scene
@@ -97,7 +117,10 @@ pub fn load(path: &Path) -> Result<Strands, CliError> {
 pub fn stats(s: &Strands) -> Vec<(&'static str, String)> {
     let (lo, hi) = s.bounds();
     let xyz = |v: glam::Vec3| format!("{} {} {}", v.x, v.y, v.z);
-    let (rmin, rmax) = s.radius.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), r| (a.min(*r), b.max(*r)));
+    let (rmin, rmax) = s
+        .radius
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), r| (a.min(*r), b.max(*r)));
     vec![
         ("strands", s.strand_count().to_string()),
         ("points", s.point_count().to_string()),

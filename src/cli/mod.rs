@@ -5,7 +5,7 @@ pub mod chart;
 pub mod compare;
 pub mod export;
 pub mod groom;
-pub mod render;
 pub mod reference;
+pub mod render;
 pub mod suite;
 pub mod tables;

@@ -153,13 +153,20 @@ pub fn integrator(args: &ReferenceArgs, scene: &ReferenceScene) -> Result<Box<dy
                 .environment(!args.no_environment),
         ),
         Method::Dual => Box::new(OfflineDual::new(scene, Terms::DUAL).backscatter_norm(norm)),
-        Method::DualGrid => Box::new(OfflineDual::new(scene, Terms::DUAL).backscatter_norm(norm).voxel_grid(scene, args.cell)?),
+        Method::DualGrid => Box::new(
+            OfflineDual::new(scene, Terms::DUAL)
+                .backscatter_norm(norm)
+                .voxel_grid(scene, args.cell)?,
+        ),
         Method::Single => Box::new(OfflineDual::new(scene, Terms::SINGLE)),
     })
 }
 
 /// The integrator `args` ask for and the seconds its setup took (baking tables, building the grid).
-pub fn timed_integrator(args: &ReferenceArgs, scene: &ReferenceScene) -> Result<(Box<dyn Integrator>, f64), ReferenceCliError> {
+pub fn timed_integrator(
+    args: &ReferenceArgs,
+    scene: &ReferenceScene,
+) -> Result<(Box<dyn Integrator>, f64), ReferenceCliError> {
     let start = Instant::now();
     let method = integrator(args, scene)?;
     Ok((method, start.elapsed().as_secs_f64()))

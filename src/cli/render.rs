@@ -30,6 +30,11 @@ pub fn run(args: &RenderArgs) -> Result<(), RenderError> {
     if let Some(exr) = &args.exr {
         image.write(exr)?;
     }
-    eprintln!("rendered {}×{} in {:.2} s", image.width, image.height, start.elapsed().as_secs_f32());
+    eprintln!(
+        "rendered {}×{} in {:.2} s",
+        image.width,
+        image.height,
+        start.elapsed().as_secs_f32()
+    );
     Ok(())
 }

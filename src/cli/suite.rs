@@ -126,11 +126,18 @@ fn fnv1a(bytes: &[u8], mut h: u64) -> u64 {
 const REFERENCE_VERSION: u32 = 1;
 
 fn write_err(path: &Path) -> impl FnOnce(std::io::Error) -> ReferenceCliError + '_ {
-    move |source| ReferenceCliError::Write { path: path.into(), source }
+    move |source| ReferenceCliError::Write {
+        path: path.into(),
+        source,
+    }
 }
 
 fn scene_files(args: &SuiteArgs) -> Result<Vec<PathBuf>, ReferenceCliError> {
-    let roots = if args.scenes.is_empty() { vec![PathBuf::from("assets/scenes/suite")] } else { args.scenes.clone() };
+    let roots = if args.scenes.is_empty() {
+        vec![PathBuf::from("assets/scenes/suite")]
+    } else {
+        args.scenes.clone()
+    };
     let mut files = Vec::new();
     for root in roots {
         if root.is_dir() {
@@ -149,7 +156,9 @@ fn scene_files(args: &SuiteArgs) -> Result<Vec<PathBuf>, ReferenceCliError> {
 }
 
 fn stem(path: &Path) -> String {
-    let name = path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     name.trim_end_matches(".scene.ron").to_string()
 }
 
@@ -162,7 +171,10 @@ fn load(path: &Path, width: Option<u32>, reference_spp: u32) -> Result<(Referenc
     }
     let strands = scene.strands(path)?;
     let fiber = scene.fiber_params(path)?;
-    let mut key = fnv1a(format!("{REFERENCE_VERSION} {reference_spp} {scene:?} {fiber:?}").as_bytes(), 0xcbf2_9ce4_8422_2325);
+    let mut key = fnv1a(
+        format!("{REFERENCE_VERSION} {reference_spp} {scene:?} {fiber:?}").as_bytes(),
+        0xcbf2_9ce4_8422_2325,
+    );
     for c in strands.points.iter().flat_map(|p| p.to_array()) {
         key = fnv1a(&c.to_le_bytes(), key);
     }
@@ -201,22 +213,43 @@ fn mean_of(a: Rendered, b: &Rendered) -> Rendered {
 }
 
 /// The cached reference of a scene, or renders and caches it.
-fn reference(path: &Path, scene: &ReferenceScene, key: u64, spp: u32, cache: &Path) -> Result<Reference, ReferenceCliError> {
+fn reference(
+    path: &Path,
+    scene: &ReferenceScene,
+    key: u64,
+    spp: u32,
+    cache: &Path,
+) -> Result<Reference, ReferenceCliError> {
     let dir = cache.join(format!("{key:016x}"));
     let (w, h) = (scene.camera.width, scene.camera.height);
     let noise_file = dir.join("noise.txt");
     if let Ok(text) = std::fs::read_to_string(&noise_file) {
         let noise = text.trim().parse().unwrap_or(f32::NAN);
         let image = Image::read(&dir.join("reference.exr"))?;
-        let coverage = Image::read(&dir.join("coverage.exr"))?.pixels.iter().map(|p| p.x).collect();
+        let coverage = Image::read(&dir.join("coverage.exr"))?
+            .pixels
+            .iter()
+            .map(|p| p.x)
+            .collect();
         let mut aovs = Aovs::new(w, h);
         for k in 0..8 {
             let name = crate::reference::attribution::channel_name(k);
-            for (s, p) in aovs.pixels.iter_mut().zip(Image::read(&dir.join(format!("{name}.exr")))?.pixels) {
+            for (s, p) in aovs
+                .pixels
+                .iter_mut()
+                .zip(Image::read(&dir.join(format!("{name}.exr")))?.pixels)
+            {
                 s.set_channel(k, p);
             }
         }
-        let rendered = Rendered { image, coverage, aovs, spp, rays: 0, seconds: 0.0 };
+        let rendered = Rendered {
+            image,
+            coverage,
+            aovs,
+            spp,
+            rays: 0,
+            seconds: 0.0,
+        };
         return Ok(Reference { rendered, noise });
     }
     let half = (spp / 2).max(1);
@@ -232,7 +265,11 @@ fn reference(path: &Path, scene: &ReferenceScene, key: u64, spp: u32, cache: &Pa
     let r = mean_of(a, &b);
     std::fs::create_dir_all(&dir).map_err(write_err(&dir))?;
     r.image.write(&dir.join("reference.exr"))?;
-    let coverage = Image { width: w, height: h, pixels: r.coverage.iter().map(|c| Vec3::splat(*c)).collect() };
+    let coverage = Image {
+        width: w,
+        height: h,
+        pixels: r.coverage.iter().map(|c| Vec3::splat(*c)).collect(),
+    };
     coverage.write(&dir.join("coverage.exr"))?;
     r.aovs.write(&dir, true)?;
     crate::presets::write_atomically(&noise_file, format!("{noise}\n").as_bytes()).map_err(write_err(&noise_file))?;
@@ -240,7 +277,13 @@ fn reference(path: &Path, scene: &ReferenceScene, key: u64, spp: u32, cache: &Pa
 }
 
 /// Renders one scene's reference (or reads it from the cache) and every method, appending a row per method.
-fn run_scene(args: &SuiteArgs, path: &Path, cache: &Path, out: &mut dyn Write, rows: &mut Vec<SuiteRow>) -> Result<(), ReferenceCliError> {
+fn run_scene(
+    args: &SuiteArgs,
+    path: &Path,
+    cache: &Path,
+    out: &mut dyn Write,
+    rows: &mut Vec<SuiteRow>,
+) -> Result<(), ReferenceCliError> {
     let name = stem(path);
     eprintln!("{name}");
     let (scene, key) = load(path, args.width, args.reference_spp)?;
@@ -254,17 +297,31 @@ fn run_scene(args: &SuiteArgs, path: &Path, cache: &Path, out: &mut dyn Write, r
     let hair = |i: usize| r.coverage[i] >= MASK_THRESHOLD;
     let path_terms = r.aovs.sums(hair);
     let path_total: f32 = path_terms[..4].iter().map(|t| t.element_sum()).sum();
-    writeln!(out, "{name}: reference {} spp ({ref_s:.1} s), own block noise {:.3}", r.spp, reference.noise)
-        .map_err(ReferenceCliError::Stdout)?;
+    writeln!(
+        out,
+        "{name}: reference {} spp ({ref_s:.1} s), own block noise {:.3}",
+        r.spp, reference.noise
+    )
+    .map_err(ReferenceCliError::Stdout)?;
     for &method in &args.methods {
         let (m, printed) = method.reference_method();
-        let a = path_args(path, dir.join(format!("{}.exr", method.name())), m, args.spp, 1, printed);
+        let a = path_args(
+            path,
+            dir.join(format!("{}.exr", method.name())),
+            m,
+            args.spp,
+            1,
+            printed,
+        );
         let start = Instant::now();
         let test = render(&scene, integrator(&a, &scene)?.as_ref(), args.spp, 1, 1, |_| {});
         let seconds = start.elapsed().as_secs_f64();
         test.image.write(&a.out)?;
         test.image.write_png(&a.out.with_extension("png"))?;
-        let metric_err = |source| ReferenceCliError::Metrics { path: path.to_owned(), source };
+        let metric_err = |source| ReferenceCliError::Metrics {
+            path: path.to_owned(),
+            source,
+        };
         let m = compare(&test.image, &r.image, &r.coverage).map_err(metric_err)?;
         let block = block_rel_rmse(&test.image, &r.image, &r.coverage, BLOCK).map_err(metric_err)?;
         let test_terms = test.aovs.sums(hair);
@@ -283,8 +340,15 @@ fn run_scene(args: &SuiteArgs, path: &Path, cache: &Path, out: &mut dyn Write, r
             }),
             events: std::array::from_fn(|k| path_terms[4 + k].element_sum() / path_total.max(1e-20)),
         };
-        writeln!(out, "  {:<14} bias {:+6.1} %  block {:5.1} %  {:.2} s", row.method, 100.0 * row.bias, 100.0 * row.block_rmse, seconds)
-            .map_err(ReferenceCliError::Stdout)?;
+        writeln!(
+            out,
+            "  {:<14} bias {:+6.1} %  block {:5.1} %  {:.2} s",
+            row.method,
+            100.0 * row.bias,
+            100.0 * row.block_rmse,
+            seconds
+        )
+        .map_err(ReferenceCliError::Stdout)?;
         rows.push(row);
     }
     Ok(())
@@ -303,7 +367,11 @@ pub fn run_to(args: &SuiteArgs, out: &mut dyn Write) -> Result<Vec<SuiteRow>, Re
             failed.push(e);
         }
     }
-    let files = [("suite.csv", csv(&rows)), ("suite.md", markdown(&rows, args)), ("suite.svg", heat_map(&rows))];
+    let files = [
+        ("suite.csv", csv(&rows)),
+        ("suite.md", markdown(&rows, args)),
+        ("suite.svg", heat_map(&rows)),
+    ];
     for (file, text) in files {
         let p = args.out.join(file);
         crate::presets::write_atomically(&p, text.as_bytes()).map_err(write_err(&p))?;
@@ -333,7 +401,16 @@ pub fn csv(rows: &[SuiteRow]) -> String {
         let _ = write!(
             s,
             "{},{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4}",
-            r.scene, r.method, r.bias, r.bias_rgb.x, r.bias_rgb.y, r.bias_rgb.z, r.block_rmse, r.rel_rmse, r.reference_noise, r.seconds
+            r.scene,
+            r.method,
+            r.bias,
+            r.bias_rgb.x,
+            r.bias_rgb.y,
+            r.bias_rgb.z,
+            r.block_rmse,
+            r.rel_rmse,
+            r.reference_noise,
+            r.seconds
         );
         for (share, ratio) in r.terms {
             let _ = write!(s, ",{share:.5},{ratio:.5}");
@@ -349,7 +426,10 @@ pub fn csv(rows: &[SuiteRow]) -> String {
 /// Scenes ordered worst first by the largest |bias| of method `worst_of` (or of any method).
 fn scenes_worst_first(rows: &[SuiteRow], worst_of: &str) -> Vec<String> {
     let mut scenes: Vec<(String, f32)> = Vec::new();
-    for r in rows.iter().filter(|r| r.method == worst_of || !rows.iter().any(|q| q.method == worst_of)) {
+    for r in rows
+        .iter()
+        .filter(|r| r.method == worst_of || !rows.iter().any(|q| q.method == worst_of))
+    {
         match scenes.iter_mut().find(|(s, _)| *s == r.scene) {
             Some((_, w)) => *w = w.max(r.bias.abs()),
             None => scenes.push((r.scene.clone(), r.bias.abs())),
@@ -376,7 +456,10 @@ pub fn markdown(rows: &[SuiteRow], args: &SuiteArgs) -> String {
     md.push_str(&"---|".repeat(methods.len()));
     md.push('\n');
     for s in &scenes {
-        let noise = rows.iter().find(|r| &r.scene == s).map_or(f32::NAN, |r| r.reference_noise);
+        let noise = rows
+            .iter()
+            .find(|r| &r.scene == s)
+            .map_or(f32::NAN, |r| r.reference_noise);
         let _ = write!(md, "| {s} | {:.1} % |", 100.0 * noise);
         for m in &methods {
             match cell(s, m) {
@@ -389,7 +472,12 @@ pub fn markdown(rows: &[SuiteRow], args: &SuiteArgs) -> String {
     let _ = write!(md, "| **worst** | |");
     for m in &methods {
         let worst = |f: fn(&SuiteRow) -> f32| rows.iter().filter(|r| r.method == *m).map(f).fold(0.0f32, f32::max);
-        let _ = write!(md, " {:.1} % / {:.1} % |", 100.0 * worst(|r| r.bias.abs()), 100.0 * worst(|r| r.block_rmse));
+        let _ = write!(
+            md,
+            " {:.1} % / {:.1} % |",
+            100.0 * worst(|r| r.bias.abs()),
+            100.0 * worst(|r| r.block_rmse)
+        );
     }
     md.push_str("\n\nEach term's share of the path-traced hair radiance, and dual's term over the path's (1 = exact):\n\n| scene |");
     for t in TERM_NAMES {
@@ -419,18 +507,33 @@ pub fn heat_map(rows: &[SuiteRow]) -> String {
     }
     let scenes = scenes_worst_first(rows, "dual");
     let (left, top, cw, ch) = (190.0, 40.0, 110.0, 22.0);
-    let (w, h) = (left + cw * methods.len() as f64 + 10.0, top + ch * scenes.len() as f64 + 10.0);
+    let (w, h) = (
+        left + cw * methods.len() as f64 + 10.0,
+        top + ch * scenes.len() as f64 + 10.0,
+    );
     let mut svg = format!(
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12"><rect width="100%" height="100%" fill="white"/><text x="8" y="16">mean bias vs path tracing (block RMSE)</text>"#
     );
     for (j, m) in methods.iter().enumerate() {
-        let _ = write!(svg, r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{m}</text>"#, left + cw * (j as f64 + 0.5), top - 6.0);
+        let _ = write!(
+            svg,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{m}</text>"#,
+            left + cw * (j as f64 + 0.5),
+            top - 6.0
+        );
     }
     for (i, s) in scenes.iter().enumerate() {
         let y = top + ch * i as f64;
-        let _ = write!(svg, r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{s}</text>"#, left - 6.0, y + 15.0);
+        let _ = write!(
+            svg,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{s}</text>"#,
+            left - 6.0,
+            y + 15.0
+        );
         for (j, m) in methods.iter().enumerate() {
-            let Some(r) = rows.iter().find(|r| &r.scene == s && r.method == *m) else { continue };
+            let Some(r) = rows.iter().find(|r| &r.scene == s && r.method == *m) else {
+                continue;
+            };
             let k = (r.bias.abs() / 0.5).clamp(0.0, 1.0);
             let (g, b) = ((255.0 * (1.0 - k)) as u8, (255.0 * (1.0 - k)) as u8);
             let x = left + cw * j as f64;

@@ -21,8 +21,7 @@ pub struct TablesArgs {
 }
 
 /// The CSV header, one row per θ sample and channel.
-pub const CSV_HEADER: &str =
-    "model,channel,theta_deg,a_f,a_b,alpha_f_deg,alpha_b_deg,beta_f2,beta_b2,A_b_paper,A_b_all_orders,delta_b_deg,sigma_b2";
+pub const CSV_HEADER: &str = "model,channel,theta_deg,a_f,a_b,alpha_f_deg,alpha_b_deg,beta_f2,beta_b2,A_b_paper,A_b_all_orders,delta_b_deg,sigma_b2";
 
 /// Writes the tables as CSV (angles in degrees, variances in radians²).
 pub fn write_csv(t: &DualTables, out: &mut impl Write) -> std::io::Result<()> {
@@ -63,9 +62,10 @@ pub fn run(args: &TablesArgs) -> Result<(), FiberFileError> {
     let mut lock = stdout.lock();
     // A closed pipe (`| head`) is not an error worth a message.
     match write_csv(&tables, &mut lock) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(FiberFileError::Io { path: PathBuf::from("<stdout>"), source: e })
-        }
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(FiberFileError::Io {
+            path: PathBuf::from("<stdout>"),
+            source: e,
+        }),
         _ => Ok(()),
     }
 }

@@ -121,7 +121,10 @@ pub fn layered_sums(af: f64, ab: f64, orders: usize, max_events: usize) -> Layer
     let zero = vec![vec![vec![(0.0f64, 0.0f64); layers]; nb]; 2];
     let mut state = zero.clone();
     state[0][0][0] = (1.0, 0.0);
-    let mut out = LayeredSums { attenuation: vec![0.0; orders], forward_events: vec![0.0; orders] };
+    let mut out = LayeredSums {
+        attenuation: vec![0.0; orders],
+        forward_events: vec![0.0; orders],
+    };
     for _ in 0..max_events {
         let mut next = zero.clone();
         for dir in 0..2 {
@@ -135,7 +138,11 @@ pub fn layered_sums(af: f64, ab: f64, orders: usize, max_events: usize) -> Layer
                     let fwd = (af * w, af * (wf + w));
                     // Backward: reverse, one more backward event.
                     let back = (ab * w, ab * wf);
-                    let (l_fwd, l_back) = if dir == 0 { (Some(l + 1), l.checked_sub(1)) } else { (l.checked_sub(1), Some(l + 1)) };
+                    let (l_fwd, l_back) = if dir == 0 {
+                        (Some(l + 1), l.checked_sub(1))
+                    } else {
+                        (l.checked_sub(1), Some(l + 1))
+                    };
                     let mut deposit = |d: usize, b2: usize, target: Option<usize>, v: (f64, f64), from_top: bool| {
                         if b2 >= nb {
                             return;
@@ -188,7 +195,11 @@ mod tests {
         for &(af, ab) in &[(0.5, 0.1), (0.7, 0.2), (0.9, 0.05)] {
             let s = layered_sums(af, ab, 30, 600);
             let total: f64 = s.attenuation.iter().sum();
-            assert!((total - all_orders(af, ab)).abs() < 1e-7, "{af},{ab}: {total} vs {}", all_orders(af, ab));
+            assert!(
+                (total - all_orders(af, ab)).abs() < 1e-7,
+                "{af},{ab}: {total} vs {}",
+                all_orders(af, ab)
+            );
         }
     }
 
@@ -197,8 +208,14 @@ mod tests {
         // Δ_b: the corrected closed form against the exact 1+3 model, α_f = −α_b/2-like shifts (radians).
         let (alpha_f, alpha_b) = (0.05, -0.1);
         for &(af, ab) in &[(0.5, 0.1), (0.7, 0.2), (0.9, 0.05)] {
-            let (e, p) = (shift_exact(af, ab, alpha_f, alpha_b), shift_paper(af, ab, alpha_f, alpha_b));
-            assert!((e - p).abs() < 0.02 * e.abs().max(0.05), "Δ_b at {af},{ab}: exact {e} paper {p}");
+            let (e, p) = (
+                shift_exact(af, ab, alpha_f, alpha_b),
+                shift_paper(af, ab, alpha_f, alpha_b),
+            );
+            assert!(
+                (e - p).abs() < 0.02 * e.abs().max(0.05),
+                "Δ_b at {af},{ab}: exact {e} paper {p}"
+            );
             // The printed "1 −" sign is further from the exact series than "1 +".
             let q = 1.0 - af * af;
             let printed = p - 4.0 * alpha_b * ab * ab / (q * q);
@@ -209,7 +226,10 @@ mod tests {
         for &(af, ab) in &[(0.5, 0.1), (0.7, 0.2), (0.9, 0.05)] {
             let e = spread_exact(af, ab, bf2, bb2);
             let p = spread_paper(af, ab, bf2, bb2, 0.0);
-            assert!(e.is_finite() && p > 0.3 * e && p < 1.4 * e, "σ_b at {af},{ab}: exact {e} paper {p}");
+            assert!(
+                e.is_finite() && p > 0.3 * e && p < 1.4 * e,
+                "σ_b at {af},{ab}: exact {e} paper {p}"
+            );
         }
     }
 }

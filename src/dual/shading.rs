@@ -78,9 +78,17 @@ pub struct Terms {
 
 impl Terms {
     /// Full dual scattering, with A_b over all orders (the default; `all_orders: false` is the paper's A_1 + A_3).
-    pub const DUAL: Terms = Terms { local_backscatter: true, global_forward: true, all_orders: true };
+    pub const DUAL: Terms = Terms {
+        local_backscatter: true,
+        global_forward: true,
+        all_orders: true,
+    };
     /// Single scattering with hard shadows through the hair.
-    pub const SINGLE: Terms = Terms { local_backscatter: false, global_forward: false, all_orders: false };
+    pub const SINGLE: Terms = Terms {
+        local_backscatter: false,
+        global_forward: false,
+        all_orders: false,
+    };
 }
 
 impl Default for Terms {
@@ -94,7 +102,11 @@ fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32) -> (f32, Vec3, f32) {
     let (n, neg_ln, sigma_f2) = match path {
         ShadowPath::Count { n } => {
             let af = lerp_theta(&t.dims, &t.a_f, theta_i).max(Vec3::splat(1e-6));
-            (n, -af.ln() * n.max(0.0), n.max(0.0) * lerp_theta(&t.dims, &t.beta_f2, theta_i).element_sum() / 3.0)
+            (
+                n,
+                -af.ln() * n.max(0.0),
+                n.max(0.0) * lerp_theta(&t.dims, &t.beta_f2, theta_i).element_sum() / 3.0,
+            )
         }
         ShadowPath::Accumulated { n, neg_ln_af, sigma_f2 } => (n, neg_ln_af.max(Vec3::ZERO), sigma_f2.max(0.0)),
     };
@@ -115,11 +127,21 @@ pub enum BackscatterNorm {
 /// f_back with extra variance `spread`, per channel (table look-ups at θ_d), in the given form.
 fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32, norm: BackscatterNorm) -> Vec3 {
     let theta_d = a.theta_d();
-    let ab = lerp_theta(&t.dims, if terms.all_orders { &t.a_b_all_orders } else { &t.a_b_paper }, theta_d);
+    let ab = lerp_theta(
+        &t.dims,
+        if terms.all_orders {
+            &t.a_b_all_orders
+        } else {
+            &t.a_b_paper
+        },
+        theta_d,
+    );
     let delta = lerp_theta(&t.dims, &t.delta_b, theta_d);
     let var = lerp_theta(&t.dims, &t.sigma_b2, theta_d);
     let th = a.theta_h();
-    let g = Vec3::from_array(std::array::from_fn(|c| gaussian(th - delta[c], (var[c] + spread).max(MIN_VARIANCE))));
+    let g = Vec3::from_array(std::array::from_fn(|c| {
+        gaussian(th - delta[c], (var[c] + spread).max(MIN_VARIANCE))
+    }));
     let shape = match norm {
         BackscatterNorm::Derived => (1.0 + a.phi.cos()) / (4.0 * PI),
         BackscatterNorm::Printed => 2.0 / PI,
@@ -148,7 +170,12 @@ impl ShadeTerms {
 
     /// The terms as an array in the order of the fields.
     pub fn to_array(self) -> [Vec3; 4] {
-        [self.direct, self.lit_multiple, self.shadowed_forward, self.shadowed_back]
+        [
+            self.direct,
+            self.lit_multiple,
+            self.shadowed_forward,
+            self.shadowed_back,
+        ]
     }
 }
 
@@ -163,14 +190,24 @@ pub fn shade_terms(t: &DualTables, a: FiberAngles, path: ShadowPath, terms: Term
 }
 
 /// [`shade_terms`] with f_back in the given form.
-pub fn shade_terms_with(t: &DualTables, a: FiberAngles, path: ShadowPath, terms: Terms, norm: BackscatterNorm) -> ShadeTerms {
+pub fn shade_terms_with(
+    t: &DualTables,
+    a: FiberAngles,
+    path: ShadowPath,
+    terms: Terms,
+    norm: BackscatterNorm,
+) -> ShadeTerms {
     let (s, tf, sigma_f2) = resolve(t, path, a.theta_i);
     let fiber = &t.fiber;
     let direct = fiber.eval_with(a, |p, theta, phi| lerp_theta_phi(&t.dims, &t.azimuthal[p], theta, phi));
     let local = terms.local_backscatter;
     let mut out = ShadeTerms {
         direct: (1.0 - s) * direct,
-        lit_multiple: if local { (1.0 - s) * t.d_b * backscatter(t, terms, a, 0.0, norm) } else { Vec3::ZERO },
+        lit_multiple: if local {
+            (1.0 - s) * t.d_b * backscatter(t, terms, a, 0.0, norm)
+        } else {
+            Vec3::ZERO
+        },
         ..ShadeTerms::default()
     };
     if terms.global_forward && s > 0.0 {

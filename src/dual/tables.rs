@@ -44,7 +44,11 @@ pub struct TableDims {
 impl Default for TableDims {
     /// 64 × 64 with 32 h nodes: within 1 % of a 4× finer bake (see `tests/dual_tables.rs`).
     fn default() -> Self {
-        Self { theta: 64, phi: 64, h: 32 }
+        Self {
+            theta: 64,
+            phi: 64,
+            h: 32,
+        }
     }
 }
 
@@ -122,7 +126,11 @@ fn weighted(weights: &[Vec3; N_LOBES], values: impl Fn(usize) -> f32) -> Vec3 {
         den += *w;
         mean += values(p) / N_LOBES as f32;
     }
-    Vec3::select(den.cmpgt(Vec3::splat(1e-12)), num / den.max(Vec3::splat(1e-12)), Vec3::splat(mean))
+    Vec3::select(
+        den.cmpgt(Vec3::splat(1e-12)),
+        num / den.max(Vec3::splat(1e-12)),
+        Vec3::splat(mean),
+    )
 }
 
 /// Linear interpolation in a table over the θ axis.
@@ -218,7 +226,10 @@ fn longitudinal_nodes(fiber: &Fiber, p: usize, theta_o: f32, gauss: &[Node]) -> 
 
 /// Bakes all tables for a fibre (validate the parameters first). Cost: O(θ·φ·h) for N_p, the rest O(θ·φ).
 pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
-    assert!(dims.theta >= 4 && dims.phi >= 4 && dims.h >= 4, "table dims must be ≥ 4: {dims:?}");
+    assert!(
+        dims.theta >= 4 && dims.phi >= 4 && dims.h >= 4,
+        "table dims must be ≥ 4: {dims:?}"
+    );
     let fiber = Fiber::new(params);
     let azimuthal = bake_azimuthal(&fiber, &dims);
     let dphi = PI / (dims.phi - 1) as f32;
@@ -296,11 +307,18 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
                 }) as f32
             }))
         };
-        t.a_b_paper.push(per_channel(&|c| (series::a1(c.af, c.ab) + series::a3(c.af, c.ab)).clamp(0.0, 1.0)));
-        t.a_b_all_orders.push(per_channel(&|c| series::medium_all_orders(c.af, c.ab)));
-        t.delta_b.push(per_channel(&|c| series::shift_paper(c.af, c.ab, c.alpha_f, c.alpha_b).clamp(-max_shift, max_shift)));
+        t.a_b_paper.push(per_channel(&|c| {
+            (series::a1(c.af, c.ab) + series::a3(c.af, c.ab)).clamp(0.0, 1.0)
+        }));
+        t.a_b_all_orders
+            .push(per_channel(&|c| series::medium_all_orders(c.af, c.ab)));
+        t.delta_b.push(per_channel(&|c| {
+            series::shift_paper(c.af, c.ab, c.alpha_f, c.alpha_b).clamp(-max_shift, max_shift)
+        }));
         t.sigma_b2.push(per_channel(&|c| {
-            series::spread_paper(c.af, c.ab, c.beta_f2, c.beta_b2, d_b).clamp(1e-4, MAX_BACKSCATTER_WIDTH as f64).powi(2)
+            series::spread_paper(c.af, c.ab, c.beta_f2, c.beta_b2, d_b)
+                .clamp(1e-4, MAX_BACKSCATTER_WIDTH as f64)
+                .powi(2)
         }));
     }
     // N^G_p(θ, Δφ): the mean of N_p over the half circle centred on the light's azimuth. Forward-scattered light

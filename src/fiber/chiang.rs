@@ -10,10 +10,10 @@
 use glam::Vec3;
 use std::f32::consts::{PI, TAU};
 
+use super::LobeShape;
 use super::cross_section::{AzimuthalKernel, CrossSection, N_LOBES};
 use super::frame::{FiberDir, wrap_angle};
 use super::params::ChiangLobes;
-use super::LobeShape;
 
 /// A Chiang fibre with its derived lobe constants.
 #[derive(Clone, Debug)]
@@ -57,7 +57,11 @@ fn bessel_i0(x: f32) -> f32 {
 
 /// ln I0(x), with the asymptotic form above 12 (pbrt `LogI0`).
 fn log_bessel_i0(x: f32) -> f32 {
-    if x > 12.0 { x + 0.5 * (-(TAU).ln() + (1.0 / x).ln() + 1.0 / (8.0 * x)) } else { bessel_i0(x).ln() }
+    if x > 12.0 {
+        x + 0.5 * (-(TAU).ln() + (1.0 / x).ln() + 1.0 / (8.0 * x))
+    } else {
+        bessel_i0(x).ln()
+    }
 }
 
 /// d'Eon's lobe M = csch(1/v)/(2v) · exp(−sinθ_i sinθ_o / v) · I0(cosθ_i cosθ_o / v), normalised so that
@@ -79,7 +83,13 @@ impl Chiang {
         let v = (0.726 * bm + 0.812 * bm * bm + 3.7 * bm.powi(20)).powi(2);
         let bn = lobes.beta_n;
         let s = (PI / 8.0).sqrt() * (0.265 * bn + 1.194 * bn * bn + 5.372 * bn.powi(22));
-        Self { sigma_a, eta, v: [v, 0.25 * v, 4.0 * v, 4.0 * v], s, alpha: lobes.alpha_deg.to_radians() }
+        Self {
+            sigma_a,
+            eta,
+            v: [v, 0.25 * v, 4.0 * v, 4.0 * v],
+            s,
+            alpha: lobes.alpha_deg.to_radians(),
+        }
     }
 
     /// The azimuthal kernel of lobes 0..2.
@@ -92,7 +102,10 @@ impl Chiang {
     pub fn lobe_shapes(&self) -> [LobeShape; N_LOBES] {
         let a = self.alpha;
         let shift = [a, -0.5 * a, -2.0 * a, 0.0];
-        std::array::from_fn(|p| LobeShape { alpha: shift[p], beta2: 0.25 * self.v[p] })
+        std::array::from_fn(|p| LobeShape {
+            alpha: shift[p],
+            beta2: 0.25 * self.v[p],
+        })
     }
 
     /// sin and cos of θ_o rotated by lobe p's tilt (−2α, +α, +4α; none for the residual).
@@ -166,7 +179,11 @@ impl ChiangAt<'_> {
         let kernel = self.fiber.kernel();
         std::array::from_fn(|p| {
             let (so, co) = self.tilted[p];
-            let n = if p < 3 { kernel.pdf(dphi - self.phi[p]) } else { 1.0 / TAU };
+            let n = if p < 3 {
+                kernel.pdf(dphi - self.phi[p])
+            } else {
+                1.0 / TAU
+            };
             deon_lobe(si, ci, so, co, self.fiber.v[p]) * n
         })
     }
@@ -206,7 +223,11 @@ impl ChiangAt<'_> {
         let cos_t = 1.0 + v * (u1 + (1.0 - u1) * (-2.0 / v).exp()).ln();
         let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
         let sin_i = (-cos_t * sin_o + sin_t * (TAU * u[2]).cos() * cos_o).clamp(-1.0, 1.0);
-        let dphi = if p < 3 { self.phi[p] + AzimuthalKernel::sample_logistic(self.fiber.s, u[3]) } else { TAU * u[3] };
+        let dphi = if p < 3 {
+            self.phi[p] + AzimuthalKernel::sample_logistic(self.fiber.s, u[3])
+        } else {
+            TAU * u[3]
+        };
         let wi = FiberDir::new(sin_i.asin(), wrap_angle(self.wo.phi + dphi));
         let (f_cos, pdf) = self.f_cos_and_pdf(wi);
         FiberSample { wi, f_cos, pdf }

@@ -58,7 +58,11 @@ impl CrossSection {
         let a1 = (1.0 - f) * (1.0 - f) * tr;
         let a2 = a1 * f * tr;
         let a3 = a2 * f * tr / (Vec3::ONE - f * tr).max(Vec3::splat(1e-6));
-        Self { attenuation: [a0, a1, a2, a3], gamma_o, gamma_t }
+        Self {
+            attenuation: [a0, a1, a2, a3],
+            gamma_o,
+            gamma_t,
+        }
     }
 
     /// Exit azimuth of lobe p < 3: Φ_p = 2pγ_t − 2γ_o + pπ.
@@ -129,7 +133,9 @@ impl AzimuthalKernel {
     pub fn widened(self, min_width: f32) -> Self {
         // Logistic std = s π/√3.
         match self {
-            Self::Logistic { s } => Self::Logistic { s: s.max(min_width * 3f32.sqrt() / PI) },
+            Self::Logistic { s } => Self::Logistic {
+                s: s.max(min_width * 3f32.sqrt() / PI),
+            },
             Self::Gaussian { w } => Self::Gaussian { w: w.max(min_width) },
         }
     }
@@ -188,8 +194,17 @@ mod tests {
     #[test]
     fn kernels_are_normalised() {
         let n = 2000;
-        for k in [AzimuthalKernel::Logistic { s: 0.1 }, AzimuthalKernel::Logistic { s: 2.0 }, AzimuthalKernel::Gaussian { w: 0.05 }, AzimuthalKernel::Gaussian { w: 1.0 }] {
-            let sum: f32 = (0..n).map(|i| k.pdf(-PI + TAU * (i as f32 + 0.5) / n as f32)).sum::<f32>() * TAU / n as f32;
+        for k in [
+            AzimuthalKernel::Logistic { s: 0.1 },
+            AzimuthalKernel::Logistic { s: 2.0 },
+            AzimuthalKernel::Gaussian { w: 0.05 },
+            AzimuthalKernel::Gaussian { w: 1.0 },
+        ] {
+            let sum: f32 = (0..n)
+                .map(|i| k.pdf(-PI + TAU * (i as f32 + 0.5) / n as f32))
+                .sum::<f32>()
+                * TAU
+                / n as f32;
             assert!((sum - 1.0).abs() < 2e-3, "{k:?}: {sum}");
         }
     }
@@ -199,11 +214,24 @@ mod tests {
         let h = gauss_legendre(64);
         let n = 720;
         let phis: Vec<f32> = (0..n).map(|i| -PI + TAU * (i as f32 + 0.5) / n as f32).collect();
-        let nf = far_field(0.3, &phis, 1.55, Vec3::new(0.2, 0.3, 0.5), AzimuthalKernel::Logistic { s: 0.2 }, &h);
+        let nf = far_field(
+            0.3,
+            &phis,
+            1.55,
+            Vec3::new(0.2, 0.3, 0.5),
+            AzimuthalKernel::Logistic { s: 0.2 },
+            &h,
+        );
         for p in 0..N_LOBES {
             let int: Vec3 = nf[p].iter().sum::<Vec3>() * (TAU / n as f32);
-            let expect: Vec3 = h.iter().map(|nd| 0.5 * nd.w * CrossSection::new(0.3, nd.x, 1.55, Vec3::new(0.2, 0.3, 0.5)).attenuation[p]).sum();
-            assert!((int - expect).abs().max_element() < 1e-3 * expect.max_element().max(1e-3), "p {p}");
+            let expect: Vec3 = h
+                .iter()
+                .map(|nd| 0.5 * nd.w * CrossSection::new(0.3, nd.x, 1.55, Vec3::new(0.2, 0.3, 0.5)).attenuation[p])
+                .sum();
+            assert!(
+                (int - expect).abs().max_element() < 1e-3 * expect.max_element().max(1e-3),
+                "p {p}"
+            );
         }
     }
 }

@@ -23,7 +23,10 @@ pub struct FiberDir {
 impl FiberDir {
     /// A direction from its angles (θ clamped to ±[`MAX_INCLINATION`]).
     pub fn new(theta: f32, phi: f32) -> Self {
-        Self { theta: theta.clamp(-MAX_INCLINATION, MAX_INCLINATION), phi: wrap_angle(phi) }
+        Self {
+            theta: theta.clamp(-MAX_INCLINATION, MAX_INCLINATION),
+            phi: wrap_angle(phi),
+        }
     }
 
     /// Unit vector in the local frame (x = tangent, y and z span the normal plane, φ measured from y towards z).
@@ -87,17 +90,28 @@ impl FiberAngles {
     /// Angles of two directions around a tangent (world space, any lengths).
     pub fn from_world(tangent: Vec3, wi: Vec3, wo: Vec3) -> Self {
         let frame = FiberFrame::new(tangent, wo);
-        Self::from_dirs(FiberDir::from_local(frame.to_local(wi.normalize())), FiberDir::from_local(frame.to_local(wo.normalize())))
+        Self::from_dirs(
+            FiberDir::from_local(frame.to_local(wi.normalize())),
+            FiberDir::from_local(frame.to_local(wo.normalize())),
+        )
     }
 
     /// Angles from two local directions.
     pub fn from_dirs(i: FiberDir, o: FiberDir) -> Self {
-        Self { theta_i: i.theta, theta_o: o.theta, phi: wrap_angle(i.phi - o.phi) }
+        Self {
+            theta_i: i.theta,
+            theta_o: o.theta,
+            phi: wrap_angle(i.phi - o.phi),
+        }
     }
 
     /// The same pair with light and view exchanged (for reciprocity).
     pub fn swapped(self) -> Self {
-        Self { theta_i: self.theta_o, theta_o: self.theta_i, phi: wrap_angle(-self.phi) }
+        Self {
+            theta_i: self.theta_o,
+            theta_o: self.theta_i,
+            phi: wrap_angle(-self.phi),
+        }
     }
 
     /// Half angle θ_h = (θ_i + θ_o)/2: where the longitudinal lobes are centred (at α_p).
@@ -139,7 +153,14 @@ mod tests {
     fn wrap_is_in_range() {
         for k in -20..20 {
             let w = wrap_angle(k as f32 * 0.77);
-            assert!(w.abs() <= PI + 1e-6 && ((w - k as f32 * 0.77) / TAU).fract().abs().min(1.0 - ((w - k as f32 * 0.77) / TAU).fract().abs()) < 1e-4);
+            assert!(
+                w.abs() <= PI + 1e-6
+                    && ((w - k as f32 * 0.77) / TAU)
+                        .fract()
+                        .abs()
+                        .min(1.0 - ((w - k as f32 * 0.77) / TAU).fract().abs())
+                        < 1e-4
+            );
         }
     }
 }

@@ -41,21 +41,42 @@ impl Marschner {
     pub fn new(m: &MarschnerLobes, sigma_a: Vec3, eta: f32) -> Self {
         let a_r = m.alpha_r_deg;
         let b_r = m.beta_r_deg;
-        let alpha = [a_r, m.alpha_tt_deg.unwrap_or(-0.5 * a_r), m.alpha_trt_deg.unwrap_or(-1.5 * a_r)];
-        let beta = [b_r, m.beta_tt_deg.unwrap_or(0.5 * b_r), m.beta_trt_deg.unwrap_or(2.0 * b_r)];
+        let alpha = [
+            a_r,
+            m.alpha_tt_deg.unwrap_or(-0.5 * a_r),
+            m.alpha_trt_deg.unwrap_or(-1.5 * a_r),
+        ];
+        let beta = [
+            b_r,
+            m.beta_tt_deg.unwrap_or(0.5 * b_r),
+            m.beta_trt_deg.unwrap_or(2.0 * b_r),
+        ];
         let lobes = std::array::from_fn(|p| {
             if p < 3 {
-                LobeShape { alpha: alpha[p].to_radians(), beta2: beta[p].to_radians().powi(2) }
+                LobeShape {
+                    alpha: alpha[p].to_radians(),
+                    beta2: beta[p].to_radians().powi(2),
+                }
             } else {
-                LobeShape { alpha: 0.0, beta2: beta[2].to_radians().powi(2) }
+                LobeShape {
+                    alpha: 0.0,
+                    beta2: beta[2].to_radians().powi(2),
+                }
             }
         });
-        Self { sigma_a, eta, lobes, azimuthal_width: m.azimuthal_width_deg.to_radians() }
+        Self {
+            sigma_a,
+            eta,
+            lobes,
+            azimuthal_width: m.azimuthal_width_deg.to_radians(),
+        }
     }
 
     /// The azimuthal kernel (wrapped Gaussian).
     pub fn kernel(&self) -> AzimuthalKernel {
-        AzimuthalKernel::Gaussian { w: self.azimuthal_width }
+        AzimuthalKernel::Gaussian {
+            w: self.azimuthal_width,
+        }
     }
 
     /// M_p(θ_h) = ½ g(θ_h − α_p, β_p²), 1/radian (zero for the residual lobe, which Marschner has not).

@@ -140,7 +140,14 @@ impl Fiber {
 
     /// Far-field N_p(θ, φ) for every lobe, RGB, over the given Gauss–Legendre nodes in h.
     pub fn azimuthal(&self, theta: f32, phis: &[f32], h_nodes: &[quadrature::Node]) -> [Vec<Vec3>; N_LOBES] {
-        far_field(theta, phis, self.eta(), self.sigma_a(), self.far_field_kernel(h_nodes.len()), h_nodes)
+        far_field(
+            theta,
+            phis,
+            self.eta(),
+            self.sigma_a(),
+            self.far_field_kernel(h_nodes.len()),
+            h_nodes,
+        )
     }
 
     /// Far-field S(ω_i, ω_o), RGB, 1/sr (h integrated with [`EVAL_H_NODES`] nodes).

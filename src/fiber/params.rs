@@ -131,7 +131,11 @@ fn check(field: &str, value: f32, ok: bool, expected: &'static str) -> Result<()
     if value.is_finite() && ok {
         Ok(())
     } else {
-        Err(ParamError { field: field.to_owned(), value: value.to_string(), expected })
+        Err(ParamError {
+            field: field.to_owned(),
+            value: value.to_string(),
+            expected,
+        })
     }
 }
 
@@ -154,11 +158,14 @@ impl FiberParams {
             Absorption::SigmaA(s) => check_vec("absorption.sigma_a", *s, |x| x >= 0.0, "must be ≥ 0")?,
             Absorption::Melanin { eumelanin, pheomelanin } => {
                 check("absorption.eumelanin", *eumelanin, *eumelanin >= 0.0, "must be ≥ 0")?;
-                check("absorption.pheomelanin", *pheomelanin, *pheomelanin >= 0.0, "must be ≥ 0")?;
+                check(
+                    "absorption.pheomelanin",
+                    *pheomelanin,
+                    *pheomelanin >= 0.0,
+                    "must be ≥ 0",
+                )?;
             }
-            Absorption::Color(c) => {
-                check_vec("absorption.color", *c, |x| x > 0.0 && x <= 1.0, "must be in (0, 1]")?
-            }
+            Absorption::Color(c) => check_vec("absorption.color", *c, |x| x > 0.0 && x <= 1.0, "must be in (0, 1]")?,
         }
         let angle = |field: &str, a: f32| check(field, a, a.abs() <= MAX_ANGLE_DEG, "must be in [−45°, 45°]");
         let width = |field: &str, b: f32| check(field, b, b > 0.0 && b <= 90.0, "must be in (0°, 90°]");
@@ -232,14 +239,23 @@ pub enum FiberFileError {
 impl FiberParams {
     /// Parses and validates RON text; `origin` names the source in errors.
     pub fn from_ron(text: &str, origin: &Path) -> Result<Self, FiberFileError> {
-        let params: Self = ron::from_str(text).map_err(|error| FiberFileError::Parse { path: origin.to_owned(), error })?;
-        params.validate().map_err(|error| FiberFileError::Invalid { path: origin.to_owned(), error })?;
+        let params: Self = ron::from_str(text).map_err(|error| FiberFileError::Parse {
+            path: origin.to_owned(),
+            error,
+        })?;
+        params.validate().map_err(|error| FiberFileError::Invalid {
+            path: origin.to_owned(),
+            error,
+        })?;
         Ok(params)
     }
 
     /// Reads, parses and validates a fibre RON file.
     pub fn load(path: &Path) -> Result<Self, FiberFileError> {
-        let text = std::fs::read_to_string(path).map_err(|source| FiberFileError::Io { path: path.to_owned(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| FiberFileError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
         Self::from_ron(&text, path)
     }
 
@@ -285,7 +301,11 @@ impl Default for FiberParams {
 
 impl Default for ChiangLobes {
     fn default() -> Self {
-        Self { beta_m: default_roughness(), beta_n: default_roughness(), alpha_deg: default_tilt() }
+        Self {
+            beta_m: default_roughness(),
+            beta_n: default_roughness(),
+            alpha_deg: default_tilt(),
+        }
     }
 }
 
@@ -311,9 +331,15 @@ mod tests {
         }
         let e = p.validate().unwrap_err();
         assert_eq!((e.field.as_str(), e.value.as_str()), ("model.beta_r_deg", "-1"));
-        let p = FiberParams { eta: 1.0, ..FiberParams::default() };
+        let p = FiberParams {
+            eta: 1.0,
+            ..FiberParams::default()
+        };
         assert_eq!(p.validate().unwrap_err().field, "eta");
-        let p = FiberParams { d_b: 1.5, ..FiberParams::default() };
+        let p = FiberParams {
+            d_b: 1.5,
+            ..FiberParams::default()
+        };
         assert_eq!(p.validate().unwrap_err().field, "d_b");
     }
 
@@ -322,10 +348,14 @@ mod tests {
         let p = FiberParams::default();
         assert_eq!(FiberParams::from_ron(&p.to_ron(), Path::new("x")).unwrap(), p);
         let missing = "(model: Marschner((alpha_r_deg: -5.0)), absorption: SigmaA((0.1, 0.2, 0.3)))";
-        let e = FiberParams::from_ron(missing, Path::new("look.ron")).unwrap_err().to_string();
+        let e = FiberParams::from_ron(missing, Path::new("look.ron"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("look.ron") && e.contains("beta_r_deg"), "{e}");
         let nan = "(model: Marschner((alpha_r_deg: -5.0, beta_r_deg: NaN)), absorption: SigmaA((0.1, 0.2, 0.3)))";
-        let e = FiberParams::from_ron(nan, Path::new("look.ron")).unwrap_err().to_string();
+        let e = FiberParams::from_ron(nan, Path::new("look.ron"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("model.beta_r_deg") && e.contains("NaN"), "{e}");
     }
 

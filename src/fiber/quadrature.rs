@@ -26,7 +26,10 @@ pub fn gauss_legendre(n: usize) -> Vec<Node> {
                     break;
                 }
             }
-            Node { x: x as f32, w: (2.0 / ((1.0 - x * x) * dp * dp)) as f32 }
+            Node {
+                x: x as f32,
+                w: (2.0 / ((1.0 - x * x) * dp * dp)) as f32,
+            }
         })
         .collect()
 }
@@ -53,7 +56,10 @@ pub fn standard_normal(n: usize) -> Vec<Node> {
         .map(|i| {
             let t = -5.0 + h * i as f64;
             let end = if i == 0 || i == n - 1 { 0.5 } else { 1.0 };
-            Node { x: t as f32, w: (end * h * (-0.5 * t * t).exp() / (2.0 * PI).sqrt()) as f32 }
+            Node {
+                x: t as f32,
+                w: (end * h * (-0.5 * t * t).exp() / (2.0 * PI).sqrt()) as f32,
+            }
         })
         .collect()
 }

@@ -20,7 +20,10 @@ pub const SHIPPED: [(&str, &str); 9] = [
 
 /// A shipped look by name.
 pub fn shipped(name: &str) -> Option<FiberParams> {
-    SHIPPED.iter().find(|(n, _)| *n == name).and_then(|(n, text)| FiberParams::from_ron(text, Path::new(&format!("{n}.fiber.ron"))).ok())
+    SHIPPED
+        .iter()
+        .find(|(n, _)| *n == name)
+        .and_then(|(n, text)| FiberParams::from_ron(text, Path::new(&format!("{n}.fiber.ron"))).ok())
 }
 
 /// Loads a preset into `current`; on any error `current` is left exactly as it was.
@@ -32,9 +35,15 @@ pub fn load_into(path: &Path, current: &mut FiberParams) -> Result<(), FiberFile
 /// Saves a look (validated first) through `<path>.tmp` and a rename, so a failure never leaves a half file
 /// and never replaces a good one with garbage.
 pub fn save(path: &Path, look: &FiberParams) -> Result<(), FiberFileError> {
-    let invalid = |error| FiberFileError::Invalid { path: path.to_owned(), error };
+    let invalid = |error| FiberFileError::Invalid {
+        path: path.to_owned(),
+        error,
+    };
     look.validate().map_err(invalid)?;
-    write_atomically(path, look.to_ron().as_bytes()).map_err(|source| FiberFileError::Io { path: path.to_owned(), source })
+    write_atomically(path, look.to_ron().as_bytes()).map_err(|source| FiberFileError::Io {
+        path: path.to_owned(),
+        source,
+    })
 }
 
 /// Writes `bytes` to `<path>.tmp`, then renames it over `path`: a failed write never leaves a half file,

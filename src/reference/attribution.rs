@@ -65,7 +65,11 @@ impl Split {
 
     /// Sets channel `k`: term `k` (0..4) or event bin `k − 4` (4..8).
     pub fn set_channel(&mut self, k: usize, v: Vec3) {
-        if k < 4 { self.terms[k] = v } else { self.events[k - 4] = v }
+        if k < 4 {
+            self.terms[k] = v
+        } else {
+            self.events[k - 4] = v
+        }
     }
 
     /// Adds `k` times another split, term by term and bin by bin.
@@ -91,7 +95,11 @@ pub struct Aovs {
 impl Aovs {
     /// All-zero AOVs.
     pub fn new(width: u32, height: u32) -> Self {
-        Self { width, height, pixels: vec![Split::default(); (width * height) as usize] }
+        Self {
+            width,
+            height,
+            pixels: vec![Split::default(); (width * height) as usize],
+        }
     }
 
     /// Sets pixel `i` to the mean of `sum` over `samples`.
@@ -103,8 +111,16 @@ impl Aovs {
 
     /// One channel as an image: term `k` (0..4) or event bin `k − 4` (4..8).
     pub fn channel(&self, k: usize) -> Image {
-        let pixels = self.pixels.iter().map(|s| if k < 4 { s.terms[k] } else { s.events[k - 4] }).collect();
-        Image { width: self.width, height: self.height, pixels }
+        let pixels = self
+            .pixels
+            .iter()
+            .map(|s| if k < 4 { s.terms[k] } else { s.events[k - 4] })
+            .collect();
+        Image {
+            width: self.width,
+            height: self.height,
+            pixels,
+        }
     }
 
     /// Sum of each of the 8 channels over the pixels where `mask` holds (terms then events).
@@ -121,7 +137,10 @@ impl Aovs {
 
     /// Writes `dir/<name>.exr` for every term, and for every event bin when `events` (path tracer).
     pub fn write(&self, dir: &Path, events: bool) -> Result<(), ImageError> {
-        std::fs::create_dir_all(dir).map_err(|source| ImageError::Io { path: dir.into(), source })?;
+        std::fs::create_dir_all(dir).map_err(|source| ImageError::Io {
+            path: dir.into(),
+            source,
+        })?;
         for k in 0..if events { 8 } else { 4 } {
             self.channel(k).write(&dir.join(format!("{}.exr", channel_name(k))))?;
         }

@@ -53,7 +53,9 @@ impl Segment {
     /// The segment cut into equal pieces at most [`PIECE_RADII`] radii long (at most [`MAX_PIECES`]).
     pub fn pieces(&self) -> impl Iterator<Item = Segment> + '_ {
         let r = self.r0.min(self.r1).max(1e-12);
-        let n = ((self.p1 - self.p0).length() / (PIECE_RADII * r)).ceil().clamp(1.0, MAX_PIECES as f32) as usize;
+        let n = ((self.p1 - self.p0).length() / (PIECE_RADII * r))
+            .ceil()
+            .clamp(1.0, MAX_PIECES as f32) as usize;
         (0..n).map(move |k| {
             let (a, b) = (k as f32 / n as f32, (k + 1) as f32 / n as f32);
             Segment {
@@ -321,7 +323,9 @@ impl SegmentBvh {
 
     /// Bounds of every piece, radii included, `(min, max)`; `(+∞, −∞)` when empty.
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        self.nodes.first().map_or((Vec3::INFINITY, Vec3::NEG_INFINITY), |n| (n.min, n.max))
+        self.nodes
+            .first()
+            .map_or((Vec3::INFINITY, Vec3::NEG_INFINITY), |n| (n.min, n.max))
     }
 
     /// Number of nodes (for statistics).
@@ -476,13 +480,27 @@ mod tests {
 
     #[test]
     fn pieces_act_as_their_segment() {
-        let line = [Vec3::new(0.0, -1.0, 0.0), Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.0, 1.0, 2.0)];
+        let line = [
+            Vec3::new(0.0, -1.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(0.0, 1.0, 2.0),
+        ];
         let bvh = SegmentBvh::new(&crate::strands::Strands::from_polylines([&line[..]], 0.01));
-        assert_eq!((bvh.segment_count, bvh.segments.len()), (2, 8), "2 m at 1 cm radius: 64 radii a piece");
-        let ray = Ray { origin: Vec3::new(0.005, 0.3, 5.0), dir: -Vec3::Z };
+        assert_eq!(
+            (bvh.segment_count, bvh.segments.len()),
+            (2, 8),
+            "2 m at 1 cm radius: 64 radii a piece"
+        );
+        let ray = Ray {
+            origin: Vec3::new(0.005, 0.3, 5.0),
+            dir: -Vec3::Z,
+        };
         let hit = bvh.intersect(&ray, 10.0, NO_SEGMENT).unwrap();
         assert!((hit.t - 5.0).abs() < 1e-4 && (hit.h.abs() - 0.5).abs() < 1e-3);
-        assert!(bvh.intersect(&ray, 10.0, hit.segment).is_none(), "every piece of the left segment is skipped");
+        assert!(
+            bvh.intersect(&ray, 10.0, hit.segment).is_none(),
+            "every piece of the left segment is skipped"
+        );
         let mut crossed = 0;
         bvh.for_each_crossing(&ray, 10.0, NO_SEGMENT, |_| crossed += 1);
         assert_eq!(crossed, 1, "one crossing, not one per piece");
@@ -494,10 +512,16 @@ mod tests {
     fn a_strand_does_not_shadow_itself_at_its_joints() {
         let line: Vec<Vec3> = (0..5).map(|i| Vec3::new(0.0, i as f32 * 0.1, 0.0)).collect();
         let bvh = SegmentBvh::new(&crate::strands::Strands::from_polylines([&line[..]], 0.01));
-        let from = (0..bvh.segments.len() as u32).find(|&i| bvh.parent[i as usize] == 1).unwrap();
+        let from = (0..bvh.segments.len() as u32)
+            .find(|&i| bvh.parent[i as usize] == 1)
+            .unwrap();
         let mut g = SplitMix64::new(5);
         for k in 0..2000 {
-            let y = if k % 2 == 0 { 0.1 + 0.004 * g.f32() } else { 0.2 - 0.004 * g.f32() };
+            let y = if k % 2 == 0 {
+                0.1 + 0.004 * g.f32()
+            } else {
+                0.2 - 0.004 * g.f32()
+            };
             let origin = Vec3::new(0.008 * (2.0 * g.f32() - 1.0), y, 0.0);
             let dir = Vec3::new(2.0 * g.f32() - 1.0, 2.0 * g.f32() - 1.0, 2.0 * g.f32() - 1.0).normalize();
             if dir.y.abs() > 0.95 {
@@ -515,9 +539,17 @@ mod tests {
     fn the_next_strand_is_not_a_neighbour() {
         let (a, b) = ([Vec3::ZERO, Vec3::Y * 0.1], [Vec3::Y * 0.1, Vec3::Y * 0.2]);
         let bvh = SegmentBvh::new(&crate::strands::Strands::from_polylines([&a[..], &b[..]], 0.01));
-        let from = (0..bvh.segments.len() as u32).find(|&i| bvh.strand[i as usize] == 0).unwrap();
-        let ray = Ray { origin: Vec3::new(0.0, 0.098, 0.0), dir: Vec3::new(0.3, 1.0, 0.0).normalize() };
-        assert!(bvh.occluded(&ray, 10.0, from), "the other strand's root shadows the tip");
+        let from = (0..bvh.segments.len() as u32)
+            .find(|&i| bvh.strand[i as usize] == 0)
+            .unwrap();
+        let ray = Ray {
+            origin: Vec3::new(0.0, 0.098, 0.0),
+            dir: Vec3::new(0.3, 1.0, 0.0).normalize(),
+        };
+        assert!(
+            bvh.occluded(&ray, 10.0, from),
+            "the other strand's root shadows the tip"
+        );
     }
 
     #[test]

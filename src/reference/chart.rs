@@ -37,23 +37,55 @@ fn decades(values: impl Iterator<Item = f64>) -> (i32, i32) {
 
 /// The chart as SVG text: log–log axes with a gridline per decade, a polyline and labelled dots per method.
 pub fn speed_error_svg(title: &str, points: &[ChartPoint]) -> String {
-    let (xd, yd) = (decades(points.iter().map(|p| p.seconds)), decades(points.iter().map(|p| p.rel_rmse)));
+    let (xd, yd) = (
+        decades(points.iter().map(|p| p.seconds)),
+        decades(points.iter().map(|p| p.rel_rmse)),
+    );
     let (l, r, t, b) = MARGIN;
     let x = |s: f64| l + (s.max(1e-12).log10() - xd.0 as f64) / (xd.1 - xd.0) as f64 * (WIDTH - l - r);
     let y = |e: f64| HEIGHT - b - (e.max(1e-12).log10() - yd.0 as f64) / (yd.1 - yd.0) as f64 * (HEIGHT - t - b);
     let mut svg = String::new();
-    let _ = writeln!(svg, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" font-family="sans-serif" font-size="12">"#);
-    let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/><text x="{l}" y="18" font-size="14">{}</text>"#, escape(title));
+    let _ = writeln!(
+        svg,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(
+        svg,
+        r#"<rect width="100%" height="100%" fill="white"/><text x="{l}" y="18" font-size="14">{}</text>"#,
+        escape(title)
+    );
     for d in xd.0..=xd.1 {
         let px = x(10f64.powi(d));
-        let _ = writeln!(svg, r##"<line x1="{px:.1}" y1="{t}" x2="{px:.1}" y2="{:.1}" stroke="#ddd"/><text x="{px:.1}" y="{:.1}" text-anchor="middle">{}</text>"##, HEIGHT - b, HEIGHT - b + 16.0, tick(d));
+        let _ = writeln!(
+            svg,
+            r##"<line x1="{px:.1}" y1="{t}" x2="{px:.1}" y2="{:.1}" stroke="#ddd"/><text x="{px:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
+            HEIGHT - b,
+            HEIGHT - b + 16.0,
+            tick(d)
+        );
     }
     for d in yd.0..=yd.1 {
         let py = y(10f64.powi(d));
-        let _ = writeln!(svg, r##"<line x1="{l}" y1="{py:.1}" x2="{:.1}" y2="{py:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##, WIDTH - r, l - 6.0, py + 4.0, tick(d));
+        let _ = writeln!(
+            svg,
+            r##"<line x1="{l}" y1="{py:.1}" x2="{:.1}" y2="{py:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
+            WIDTH - r,
+            l - 6.0,
+            py + 4.0,
+            tick(d)
+        );
     }
-    let _ = writeln!(svg, r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">wall time (s)</text>"#, 0.5 * (l + WIDTH - r), HEIGHT - 12.0);
-    let _ = writeln!(svg, r#"<text transform="translate(16 {:.1}) rotate(-90)" text-anchor="middle">relative RMSE vs path-traced reference</text>"#, 0.5 * (t + HEIGHT - b));
+    let _ = writeln!(
+        svg,
+        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">wall time (s)</text>"#,
+        0.5 * (l + WIDTH - r),
+        HEIGHT - 12.0
+    );
+    let _ = writeln!(
+        svg,
+        r#"<text transform="translate(16 {:.1}) rotate(-90)" text-anchor="middle">relative RMSE vs path-traced reference</text>"#,
+        0.5 * (t + HEIGHT - b)
+    );
     let mut methods: Vec<&str> = Vec::new();
     for p in points {
         if !methods.contains(&p.method.as_str()) {
@@ -63,13 +95,32 @@ pub fn speed_error_svg(title: &str, points: &[ChartPoint]) -> String {
     for (k, method) in methods.iter().enumerate() {
         let colour = COLOURS[k % COLOURS.len()];
         let mine: Vec<&ChartPoint> = points.iter().filter(|p| p.method == *method).collect();
-        let line: Vec<String> = mine.iter().map(|p| format!("{:.1},{:.1}", x(p.seconds), y(p.rel_rmse))).collect();
-        let _ = writeln!(svg, r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2"/>"#, line.join(" "));
+        let line: Vec<String> = mine
+            .iter()
+            .map(|p| format!("{:.1},{:.1}", x(p.seconds), y(p.rel_rmse)))
+            .collect();
+        let _ = writeln!(
+            svg,
+            r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2"/>"#,
+            line.join(" ")
+        );
         for p in &mine {
             let (px, py) = (x(p.seconds), y(p.rel_rmse));
-            let _ = writeln!(svg, r#"<circle cx="{px:.1}" cy="{py:.1}" r="4" fill="{colour}"/><text x="{:.1}" y="{:.1}" fill="{colour}">{}</text>"#, px + 6.0, py - 6.0, p.spp);
+            let _ = writeln!(
+                svg,
+                r#"<circle cx="{px:.1}" cy="{py:.1}" r="4" fill="{colour}"/><text x="{:.1}" y="{:.1}" fill="{colour}">{}</text>"#,
+                px + 6.0,
+                py - 6.0,
+                p.spp
+            );
         }
-        let _ = writeln!(svg, r#"<text x="{:.1}" y="{:.1}" fill="{colour}">{} (labels: spp)</text>"#, WIDTH - r - 170.0, t + 16.0 * (k + 1) as f64, escape(method));
+        let _ = writeln!(
+            svg,
+            r#"<text x="{:.1}" y="{:.1}" fill="{colour}">{} (labels: spp)</text>"#,
+            WIDTH - r - 170.0,
+            t + 16.0 * (k + 1) as f64,
+            escape(method)
+        );
     }
     svg.push_str("</svg>\n");
     svg
@@ -77,7 +128,11 @@ pub fn speed_error_svg(title: &str, points: &[ChartPoint]) -> String {
 
 fn tick(decade: i32) -> String {
     let v = 10f64.powi(decade);
-    if decade >= 0 { format!("{v:.0}") } else { format!("{v:.*}", (-decade) as usize) }
+    if decade >= 0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.*}", (-decade) as usize)
+    }
 }
 
 fn escape(text: &str) -> String {
@@ -88,7 +143,11 @@ fn escape(text: &str) -> String {
 pub fn points_csv(points: &[ChartPoint]) -> String {
     let mut csv = String::from("method,spp,seconds,rel_rmse,bias\n");
     for p in points {
-        let _ = writeln!(csv, "{},{},{:.4},{:.5},{:+.5}", p.method, p.spp, p.seconds, p.rel_rmse, p.bias);
+        let _ = writeln!(
+            csv,
+            "{},{},{:.4},{:.5},{:+.5}",
+            p.method, p.spp, p.seconds, p.rel_rmse, p.bias
+        );
     }
     csv
 }
@@ -99,8 +158,19 @@ mod tests {
 
     #[test]
     fn points_land_inside_the_plot_in_order() {
-        let p = |method: &str, spp, seconds, rel_rmse| ChartPoint { method: method.into(), spp, seconds, rel_rmse, bias: 0.0 };
-        let points = [p("dual", 1, 0.05, 0.3), p("dual", 16, 0.8, 0.21), p("path", 4, 2.0, 1.2), p("path", 64, 30.0, 0.3)];
+        let p = |method: &str, spp, seconds, rel_rmse| ChartPoint {
+            method: method.into(),
+            spp,
+            seconds,
+            rel_rmse,
+            bias: 0.0,
+        };
+        let points = [
+            p("dual", 1, 0.05, 0.3),
+            p("dual", 16, 0.8, 0.21),
+            p("path", 4, 2.0, 1.2),
+            p("path", 64, 30.0, 0.3),
+        ];
         let svg = speed_error_svg("a <test>", &points);
         assert!(svg.starts_with("<svg") && svg.contains("a &lt;test&gt;") && svg.matches("<polyline").count() == 2);
         let circles: Vec<(f64, f64)> = svg
@@ -117,7 +187,10 @@ mod tests {
         for &(cx, cy) in &circles {
             assert!((MARGIN.0..=WIDTH - MARGIN.1).contains(&cx) && (MARGIN.2..=HEIGHT - MARGIN.3).contains(&cy));
         }
-        assert!(circles[0].0 < circles[1].0 && circles[1].1 > circles[0].1 - 1e-9, "slower right, smaller error lower");
+        assert!(
+            circles[0].0 < circles[1].0 && circles[1].1 > circles[0].1 - 1e-9,
+            "slower right, smaller error lower"
+        );
         assert!(circles[2].1 < circles[3].1, "larger error higher");
         assert_eq!(points_csv(&points).lines().count(), 5);
     }

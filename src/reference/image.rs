@@ -76,7 +76,10 @@ fn write_png8(path: &Path, width: u32, height: u32, color: png::ColorType, data:
     enc.set_depth(png::BitDepth::Eight);
     enc.write_header()
         .and_then(|mut w| w.write_image_data(data))
-        .map_err(|source| ImageError::Png { path: path.into(), source })?;
+        .map_err(|source| ImageError::Png {
+            path: path.into(),
+            source,
+        })?;
     crate::presets::write_atomically(path, &bytes).map_err(io(path))
 }
 
@@ -130,7 +133,12 @@ pub fn check_linear_path(path: &Path) -> Result<(), ImageError> {
 
 impl LinearFormat {
     fn of(path: &Path) -> Result<Self, ImageError> {
-        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
             Some("exr") => Ok(Self::Exr),
             Some("pfm") => Ok(Self::Pfm),
             _ => Err(ImageError::Format {
@@ -171,7 +179,12 @@ impl Image {
 
     fn exr_bytes(&self, path: &Path) -> Result<Vec<u8>, ImageError> {
         use image::ImageEncoder;
-        let data: Vec<u8> = self.pixels.iter().flat_map(|p| p.to_array()).flat_map(f32::to_le_bytes).collect();
+        let data: Vec<u8> = self
+            .pixels
+            .iter()
+            .flat_map(|p| p.to_array())
+            .flat_map(f32::to_le_bytes)
+            .collect();
         let mut out = std::io::Cursor::new(Vec::new());
         image::codecs::openexr::OpenExrEncoder::new(&mut out)
             .write_image(&data, self.width, self.height, image::ExtendedColorType::Rgb32F)
@@ -284,7 +297,10 @@ mod tests {
         }
         assert!(matches!(img.write(&dir.join("a.tiff")), Err(ImageError::Format { .. })));
         std::fs::write(dir.join("bad.exr"), b"not an exr").unwrap();
-        assert!(matches!(Image::read(&dir.join("bad.exr")), Err(ImageError::Format { .. })));
+        assert!(matches!(
+            Image::read(&dir.join("bad.exr")),
+            Err(ImageError::Format { .. })
+        ));
         img.write_png(&dir.join("a.png")).unwrap();
         write_mask_png(&dir.join("m.png"), 3, 2, &[0.0, 1.0, 0.5, 0.2, 0.0, 1.0]).unwrap();
         let (w, h, m) = read_mask_png(&dir.join("m.png")).unwrap();

@@ -128,7 +128,10 @@ pub fn curves_text(strands: &Strands) -> String {
     let mut s = String::with_capacity(40 * (strands.point_count() + 4 * strands.strand_count()));
     for range in strands.ranges() {
         let (first, last) = (range.start, range.end - 1);
-        for i in std::iter::repeat_n(first, 2).chain(range).chain(std::iter::repeat_n(last, 2)) {
+        for i in std::iter::repeat_n(first, 2)
+            .chain(range)
+            .chain(std::iter::repeat_n(last, 2))
+        {
             let p = strands.points[i];
             let _ = writeln!(s, "{} {} {} {}", p.x, p.y, p.z, strands.radius[i]);
         }

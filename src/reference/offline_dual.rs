@@ -16,14 +16,14 @@
 
 use glam::Vec3;
 
-use super::bvh::{NO_SEGMENT, Ray};
-use super::{Estimate, Integrator, ReferenceScene, light_sample};
-use super::bvh::SegmentBvh;
-use super::shadow_grid::{GridError, RAYS_PER_NODE, ShadowGrid};
-use crate::dual::tables::lerp_theta;
 use super::attribution::Split;
+use super::bvh::SegmentBvh;
+use super::bvh::{NO_SEGMENT, Ray};
+use super::shadow_grid::{GridError, RAYS_PER_NODE, ShadowGrid};
+use super::{Estimate, Integrator, ReferenceScene, light_sample};
 pub use crate::dual::shading::BackscatterNorm;
 use crate::dual::shading::shade_terms_with;
+use crate::dual::tables::lerp_theta;
 use crate::dual::{DualTables, ShadowPath, TableDims, Terms, bake_tables};
 use crate::fiber::frame::FiberAngles;
 use crate::strands::groom::SplitMix64;
@@ -42,7 +42,11 @@ pub struct PathSums {
 
 impl From<PathSums> for ShadowPath {
     fn from(s: PathSums) -> Self {
-        ShadowPath::Accumulated { n: s.n, neg_ln_af: s.neg_ln_af, sigma_f2: s.sigma_f2 }
+        ShadowPath::Accumulated {
+            n: s.n,
+            neg_ln_af: s.neg_ln_af,
+            sigma_f2: s.sigma_f2,
+        }
     }
 }
 
@@ -104,7 +108,10 @@ impl OfflineDual {
     fn shadow_path(&self, scene: &ReferenceScene, light: usize, ray: &Ray, dist: f32, skip: u32) -> PathSums {
         if !self.terms.global_forward {
             let n = scene.bvh.occluded(ray, dist, skip) as u32 as f32;
-            return PathSums { n, ..PathSums::default() };
+            return PathSums {
+                n,
+                ..PathSums::default()
+            };
         }
         match &self.grid {
             Some(grid) => grid.path(light, ray.origin),
@@ -129,9 +136,15 @@ impl Integrator for OfflineDual {
         let mut split = Split::default();
         for (i, light) in scene.lights.iter().enumerate() {
             let (wi, dist, irradiance) = light_sample(light, p);
-            let path = self.shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment).into();
+            let path = self
+                .shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment)
+                .into();
             let a = FiberAngles::from_world(tangent, wi, -ray.dir);
-            for (acc, term) in split.terms.iter_mut().zip(shade_terms_with(&self.tables, a, path, self.terms, self.norm).to_array()) {
+            for (acc, term) in split
+                .terms
+                .iter_mut()
+                .zip(shade_terms_with(&self.tables, a, path, self.terms, self.norm).to_array())
+            {
                 *acc += term * a.theta_i.cos() * irradiance;
             }
         }
@@ -139,7 +152,11 @@ impl Integrator for OfflineDual {
             radiance: split.terms.iter().sum(),
             split,
             hit: true,
-            rays: 1 + if self.grid.is_some() { 0 } else { scene.lights.len() as u64 },
+            rays: 1 + if self.grid.is_some() {
+                0
+            } else {
+                scene.lights.len() as u64
+            },
         }
     }
 
@@ -147,7 +164,10 @@ impl Integrator for OfflineDual {
         self.grid.as_ref().map_or_else(String::new, |g| {
             let (n, traced) = (g.nodes(), g.traced_nodes());
             let rays = traced * g.lights() * RAYS_PER_NODE as usize;
-            format!("grid_nodes: {}x{}x{}\ngrid_traced_nodes: {traced}\ngrid_rays: {rays}\n", n.x, n.y, n.z)
+            format!(
+                "grid_nodes: {}x{}x{}\ngrid_traced_nodes: {traced}\ngrid_rays: {rays}\n",
+                n.x, n.y, n.z
+            )
         })
     }
 }

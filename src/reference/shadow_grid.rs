@@ -37,7 +37,9 @@ pub enum GridError {
     #[error("--cell {0}: the voxel grid's cell must be a positive number of metres")]
     Cell(f32),
     /// The grid would be too large.
-    #[error("--cell {cell}: a grid over the hair would have {nodes} nodes per light, more than {MAX_NODES}; use larger cells")]
+    #[error(
+        "--cell {cell}: a grid over the hair would have {nodes} nodes per light, more than {MAX_NODES}; use larger cells"
+    )]
     TooLarge {
         /// The cell, metres.
         cell: f32,
@@ -58,11 +60,19 @@ impl Moments {
     /// One traced ray's values: s = 1 if it crossed a fibre.
     fn of_ray(p: PathSums) -> Self {
         let s = p.n.min(1.0);
-        Self { shadowed: s, transmittance: s * (-p.neg_ln_af).exp(), variance: s * p.sigma_f2 }
+        Self {
+            shadowed: s,
+            transmittance: s * (-p.neg_ln_af).exp(),
+            variance: s * p.sigma_f2,
+        }
     }
 
     fn scaled(self, k: f32) -> Self {
-        Self { shadowed: k * self.shadowed, transmittance: k * self.transmittance, variance: k * self.variance }
+        Self {
+            shadowed: k * self.shadowed,
+            transmittance: k * self.transmittance,
+            variance: k * self.variance,
+        }
     }
 
     fn plus(self, o: Self) -> Self {
@@ -108,10 +118,17 @@ impl ShadowGrid {
         }
         let (lo, hi) = bvh.bounds();
         let origin = lo;
-        let per_axis = if lo.cmple(hi).all() { ((hi - lo) / cell).floor() + 2.0 } else { Vec3::ZERO };
+        let per_axis = if lo.cmple(hi).all() {
+            ((hi - lo) / cell).floor() + 2.0
+        } else {
+            Vec3::ZERO
+        };
         let count = per_axis.to_array().iter().map(|&n| n as f64).product::<f64>();
         if count > MAX_NODES as f64 {
-            return Err(GridError::TooLarge { cell, nodes: count as u64 });
+            return Err(GridError::TooLarge {
+                cell,
+                nodes: count as u64,
+            });
         }
         let nodes = per_axis.as_uvec3();
         let needed = corners_of_occupied_cells(bvh, origin, cell, nodes);
@@ -130,14 +147,26 @@ impl ShadowGrid {
                             let mut g = SplitMix64::stream(0x9e1d, i as u64, k as u64);
                             let p = node + cell * (Vec3::new(g.f32(), g.f32(), g.f32()) - 0.5);
                             let (dir, dist, _) = light_sample(light, p);
-                            acc.plus(Moments::of_ray(trace_sums(bvh, tables, &Ray { origin: p, dir }, dist, NO_SEGMENT)))
+                            acc.plus(Moments::of_ray(trace_sums(
+                                bvh,
+                                tables,
+                                &Ray { origin: p, dir },
+                                dist,
+                                NO_SEGMENT,
+                            )))
                         });
                         sum.scaled(1.0 / RAYS_PER_NODE as f32)
                     })
                     .collect()
             })
             .collect();
-        Ok(Self { origin, cell, nodes, values, traced: needed })
+        Ok(Self {
+            origin,
+            cell,
+            nodes,
+            values,
+            traced: needed,
+        })
     }
 
     /// Nodes per axis.
@@ -224,8 +253,17 @@ mod tests {
 
     fn grid_over(lines: &[[Vec3; 2]]) -> (SegmentBvh, ShadowGrid) {
         let bvh = SegmentBvh::new(&Strands::from_polylines(lines.iter().map(|l| &l[..]), 4e-4));
-        let tables = bake_tables(&FiberParams::default(), TableDims { theta: 16, ..TableDims::default() });
-        let light = [Light::Directional { direction: -Vec3::Y, irradiance: Vec3::ONE }];
+        let tables = bake_tables(
+            &FiberParams::default(),
+            TableDims {
+                theta: 16,
+                ..TableDims::default()
+            },
+        );
+        let light = [Light::Directional {
+            direction: -Vec3::Y,
+            irradiance: Vec3::ONE,
+        }];
         let grid = ShadowGrid::build(&bvh, &tables, &light, PAPER_CELL).unwrap();
         (bvh, grid)
     }
@@ -240,22 +278,48 @@ mod tests {
             let k = 200;
             let sum = (0..k).fold(PathSums::default(), |acc, _| {
                 let p = grid.path(0, Vec3::new(0.03 * g.f32() - 0.015, y, 0.08 * g.f32() - 0.04));
-                PathSums { n: acc.n + p.n, neg_ln_af: acc.neg_ln_af + p.neg_ln_af, sigma_f2: acc.sigma_f2 + p.sigma_f2 }
+                PathSums {
+                    n: acc.n + p.n,
+                    neg_ln_af: acc.neg_ln_af + p.neg_ln_af,
+                    sigma_f2: acc.sigma_f2 + p.sigma_f2,
+                }
             });
             (sum.n / k as f32, sum.neg_ln_af.x / k as f32, sum.sigma_f2 / k as f32)
         };
         let (bottom, top) = (mean_at(0.0), mean_at(0.02));
         // From the bottom layer every ray crosses one of the two layers above; the top layer is shadowed only
         // by its own fibres, blurred over a cell.
-        assert!(bottom.0 > 0.9 && bottom.0 <= 1.0, "shadowed fraction at the bottom: {bottom:?}");
+        assert!(
+            bottom.0 > 0.9 && bottom.0 <= 1.0,
+            "shadowed fraction at the bottom: {bottom:?}"
+        );
         assert!(top.0 < 0.7, "shadowed fraction at the top: {top:?}");
-        assert!(bottom.1 > top.1 && bottom.2 > top.2, "deeper is darker and wider: {bottom:?} {top:?}");
-        assert_eq!(grid.path(0, Vec3::new(0.0, -0.05, 0.0)), PathSums::default(), "outside the grid");
-        let tables = bake_tables(&FiberParams::default(), TableDims { theta: 16, ..TableDims::default() });
+        assert!(
+            bottom.1 > top.1 && bottom.2 > top.2,
+            "deeper is darker and wider: {bottom:?} {top:?}"
+        );
+        assert_eq!(
+            grid.path(0, Vec3::new(0.0, -0.05, 0.0)),
+            PathSums::default(),
+            "outside the grid"
+        );
+        let tables = bake_tables(
+            &FiberParams::default(),
+            TableDims {
+                theta: 16,
+                ..TableDims::default()
+            },
+        );
         let bvh = SegmentBvh::new(&Strands::from_polylines(slab(0.0, 1).iter().map(|l| &l[..]), 4e-4));
-        assert_eq!(ShadowGrid::build(&bvh, &tables, &[], 0.0).unwrap_err(), GridError::Cell(0.0));
+        assert_eq!(
+            ShadowGrid::build(&bvh, &tables, &[], 0.0).unwrap_err(),
+            GridError::Cell(0.0)
+        );
         let too_fine = ShadowGrid::build(&bvh, &tables, &[], 1e-5).unwrap_err();
-        assert!(matches!(too_fine, GridError::TooLarge { nodes, .. } if nodes > MAX_NODES), "{too_fine}");
+        assert!(
+            matches!(too_fine, GridError::TooLarge { nodes, .. } if nodes > MAX_NODES),
+            "{too_fine}"
+        );
     }
 
     /// Every point on a fibre looks up traced nodes only, and the empty space between two slabs is not traced.
@@ -265,7 +329,11 @@ mod tests {
         lines.extend(slab(0.2, 2));
         let (bvh, grid) = grid_over(&lines);
         let total = grid.nodes().element_product() as usize;
-        assert!(grid.traced_nodes() * 3 < total, "{} of {total} traced", grid.traced_nodes());
+        assert!(
+            grid.traced_nodes() * 3 < total,
+            "{} of {total} traced",
+            grid.traced_nodes()
+        );
         let mut g = SplitMix64::new(9);
         for _ in 0..5000 {
             let piece = &bvh.segments[g.below(bvh.segments.len() as u64) as usize];
@@ -288,16 +356,29 @@ mod tests {
         let values = (0..count)
             .map(|i| {
                 let q = index_to_node(i, nodes).as_vec3();
-                Moments { shadowed: 0.5, transmittance: Vec3::splat(0.5 * linear(q)), variance: 0.5 * 2.0 * linear(q) }
+                Moments {
+                    shadowed: 0.5,
+                    transmittance: Vec3::splat(0.5 * linear(q)),
+                    variance: 0.5 * 2.0 * linear(q),
+                }
             })
             .collect();
-        let grid = ShadowGrid { origin: Vec3::splat(-1.0), cell: 0.5, nodes, values: vec![values], traced: vec![true; count] };
+        let grid = ShadowGrid {
+            origin: Vec3::splat(-1.0),
+            cell: 0.5,
+            nodes,
+            values: vec![values],
+            traced: vec![true; count],
+        };
         let mut g = SplitMix64::new(4);
         for _ in 0..200 {
             let q = Vec3::new(3.0 * g.f32(), 4.0 * g.f32(), 5.0 * g.f32());
             let p = grid.path(0, grid.origin + grid.cell * q);
             assert!((p.n - 0.5).abs() < 1e-5, "{p:?}");
-            assert!(((-p.neg_ln_af.y).exp() - linear(q)).abs() < 1e-4 && (p.sigma_f2 - 2.0 * linear(q)).abs() < 1e-4, "{q}: {p:?}");
+            assert!(
+                ((-p.neg_ln_af.y).exp() - linear(q)).abs() < 1e-4 && (p.sigma_f2 - 2.0 * linear(q)).abs() < 1e-4,
+                "{q}: {p:?}"
+            );
         }
     }
 }

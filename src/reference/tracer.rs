@@ -13,8 +13,8 @@
 
 use glam::Vec3;
 
-use super::bvh::{NO_SEGMENT, Ray};
 use super::attribution::Split;
+use super::bvh::{NO_SEGMENT, Ray};
 use super::{Estimate, Integrator, ReferenceScene, light_sample};
 use crate::fiber::chiang::Chiang;
 use crate::fiber::frame::FiberDir;

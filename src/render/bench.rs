@@ -52,7 +52,11 @@ fn settle(app: &mut App) -> Result<(), RenderError> {
     let mut drawn = 0;
     for _ in 0..5000 {
         app.update();
-        drawn = if everything_drawn(app.world_mut()) { drawn + 1 } else { 0 };
+        drawn = if everything_drawn(app.world_mut()) {
+            drawn + 1
+        } else {
+            0
+        };
         if drawn > 10 {
             return Ok(());
         }
@@ -82,10 +86,18 @@ enum Passes {
 /// Keeps every light's pass-1 camera on (with or without pass 2) or off, and the main view on or off.
 fn force_passes(app: &mut App, passes: Passes, main_view: bool) {
     let world = app.world_mut();
-    let maps: Vec<Entity> = world.query::<&DeepOpacityMaps>().iter(world).map(|m| m.camera).collect();
+    let maps: Vec<Entity> = world
+        .query::<&DeepOpacityMaps>()
+        .iter(world)
+        .map(|m| m.camera)
+        .collect();
     let mut all = world.query::<(Entity, &mut Camera, Option<&mut DomAccumulate>)>();
     for (entity, mut camera, accumulate) in all.iter_mut(world) {
-        camera.is_active = if maps.contains(&entity) { passes != Passes::None } else { main_view };
+        camera.is_active = if maps.contains(&entity) {
+            passes != Passes::None
+        } else {
+            main_view
+        };
         if let Some(mut a) = accumulate {
             a.accumulate = passes == Passes::Rebuild;
         }
@@ -97,12 +109,20 @@ fn force_passes(app: &mut App, passes: Passes, main_view: bool) {
 pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<FrameCosts, RenderError> {
     let mut app = headless_app(request, Arc::new(Mutex::new(None)));
     if let Some(render_app) = app.get_sub_app_mut(RenderApp) {
-        render_app.add_systems(Render, wait_for_gpu.after(RenderSystems::Render).before(RenderSystems::Cleanup));
+        render_app.add_systems(
+            Render,
+            wait_for_gpu.after(RenderSystems::Render).before(RenderSystems::Cleanup),
+        );
     }
     app.finish();
     app.cleanup();
     settle(&mut app)?;
-    let counters = |app: &App| (app.world().resource::<TableBakes>().started, app.world().resource::<DeepOpacityRebuilds>().count);
+    let counters = |app: &App| {
+        (
+            app.world().resource::<TableBakes>().started,
+            app.world().resource::<DeepOpacityRebuilds>().count,
+        )
+    };
     let (mut idle_bakes, mut idle_rebuilds) = (0, 0);
     let mut rows = Vec::new();
     for _ in 0..rounds.max(1) {

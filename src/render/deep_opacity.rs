@@ -9,15 +9,17 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use bevy::asset::RenderAssetUsages;
 use bevy::camera::visibility::RenderLayers;
 use bevy::camera::{Hdr, RenderTarget, ScalingMode};
 use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
 use bevy::mesh::MeshVertexBufferLayoutRef;
 use bevy::pbr::{MaterialPipeline, MaterialPipelineKey};
 use bevy::prelude::*;
-use bevy::asset::RenderAssetUsages;
 use bevy::render::extract_component::ExtractComponent;
-use bevy::render::render_resource::{AsBindGroup, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError, TextureFormat, TextureUsages};
+use bevy::render::render_resource::{
+    AsBindGroup, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError, TextureFormat, TextureUsages,
+};
 use bevy::render::storage::ShaderBuffer;
 use bevy::shader::ShaderRef;
 
@@ -49,7 +51,11 @@ pub struct DeepOpacitySettings {
 impl Default for DeepOpacitySettings {
     /// Four layers ending 2, 5, 10 and 20 mm past the first hair (growing, as the paper's), 512² maps.
     fn default() -> Self {
-        Self { layers: 4, layer_ends: [0.002, 0.005, 0.01, 0.02, 0.03, 0.045, 0.065, 0.09], resolution: 512 }
+        Self {
+            layers: 4,
+            layer_ends: [0.002, 0.005, 0.01, 0.02, 0.03, 0.045, 0.065, 0.09],
+            resolution: 512,
+        }
     }
 }
 
@@ -144,7 +150,12 @@ impl RebuildClock {
 }
 
 /// Feeds the frame times to the [`RebuildClock`] and publishes each finished rebuild's cost.
-pub fn time_rebuilds(time: Res<Time<Real>>, maps: Query<&DeepOpacityMaps>, mut rebuilds: ResMut<DeepOpacityRebuilds>, mut clock: Local<RebuildClock>) {
+pub fn time_rebuilds(
+    time: Res<Time<Real>>,
+    maps: Query<&DeepOpacityMaps>,
+    mut rebuilds: ResMut<DeepOpacityRebuilds>,
+    mut clock: Local<RebuildClock>,
+) {
     let started = maps.iter().any(|m| m.frames_left == SETTLE_FRAMES);
     if let Some(ms) = clock.frame(time.delta_secs() * 1e3, started) {
         rebuilds.last_ms = ms;
@@ -258,14 +269,23 @@ pub fn segments_buffer(strands: &crate::strands::Strands) -> ShaderBuffer {
 
 /// A zeroed counts buffer for a `resolution`² map.
 pub fn counts_buffer(resolution: u32) -> ShaderBuffer {
-    ShaderBuffer::with_size((resolution * resolution) as usize * MAX_LAYERS * 4, RenderAssetUsages::RENDER_WORLD)
+    ShaderBuffer::with_size(
+        (resolution * resolution) as usize * MAX_LAYERS * 4,
+        RenderAssetUsages::RENDER_WORLD,
+    )
 }
 
 /// Pass 2's walk of one segment, the CPU twin of `accumulate` in `shaders/deep_opacity_accumulate.wgsl`: the
 /// (texel, depth along the light, expected crossings) samples of a segment with ends `a`, `b` at map texel
 /// coordinates (x, y), depths along the light `da`, `db` and widths `wa`, `wb` in texels. The crossings sum to
 /// the mean width × the projected length, as a rasterised ribbon's coverage does.
-pub fn segment_samples(a: Vec2, b: Vec2, (da, db): (f32, f32), (wa, wb): (f32, f32), resolution: u32) -> Vec<(UVec2, f32, f32)> {
+pub fn segment_samples(
+    a: Vec2,
+    b: Vec2,
+    (da, db): (f32, f32),
+    (wa, wb): (f32, f32),
+    resolution: u32,
+) -> Vec<(UVec2, f32, f32)> {
     let span = (b - a).abs();
     let steps = (span.max_element().ceil() as u32).max(1);
     let share = (b - a).length() / steps as f32;
@@ -299,7 +319,11 @@ pub fn light_view(direction: Vec3, bounds: HairBounds) -> (Transform, f32, Mat4)
     let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
     let transform = Transform::from_translation(centre + dir * 2.0 * radius).looking_at(centre, up);
     let clip_from_view = Mat4::orthographic_rh(-radius, radius, -radius, radius, 4.0 * radius, 0.0);
-    (transform, 2.0 * radius, clip_from_view * transform.to_matrix().inverse())
+    (
+        transform,
+        2.0 * radius,
+        clip_from_view * transform.to_matrix().inverse(),
+    )
 }
 
 /// Spawns a light's maps: the depth image, the counts buffer, the camera (with pass 2's [`DomAccumulate`])
@@ -316,7 +340,13 @@ pub fn spawn_maps(
     let counts = assets.buffers.add(counts_buffer(r));
     let camera = commands
         .spawn((
-            (Camera3d::default(), Hdr, Msaa::Off, Tonemapping::None, DebandDither::Disabled),
+            (
+                Camera3d::default(),
+                Hdr,
+                Msaa::Off,
+                Tonemapping::None,
+                DebandDither::Disabled,
+            ),
             Camera {
                 order: -10 + slot as isize,
                 is_active: false,
@@ -326,12 +356,26 @@ pub fn spawn_maps(
             RenderTarget::Image(depth.clone().into()),
             Projection::Orthographic(OrthographicProjection::default_3d()),
             pass_layer(slot),
-            DomAccumulate { pass: DomPass::default(), segments: hair.1.clone(), counts: counts.clone(), accumulate: true },
+            DomAccumulate {
+                pass: DomPass::default(),
+                segments: hair.1.clone(),
+                counts: counts.clone(),
+                accumulate: true,
+            },
         ))
         .id();
-    let material = assets.depth.add(DomDepthMaterial { pass: DomPass::default() });
+    let material = assets.depth.add(DomDepthMaterial {
+        pass: DomPass::default(),
+    });
     commands.spawn((Mesh3d(hair.0.clone()), MeshMaterial3d(material), pass_layer(slot)));
-    DeepOpacityMaps { slot, depth, counts, clip_from_world: Mat4::IDENTITY, camera, frames_left: 0 }
+    DeepOpacityMaps {
+        slot,
+        depth,
+        counts,
+        clip_from_world: Mat4::IDENTITY,
+        camera,
+        frames_left: 0,
+    }
 }
 
 /// Rebuilds the maps of lights that moved (or of every light when the hair or the settings changed): aims
@@ -358,7 +402,10 @@ pub fn request_rebuilds(
         let (lo, hi) = settings.ends();
         let pass = DomPass {
             clip_from_world,
-            direction: light.direction.normalize_or(Vec3::Y).extend(size / settings.resolution as f32),
+            direction: light
+                .direction
+                .normalize_or(Vec3::Y)
+                .extend(size / settings.resolution as f32),
             layer_ends_lo: lo,
             layer_ends_hi: hi,
             info: UVec4::new(settings.layers, settings.resolution, 0, 0),
@@ -367,7 +414,10 @@ pub fn request_rebuilds(
             camera.is_active = true;
             *t = transform;
             if let Projection::Orthographic(o) = projection.as_mut() {
-                o.scaling_mode = ScalingMode::Fixed { width: size, height: size };
+                o.scaling_mode = ScalingMode::Fixed {
+                    width: size,
+                    height: size,
+                };
                 o.near = 0.0;
                 o.far = 4.0 * size;
             }
@@ -432,11 +482,18 @@ mod tests {
 
     #[test]
     fn segment_walk_adds_width_times_length() {
-        for (a, b) in [(Vec2::new(3.2, 4.9), Vec2::new(11.7, 8.1)), (Vec2::new(5.5, 5.5), Vec2::new(5.6, 5.7)), (Vec2::new(2.0, 9.0), Vec2::new(2.0, 1.0))] {
+        for (a, b) in [
+            (Vec2::new(3.2, 4.9), Vec2::new(11.7, 8.1)),
+            (Vec2::new(5.5, 5.5), Vec2::new(5.6, 5.7)),
+            (Vec2::new(2.0, 9.0), Vec2::new(2.0, 1.0)),
+        ] {
             let samples = segment_samples(a, b, (0.1, 0.3), (0.08, 0.04), 16);
             let total: f32 = samples.iter().map(|s| s.2).sum();
             let expected = 0.06 * (b - a).length();
-            assert!((total - expected).abs() < 1e-3 * expected.max(1e-3), "{a} → {b}: {total} vs {expected}");
+            assert!(
+                (total - expected).abs() < 1e-3 * expected.max(1e-3),
+                "{a} → {b}: {total} vs {expected}"
+            );
             assert!(samples.iter().all(|s| (0.1..=0.3).contains(&s.1)));
         }
         let clipped = segment_samples(Vec2::new(-4.0, 2.0), Vec2::new(4.0, 2.0), (0.0, 0.0), (1.0, 1.0), 16);
@@ -457,7 +514,10 @@ mod tests {
 
     #[test]
     fn light_view_sees_the_bounds() {
-        let b = HairBounds { min: Vec3::splat(-0.1), max: Vec3::splat(0.1) };
+        let b = HairBounds {
+            min: Vec3::splat(-0.1),
+            max: Vec3::splat(0.1),
+        };
         let (_, _, clip_from_world) = light_view(Vec3::new(0.3, 1.0, 0.2), b);
         for corner in [b.min, b.max, Vec3::new(0.1, -0.1, 0.1)] {
             let c = clip_from_world * corner.extend(1.0);

@@ -8,10 +8,12 @@ use bevy::core_pipeline::{Core3d, Core3dSystems};
 use bevy::prelude::*;
 use bevy::render::extract_component::ExtractComponentPlugin;
 use bevy::render::render_asset::RenderAssets;
-use bevy::render::render_resource::binding_types::{storage_buffer_read_only_sized, storage_buffer_sized, texture_2d, uniform_buffer};
+use bevy::render::render_resource::binding_types::{
+    storage_buffer_read_only_sized, storage_buffer_sized, texture_2d, uniform_buffer,
+};
 use bevy::render::render_resource::{
-    BindGroupEntries, BindGroupLayoutDescriptor, BindGroupLayoutEntries, CachedComputePipelineId, ComputePassDescriptor, ComputePipelineDescriptor,
-    PipelineCache, ShaderStages, TextureSampleType, UniformBuffer,
+    BindGroupEntries, BindGroupLayoutDescriptor, BindGroupLayoutEntries, CachedComputePipelineId,
+    ComputePassDescriptor, ComputePipelineDescriptor, PipelineCache, ShaderStages, TextureSampleType, UniformBuffer,
 };
 use bevy::render::renderer::{RenderContext, RenderDevice, RenderQueue, ViewQuery};
 use bevy::render::storage::GpuShaderBuffer;
@@ -30,10 +32,17 @@ pub struct DomAccumulatePlugin;
 impl Plugin for DomAccumulatePlugin {
     fn build(&self, app: &mut App) {
         app.add_plugins(ExtractComponentPlugin::<DomAccumulate>::default());
-        let Some(render_app) = app.get_sub_app_mut(RenderApp) else { return };
+        let Some(render_app) = app.get_sub_app_mut(RenderApp) else {
+            return;
+        };
         render_app
             .add_systems(RenderStartup, init_accumulate_pipeline)
-            .add_systems(Core3d, accumulate_deep_opacity.after(Core3dSystems::MainPass).before(Core3dSystems::PostProcess));
+            .add_systems(
+                Core3d,
+                accumulate_deep_opacity
+                    .after(Core3dSystems::MainPass)
+                    .before(Core3dSystems::PostProcess),
+            );
     }
 }
 
@@ -82,9 +91,11 @@ fn accumulate_deep_opacity(
     if !accumulate.accumulate {
         return;
     }
-    let (Some(compute), Some(segments), Some(counts)) =
-        (cache.get_compute_pipeline(pipeline.pipeline), buffers.get(&accumulate.segments), buffers.get(&accumulate.counts))
-    else {
+    let (Some(compute), Some(segments), Some(counts)) = (
+        cache.get_compute_pipeline(pipeline.pipeline),
+        buffers.get(&accumulate.segments),
+        buffers.get(&accumulate.counts),
+    ) else {
         return;
     };
     let mut pass_info = accumulate.pass;
@@ -94,11 +105,19 @@ fn accumulate_deep_opacity(
     let bind_group = device.create_bind_group(
         "hair_dom_accumulate",
         &cache.get_bind_group_layout(&pipeline.layout),
-        &BindGroupEntries::sequential((&uniform, segments.buffer.as_entire_binding(), target.main_texture_view(), counts.buffer.as_entire_binding())),
+        &BindGroupEntries::sequential((
+            &uniform,
+            segments.buffer.as_entire_binding(),
+            target.main_texture_view(),
+            counts.buffer.as_entire_binding(),
+        )),
     );
     let encoder = ctx.command_encoder();
     encoder.clear_buffer(&counts.buffer, 0, None);
-    let mut pass = encoder.begin_compute_pass(&ComputePassDescriptor { label: Some("hair_dom_accumulate"), timestamp_writes: None });
+    let mut pass = encoder.begin_compute_pass(&ComputePassDescriptor {
+        label: Some("hair_dom_accumulate"),
+        timestamp_writes: None,
+    });
     pass.set_pipeline(compute);
     pass.set_bind_group(0, &bind_group, &[]);
     pass.dispatch_workgroups(pass_info.info.z.div_ceil(WORKGROUP), 1, 1);

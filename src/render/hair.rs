@@ -7,7 +7,8 @@ use bevy::prelude::*;
 use bevy::render::storage::ShaderBuffer;
 
 use super::deep_opacity::{
-    DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, HairBounds, HairLight, counts_buffer, float_target, segments_buffer, spawn_maps,
+    DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, HairBounds, HairLight, counts_buffer, float_target,
+    segments_buffer, spawn_maps,
 };
 use super::luts::{CurrentTables, HairLook, LobeConstants, tables_buffer};
 use super::material::{GpuLight, HairMaterial, HairMaterialKey, HairUniform, MAX_LIGHTS};
@@ -48,9 +49,14 @@ pub fn spawn_hair(
 ) -> Entity {
     let (min, max) = strands.bounds();
     commands.insert_resource(HairBounds { min, max });
-    let mesh = assets.meshes.add(ribbon_mesh(&ribbons(strands), RenderAssetUsages::RENDER_WORLD));
+    let mesh = assets
+        .meshes
+        .add(ribbon_mesh(&ribbons(strands), RenderAssetUsages::RENDER_WORLD));
     let segments = assets.buffers.add(segments_buffer(strands));
-    let (placeholder, no_counts) = (assets.images.add(float_target(1, 1)), assets.buffers.add(counts_buffer(1)));
+    let (placeholder, no_counts) = (
+        assets.images.add(float_target(1, 1)),
+        assets.buffers.add(counts_buffer(1)),
+    );
     let mut material = HairMaterial {
         uniform: HairUniform::default(),
         tables: Handle::default(),
@@ -80,8 +86,17 @@ pub fn spawn_hair(
 
 /// Spawns the head: a dark unlit sphere slightly inside the scalp, in the main view only, so hair behind the
 /// head is depth-tested away (it casts no deep-opacity shadow).
-pub fn spawn_head(commands: &mut Commands, assets: &mut HairAssets, standard: &mut Assets<StandardMaterial>, (centre, radius): (Vec3, f32)) {
-    let material = StandardMaterial { base_color: Color::linear_rgb(0.03, 0.025, 0.022), unlit: true, ..default() };
+pub fn spawn_head(
+    commands: &mut Commands,
+    assets: &mut HairAssets,
+    standard: &mut Assets<StandardMaterial>,
+    (centre, radius): (Vec3, f32),
+) {
+    let material = StandardMaterial {
+        base_color: Color::linear_rgb(0.03, 0.025, 0.022),
+        unlit: true,
+        ..default()
+    };
     commands.spawn((
         Mesh3d(assets.meshes.add(Sphere::new(0.97 * radius).mesh().uv(64, 32))),
         MeshMaterial3d(standard.add(material)),
@@ -101,7 +116,10 @@ pub fn hair_uniform(
     for (g, (light, clip)) in gpu.iter_mut().zip(lights) {
         *g = GpuLight {
             clip_from_world: clip.unwrap_or(Mat4::IDENTITY),
-            direction: light.direction.normalize_or(Vec3::Y).extend(if clip.is_some() { 1.0 } else { 0.0 }),
+            direction: light
+                .direction
+                .normalize_or(Vec3::Y)
+                .extend(if clip.is_some() { 1.0 } else { 0.0 }),
             irradiance: light.irradiance.extend(0.0),
         };
     }
@@ -135,19 +153,38 @@ pub fn update_material(
     mut materials: ResMut<Assets<HairMaterial>>,
     mut buffers: ResMut<Assets<ShaderBuffer>>,
 ) {
-    let (Some(handle), Some(tables)) = (handle, tables) else { return };
-    let mut slots: Vec<(usize, HairLight, Option<Mat4>)> =
-        lights.iter().map(|(l, m)| (m.map_or(usize::MAX, |m| m.slot), l.clone(), m.map(|m| m.clip_from_world))).collect();
+    let (Some(handle), Some(tables)) = (handle, tables) else {
+        return;
+    };
+    let mut slots: Vec<(usize, HairLight, Option<Mat4>)> = lights
+        .iter()
+        .map(|(l, m)| {
+            (
+                m.map_or(usize::MAX, |m| m.slot),
+                l.clone(),
+                m.map(|m| m.clip_from_world),
+            )
+        })
+        .collect();
     slots.sort_by_key(|s| s.0);
     let list: Vec<(HairLight, Option<Mat4>)> = slots.into_iter().map(|(_, l, c)| (l, c)).collect();
     let uniform = hair_uniform(&tables.0, &list, &settings);
-    let Some(current) = materials.get(&handle.0) else { return };
-    let key = HairMaterialKey { terms: look.terms, ..current.key };
+    let Some(current) = materials.get(&handle.0) else {
+        return;
+    };
+    let key = HairMaterialKey {
+        terms: look.terms,
+        ..current.key
+    };
     let new_tables = tables.is_changed() || current.tables == Handle::default();
     if current.uniform == uniform && current.key == key && !new_tables {
         return;
     }
-    let tables_handle = if new_tables { buffers.add(tables_buffer(&tables.0)) } else { current.tables.clone() };
+    let tables_handle = if new_tables {
+        buffers.add(tables_buffer(&tables.0))
+    } else {
+        current.tables.clone()
+    };
     if let Some(mut m) = materials.get_mut(&handle.0) {
         m.uniform = uniform;
         m.key = key;

@@ -9,8 +9,8 @@ use std::time::Duration;
 
 use bevy::app::ScheduleRunnerPlugin;
 use bevy::camera::{Hdr, RenderTarget};
-use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
 use bevy::core_pipeline::prepass::DepthPrepass;
+use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
 use bevy::prelude::*;
 use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use bevy::render::render_resource::{TextureFormat, TextureUsages};
@@ -18,11 +18,11 @@ use bevy::window::ExitCondition;
 use bevy::winit::WinitPlugin;
 use thiserror::Error;
 
+use super::HairRenderPlugin;
 use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight, PipelinesSettled};
 use super::hair::{HairAssets, HairMaterialHandle, spawn_hair, spawn_head};
 use super::luts::{CurrentTables, HairLook};
 use super::material::HairMaterial;
-use super::HairRenderPlugin;
 use crate::dual::{TableDims, Terms};
 use crate::scene::{GroomSource, Light, Scene, SceneError};
 use crate::strands::groom::GroomRecipe;
@@ -96,17 +96,30 @@ impl RenderRequest {
     pub fn from_scene(path: &Path) -> Result<Self, SceneError> {
         let scene = Scene::load(path)?;
         let head = head_of(&scene, path);
-        Ok(Self { head, ..Self::new(&scene, scene.strands(path)?, scene.fiber_params(path)?) })
+        Ok(Self {
+            head,
+            ..Self::new(&scene, scene.strands(path)?, scene.fiber_params(path)?)
+        })
     }
 
     /// The shipped default scene, groom and look, embedded in the binary (needs no files).
     pub fn embedded_default() -> Self {
-        let scene = Scene::from_ron(DEFAULT_SCENE.as_bytes(), Path::new("default.scene.ron")).expect("the embedded scene is valid");
-        let strands = crate::strands::parse(GroomFormat::GroomRon, Path::new("default.groom.ron"), DEFAULT_GROOM.as_bytes())
-            .expect("the embedded groom is valid");
+        let scene = Scene::from_ron(DEFAULT_SCENE.as_bytes(), Path::new("default.scene.ron"))
+            .expect("the embedded scene is valid");
+        let strands = crate::strands::parse(
+            GroomFormat::GroomRon,
+            Path::new("default.groom.ron"),
+            DEFAULT_GROOM.as_bytes(),
+        )
+        .expect("the embedded groom is valid");
         let fiber = crate::presets::shipped("blond").expect("the embedded look is valid");
-        let scalp = ron::from_str::<GroomRecipe>(DEFAULT_GROOM).expect("the embedded groom is valid").scalp;
-        Self { head: Some((scalp.center, scalp.radius)), ..Self::new(&scene, strands, fiber) }
+        let scalp = ron::from_str::<GroomRecipe>(DEFAULT_GROOM)
+            .expect("the embedded groom is valid")
+            .scalp;
+        Self {
+            head: Some((scalp.center, scalp.radius)),
+            ..Self::new(&scene, strands, fiber)
+        }
     }
 
     /// A request from a scene with its strands and look resolved.
@@ -115,17 +128,29 @@ impl RenderRequest {
             .lights
             .iter()
             .filter_map(|l| match l {
-                Light::Directional { direction, irradiance } => {
-                    Some(HairLight { direction: -direction.normalize(), irradiance: *irradiance, deep_opacity: true })
-                }
+                Light::Directional { direction, irradiance } => Some(HairLight {
+                    direction: -direction.normalize(),
+                    irradiance: *irradiance,
+                    deep_opacity: true,
+                }),
                 Light::Point { .. } => None,
             })
             .collect();
-        let dims = TableDims { theta: scene.render.theta_samples, ..TableDims::default() };
-        let deep_opacity = DeepOpacitySettings { layers: scene.render.deep_opacity_layers, ..default() };
+        let dims = TableDims {
+            theta: scene.render.theta_samples,
+            ..TableDims::default()
+        };
+        let deep_opacity = DeepOpacitySettings {
+            layers: scene.render.deep_opacity_layers,
+            ..default()
+        };
         Self {
             strands,
-            look: HairLook { fiber, terms: Terms::DUAL, dims },
+            look: HairLook {
+                fiber,
+                terms: Terms::DUAL,
+                dims,
+            },
             lights,
             camera: scene.camera.clone(),
             background: scene.background,
@@ -156,18 +181,35 @@ pub fn headless_app(request: RenderRequest, result: Arc<Mutex<Option<Capture>>>)
     let mut app = App::new();
     app.add_plugins(
         DefaultPlugins
-            .set(WindowPlugin { primary_window: None, exit_condition: ExitCondition::DontExit, ..default() })
+            .set(WindowPlugin {
+                primary_window: None,
+                exit_condition: ExitCondition::DontExit,
+                ..default()
+            })
             .disable::<WinitPlugin>(),
     )
     .add_plugins(HairRenderPlugin)
     .insert_resource(request.look.clone())
     .insert_resource(request.deep_opacity.clone())
-    .insert_resource(ClearColor(Color::linear_rgba(request.background.x, request.background.y, request.background.z, 0.0)));
+    .insert_resource(ClearColor(Color::linear_rgba(
+        request.background.x,
+        request.background.y,
+        request.background.z,
+        0.0,
+    )));
     let (w, h) = request.camera.resolution;
     let mut target = Image::new_target_texture(w, h, TextureFormat::Rgba32Float, None);
     target.texture_descriptor.usage |= TextureUsages::COPY_SRC;
     let target = app.world_mut().resource_mut::<Assets<Image>>().add(target);
-    app.insert_resource(Pending { request, target, settled_frames: 0, frames: 0, asked: false, result }).add_systems(Startup, setup);
+    app.insert_resource(Pending {
+        request,
+        target,
+        settled_frames: 0,
+        frames: 0,
+        asked: false,
+        result,
+    })
+    .add_systems(Startup, setup);
     app
 }
 
@@ -175,7 +217,8 @@ pub fn headless_app(request: RenderRequest, result: Arc<Mutex<Option<Capture>>>)
 pub fn render(request: RenderRequest) -> Result<Capture, RenderError> {
     let result = Arc::new(Mutex::new(None));
     let mut app = headless_app(request, result.clone());
-    app.add_plugins(ScheduleRunnerPlugin::run_loop(Duration::ZERO)).add_systems(Last, drive);
+    app.add_plugins(ScheduleRunnerPlugin::run_loop(Duration::ZERO))
+        .add_systems(Last, drive);
     app.run();
     let capture = result.lock().map_err(|_| RenderError::NoImage)?.take();
     capture.ok_or(RenderError::NoImage)
@@ -220,7 +263,11 @@ fn setup(
         DepthPrepass,
         Tonemapping::None,
         DebandDither::Disabled,
-        Projection::Perspective(PerspectiveProjection { fov: c.fov_y_deg.to_radians(), aspect_ratio: w as f32 / h as f32, ..default() }),
+        Projection::Perspective(PerspectiveProjection {
+            fov: c.fov_y_deg.to_radians(),
+            aspect_ratio: w as f32 / h as f32,
+            ..default()
+        }),
         Transform::from_translation(c.position).looking_at(c.target, c.up),
     ));
 }
@@ -241,19 +288,27 @@ fn drive(world: &mut World) {
     pending.asked = true;
     let (w, h) = pending.request.camera.resolution;
     let (slot, target) = (pending.result.clone(), pending.target.clone());
-    world.spawn(Readback::texture(target)).observe(move |event: On<ReadbackComplete>, mut commands: Commands| {
-        let row = (w as usize * 16).div_ceil(256) * 256;
-        let pixels = (0..h as usize)
-            .flat_map(|y| {
-                let bytes = &event.data[y * row..y * row + w as usize * 16];
-                bytes.chunks_exact(16).map(|p| std::array::from_fn(|c| f32::from_le_bytes(p[4 * c..4 * c + 4].try_into().unwrap())))
-            })
-            .collect();
-        if let Ok(mut r) = slot.lock() {
-            *r = Some(Capture { width: w, height: h, pixels });
-        }
-        commands.entity(event.entity).despawn();
-    });
+    world
+        .spawn(Readback::texture(target))
+        .observe(move |event: On<ReadbackComplete>, mut commands: Commands| {
+            let row = (w as usize * 16).div_ceil(256) * 256;
+            let pixels = (0..h as usize)
+                .flat_map(|y| {
+                    let bytes = &event.data[y * row..y * row + w as usize * 16];
+                    bytes
+                        .chunks_exact(16)
+                        .map(|p| std::array::from_fn(|c| f32::from_le_bytes(p[4 * c..4 * c + 4].try_into().unwrap())))
+                })
+                .collect();
+            if let Ok(mut r) = slot.lock() {
+                *r = Some(Capture {
+                    width: w,
+                    height: h,
+                    pixels,
+                });
+            }
+            commands.entity(event.entity).despawn();
+        });
 }
 
 impl Capture {

@@ -60,8 +60,20 @@ impl LobeConstants {
         let alpha = Vec4::from_array(std::array::from_fn(|p| shapes[p].alpha));
         let beta2 = Vec4::from_array(std::array::from_fn(|p| shapes[p].beta2));
         match fiber {
-            Fiber::Marschner(_) => Self { alpha, beta2, chiang_v: Vec4::ZERO, model: 0, chiang_tilt: 0.0 },
-            Fiber::Chiang(c) => Self { alpha, beta2, chiang_v: Vec4::from_array(c.v), model: 1, chiang_tilt: c.alpha },
+            Fiber::Marschner(_) => Self {
+                alpha,
+                beta2,
+                chiang_v: Vec4::ZERO,
+                model: 0,
+                chiang_tilt: 0.0,
+            },
+            Fiber::Chiang(c) => Self {
+                alpha,
+                beta2,
+                chiang_v: Vec4::from_array(c.v),
+                model: 1,
+                chiang_tilt: c.alpha,
+            },
         }
     }
 }
@@ -79,7 +91,11 @@ pub struct HairLook {
 
 impl Default for HairLook {
     fn default() -> Self {
-        Self { fiber: FiberParams::default(), terms: Terms::DUAL, dims: TableDims::default() }
+        Self {
+            fiber: FiberParams::default(),
+            terms: Terms::DUAL,
+            dims: TableDims::default(),
+        }
     }
 }
 
@@ -127,7 +143,9 @@ pub fn start_bake(look: Res<HairLook>, mut queue: ResMut<BakeQueue>, mut bakes: 
 /// Swaps in a finished bake: `CurrentTables` is replaced and the counters move.
 pub fn finish_bake(mut commands: Commands, mut queue: ResMut<BakeQueue>, mut bakes: ResMut<TableBakes>) {
     let Some(task) = queue.task.as_mut() else { return };
-    let Some((_, _, tables, ms)) = block_on(future::poll_once(task)) else { return };
+    let Some((_, _, tables, ms)) = block_on(future::poll_once(task)) else {
+        return;
+    };
     queue.task = None;
     bakes.finished += 1;
     bakes.last_ms = ms;
@@ -147,7 +165,10 @@ mod tests {
         // a_f row first, σ_b² row last among the θ rows, then N_1 (TT) at its [lobe][θ][φ] offset.
         assert_eq!(packed[3][..3], t.a_f[3].to_array());
         assert_eq!(packed[5 * 8 + 2][..3], t.sigma_b2[2].to_array());
-        assert_eq!(packed[THETA_ROWS * 8 + 8 * 6 + 2 * 6 + 1][..3], t.azimuthal[1][2 * 6 + 1].to_array());
+        assert_eq!(
+            packed[THETA_ROWS * 8 + 8 * 6 + 2 * 6 + 1][..3],
+            t.azimuthal[1][2 * 6 + 1].to_array()
+        );
         let g = THETA_ROWS * 8 + 4 * 8 * 6;
         assert_eq!(packed[g + 3 * 8 * 6 + 5][..3], t.azimuthal_global[3][5].to_array());
     }

@@ -69,7 +69,10 @@ pub struct HairMaterialKey {
 
 impl Default for HairMaterialKey {
     fn default() -> Self {
-        Self { terms: Terms::DUAL, debug_inputs: false }
+        Self {
+            terms: Terms::DUAL,
+            debug_inputs: false,
+        }
     }
 }
 
@@ -167,7 +170,9 @@ impl Material for HairMaterial {
     ) -> Result<(), SpecializedMeshPipelineError> {
         ribbon_pipeline(descriptor, layout)?;
         if let Some(fragment) = descriptor.fragment.as_mut() {
-            fragment.shader_defs.extend(key.bind_group_data.shader_defs().into_iter().map(Into::into));
+            fragment
+                .shader_defs
+                .extend(key.bind_group_data.shader_defs().into_iter().map(Into::into));
         }
         Ok(())
     }

@@ -20,8 +20,8 @@ use bevy::render::storage::ShaderBuffer;
 use bevy::render::{Render, RenderApp, RenderSystems};
 
 use deep_opacity::{
-    DeepOpacityRebuilds, DeepOpacitySettings, DomDepthMaterial, PipelinesSettled, request_rebuilds, time_rebuilds,
-    settle_rebuilds,
+    DeepOpacityRebuilds, DeepOpacitySettings, DomDepthMaterial, PipelinesSettled, request_rebuilds, settle_rebuilds,
+    time_rebuilds,
 };
 use luts::{BakeQueue, HairLook, TableBakes, finish_bake, start_bake};
 use material::HairMaterial;
@@ -58,11 +58,17 @@ impl Plugin for LookPlugin {
             .init_resource::<BakeQueue>()
             .init_resource::<DeepOpacitySettings>()
             .init_resource::<DeepOpacityRebuilds>()
-            .configure_sets(Update, (HairSystems::Bake, HairSystems::DeepOpacity, HairSystems::Material).chain())
+            .configure_sets(
+                Update,
+                (HairSystems::Bake, HairSystems::DeepOpacity, HairSystems::Material).chain(),
+            )
             .add_systems(Update, (start_bake, finish_bake).chain().in_set(HairSystems::Bake))
             .add_systems(
                 Update,
-                (settle_rebuilds, request_rebuilds, time_rebuilds).chain().in_set(HairSystems::DeepOpacity).run_if(resource_exists::<deep_opacity::HairBounds>),
+                (settle_rebuilds, request_rebuilds, time_rebuilds)
+                    .chain()
+                    .in_set(HairSystems::DeepOpacity)
+                    .run_if(resource_exists::<deep_opacity::HairBounds>),
             )
             .add_systems(Update, hair::update_material.in_set(HairSystems::Material));
     }
@@ -82,12 +88,18 @@ impl Plugin for HairRenderPlugin {
         ));
         let settled = PipelinesSettled::default();
         app.insert_resource(settled.clone());
-        let Some(render_app) = app.get_sub_app_mut(RenderApp) else { return };
-        render_app.insert_resource(settled).add_systems(Render, report_pipelines.in_set(RenderSystems::Cleanup));
+        let Some(render_app) = app.get_sub_app_mut(RenderApp) else {
+            return;
+        };
+        render_app
+            .insert_resource(settled)
+            .add_systems(Render, report_pipelines.in_set(RenderSystems::Cleanup));
     }
 }
 
 /// Tells the main world whether any pipeline is still compiling.
 fn report_pipelines(cache: Res<PipelineCache>, settled: Res<PipelinesSettled>) {
-    settled.0.store(cache.waiting_pipelines().next().is_none(), Ordering::Relaxed);
+    settled
+        .0
+        .store(cache.waiting_pipelines().next().is_none(), Ordering::Relaxed);
 }

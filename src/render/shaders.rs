@@ -17,17 +17,42 @@ pub const DOM_ACCUMULATE: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53
 pub const LIBRARY: [(&str, &str); 5] = [
     ("shaders/hair/types.wgsl", include_str!("../../shaders/hair/types.wgsl")),
     ("shaders/hair/fiber.wgsl", include_str!("../../shaders/hair/fiber.wgsl")),
-    ("shaders/hair/dual_scattering.wgsl", include_str!("../../shaders/hair/dual_scattering.wgsl")),
-    ("shaders/hair/deep_opacity.wgsl", include_str!("../../shaders/hair/deep_opacity.wgsl")),
-    ("shaders/hair/ribbon.wgsl", include_str!("../../shaders/hair/ribbon.wgsl")),
+    (
+        "shaders/hair/dual_scattering.wgsl",
+        include_str!("../../shaders/hair/dual_scattering.wgsl"),
+    ),
+    (
+        "shaders/hair/deep_opacity.wgsl",
+        include_str!("../../shaders/hair/deep_opacity.wgsl"),
+    ),
+    (
+        "shaders/hair/ribbon.wgsl",
+        include_str!("../../shaders/hair/ribbon.wgsl"),
+    ),
 ];
 
 /// Entry shaders: (handle, path, source).
 pub const ENTRIES: [(Handle<Shader>, &str, &str); 4] = [
-    (HAIR_MATERIAL, "shaders/hair_material.wgsl", include_str!("../../shaders/hair_material.wgsl")),
-    (HAIR_PREPASS, "shaders/hair_prepass.wgsl", include_str!("../../shaders/hair_prepass.wgsl")),
-    (DOM_DEPTH, "shaders/deep_opacity_depth.wgsl", include_str!("../../shaders/deep_opacity_depth.wgsl")),
-    (DOM_ACCUMULATE, "shaders/deep_opacity_accumulate.wgsl", include_str!("../../shaders/deep_opacity_accumulate.wgsl")),
+    (
+        HAIR_MATERIAL,
+        "shaders/hair_material.wgsl",
+        include_str!("../../shaders/hair_material.wgsl"),
+    ),
+    (
+        HAIR_PREPASS,
+        "shaders/hair_prepass.wgsl",
+        include_str!("../../shaders/hair_prepass.wgsl"),
+    ),
+    (
+        DOM_DEPTH,
+        "shaders/deep_opacity_depth.wgsl",
+        include_str!("../../shaders/deep_opacity_depth.wgsl"),
+    ),
+    (
+        DOM_ACCUMULATE,
+        "shaders/deep_opacity_accumulate.wgsl",
+        include_str!("../../shaders/deep_opacity_accumulate.wgsl"),
+    ),
 ];
 
 /// Registers every hair shader with the asset system; libraries stay loaded for the app's life (their strong

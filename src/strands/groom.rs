@@ -89,7 +89,12 @@ pub struct Scalp {
 
 impl Default for Scalp {
     fn default() -> Self {
-        Self { center: Vec3::ZERO, radius: 0.1, axis: Vec3::new(0.0, 1.0, -0.35), cap_angle_deg: 95.0 }
+        Self {
+            center: Vec3::ZERO,
+            radius: 0.1,
+            axis: Vec3::new(0.0, 1.0, -0.35),
+            cap_angle_deg: 95.0,
+        }
     }
 }
 
@@ -150,7 +155,10 @@ impl Default for GroomRecipe {
     fn default() -> Self {
         Self {
             seed: 1,
-            style: Style::Wavy { amplitude: 0.008, wavelength: 0.06 },
+            style: Style::Wavy {
+                amplitude: 0.008,
+                wavelength: 0.06,
+            },
             strands: 15_000,
             points_per_strand: 32,
             length: 0.25,
@@ -159,7 +167,10 @@ impl Default for GroomRecipe {
             tip_radius_scale: default_tip_scale(),
             gravity: default_gravity(),
             scalp: Scalp::default(),
-            clumping: Clumping { clumps: 300, strength: 0.4 },
+            clumping: Clumping {
+                clumps: 300,
+                strength: 0.4,
+            },
         }
     }
 }
@@ -183,7 +194,15 @@ pub enum GroomError {
 }
 
 fn check(field: &'static str, value: f32, ok: bool, expected: &'static str) -> Result<(), GroomError> {
-    if value.is_finite() && ok { Ok(()) } else { Err(GroomError::Field { field, value: value.to_string(), expected }) }
+    if value.is_finite() && ok {
+        Ok(())
+    } else {
+        Err(GroomError::Field {
+            field,
+            value: value.to_string(),
+            expected,
+        })
+    }
 }
 
 /// Smooth 0→1 ramp between `a` and `b`.
@@ -207,16 +226,29 @@ impl GroomRecipe {
             return field("strands", "0".into(), "must be ≥ 1");
         }
         if !(2..=1024).contains(&self.points_per_strand) {
-            return field("points_per_strand", self.points_per_strand.to_string(), "must be in [2, 1024]");
+            return field(
+                "points_per_strand",
+                self.points_per_strand.to_string(),
+                "must be in [2, 1024]",
+            );
         }
         if u64::from(self.strands) * u64::from(self.points_per_strand) > MAX_GROOM_POINTS {
-            return field("strands", self.strands.to_string(), "strands × points_per_strand must be ≤ 50M");
+            return field(
+                "strands",
+                self.strands.to_string(),
+                "strands × points_per_strand must be ≤ 50M",
+            );
         }
         if self.clumping.clumps > 10_000 {
             return field("clumping.clumps", self.clumping.clumps.to_string(), "must be ≤ 10000");
         }
         check("length", self.length, self.length > 0.0, "must be > 0")?;
-        check("length_jitter", self.length_jitter, (0.0..1.0).contains(&self.length_jitter), "must be in [0, 1)")?;
+        check(
+            "length_jitter",
+            self.length_jitter,
+            (0.0..1.0).contains(&self.length_jitter),
+            "must be in [0, 1)",
+        )?;
         check("radius", self.radius, self.radius > 0.0, "must be > 0")?;
         let tip = self.tip_radius_scale;
         check("tip_radius_scale", tip, tip > 0.0 && tip <= 1.0, "must be in (0, 1]")?;
@@ -228,13 +260,27 @@ impl GroomRecipe {
             "must be in [0, 1]",
         )?;
         let s = &self.scalp;
-        for (f, v) in [("scalp.center.x", s.center.x), ("scalp.center.y", s.center.y), ("scalp.center.z", s.center.z)] {
+        for (f, v) in [
+            ("scalp.center.x", s.center.x),
+            ("scalp.center.y", s.center.y),
+            ("scalp.center.z", s.center.z),
+        ] {
             check(f, v, true, "must be finite")?;
         }
         check("scalp.radius", s.radius, s.radius > 0.0, "must be > 0")?;
-        check("scalp.axis", s.axis.length(), s.axis.length() > 1e-6, "must be a finite, non-zero vector")?;
+        check(
+            "scalp.axis",
+            s.axis.length(),
+            s.axis.length() > 1e-6,
+            "must be a finite, non-zero vector",
+        )?;
         let cap = s.cap_angle_deg;
-        check("scalp.cap_angle_deg", cap, cap > 0.0 && cap <= 180.0, "must be in (0, 180]")?;
+        check(
+            "scalp.cap_angle_deg",
+            cap,
+            cap > 0.0 && cap <= 180.0,
+            "must be in (0, 180]",
+        )?;
         match self.style {
             Style::Straight => Ok(()),
             Style::Wavy { amplitude, wavelength } => {
@@ -257,9 +303,10 @@ impl GroomRecipe {
         if !guides.is_empty() {
             let strength = self.clumping.strength;
             points.par_chunks_mut(n).for_each(|strand| {
-                let nearest = guides
-                    .chunks(n)
-                    .min_by(|a, b| a[0].distance_squared(strand[0]).total_cmp(&b[0].distance_squared(strand[0])));
+                let nearest = guides.chunks(n).min_by(|a, b| {
+                    a[0].distance_squared(strand[0])
+                        .total_cmp(&b[0].distance_squared(strand[0]))
+                });
                 let Some(guide) = nearest else { return };
                 for (j, (p, g)) in strand.iter_mut().zip(guide).enumerate() {
                     *p = self.push_out(p.lerp(*g, strength * j as f32 / (n - 1) as f32));
@@ -267,10 +314,17 @@ impl GroomRecipe {
             });
         }
         let tip = self.tip_radius_scale;
-        let radius =
-            (0..points.len()).map(|k| self.radius * (1.0 + (tip - 1.0) * (k % n) as f32 / (n - 1) as f32)).collect();
+        let radius = (0..points.len())
+            .map(|k| self.radius * (1.0 + (tip - 1.0) * (k % n) as f32 / (n - 1) as f32))
+            .collect();
         let offsets = (0..=self.strands).map(|i| i * self.points_per_strand).collect();
-        Ok(Strands { points, offsets, radius, color: None, transparency: None })
+        Ok(Strands {
+            points,
+            offsets,
+            radius,
+            color: None,
+            transparency: None,
+        })
     }
 
     /// `count` strands of the random stream `stream`, grown in parallel, flattened (`count × points_per_strand`).
@@ -287,7 +341,11 @@ impl GroomRecipe {
     fn push_out(&self, p: Vec3) -> Vec3 {
         let (c, r) = (self.scalp.center, self.scalp.radius * 1.01);
         let q = p - c;
-        if q.length_squared() < r * r && q.length_squared() > 0.0 { c + q * (r / q.length()) } else { p }
+        if q.length_squared() < r * r && q.length_squared() > 0.0 {
+            c + q * (r / q.length())
+        } else {
+            p
+        }
     }
 
     /// A root direction on the cap with a density that thins toward the hairline (to 15 % at the edge).
@@ -357,15 +415,27 @@ mod tests {
     use super::*;
 
     fn small(seed: u64, style: Style) -> GroomRecipe {
-        GroomRecipe { seed, style, strands: 500, points_per_strand: 16, ..GroomRecipe::default() }
+        GroomRecipe {
+            seed,
+            style,
+            strands: 500,
+            points_per_strand: 16,
+            ..GroomRecipe::default()
+        }
     }
 
     #[test]
     fn same_seed_same_groom_different_seed_different_groom() {
         for style in [
             Style::Straight,
-            Style::Wavy { amplitude: 0.01, wavelength: 0.05 },
-            Style::Curly { radius: 0.005, pitch: 0.02 },
+            Style::Wavy {
+                amplitude: 0.01,
+                wavelength: 0.05,
+            },
+            Style::Curly {
+                radius: 0.005,
+                pitch: 0.02,
+            },
         ] {
             let a = small(7, style.clone()).generate().unwrap();
             a.validate().unwrap();
@@ -411,7 +481,12 @@ mod tests {
             });
             count.count() as f32 / ((lo * cap).cos() - (hi * cap).cos())
         };
-        assert!(band(0.0, 0.5) > 2.5 * band(0.8, 1.0), "{} vs {}", band(0.0, 0.5), band(0.8, 1.0));
+        assert!(
+            band(0.0, 0.5) > 2.5 * band(0.8, 1.0),
+            "{} vs {}",
+            band(0.0, 0.5),
+            band(0.8, 1.0)
+        );
     }
 
     #[test]
@@ -419,9 +494,21 @@ mod tests {
         let e = GroomRecipe::from_ron(
             b"(seed: 1, style: Straight, strands: 10, points_per_strand: 1, length: 0.2, radius: 4e-5)",
         );
-        assert!(matches!(e, Err(GroomError::Field { field: "points_per_strand", .. })));
+        assert!(matches!(
+            e,
+            Err(GroomError::Field {
+                field: "points_per_strand",
+                ..
+            })
+        ));
         let e = GroomRecipe::from_ron(b"(seed: 1, style: Wavy(amplitude: 0.01, wavelength: 0.0), strands: 10, points_per_strand: 8, length: 0.2, radius: 4e-5)");
-        assert!(matches!(e, Err(GroomError::Field { field: "style.wavelength", .. })));
+        assert!(matches!(
+            e,
+            Err(GroomError::Field {
+                field: "style.wavelength",
+                ..
+            })
+        ));
         let e = GroomRecipe::from_ron(
             b"(seed: 1, style: Straight, strands: 10, points_per_strand: 8, length: 0.2, radius: 4e-5, colour: 3)",
         );

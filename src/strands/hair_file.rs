@@ -149,7 +149,12 @@ fn layout(h: &Header, len: u64) -> Result<Layout, HairError> {
         let start = at;
         at += bytes;
         if at > len {
-            return Err(HairError::Truncated { field, offset: start, needed: bytes, len });
+            return Err(HairError::Truncated {
+                field,
+                offset: start,
+                needed: bytes,
+                len,
+            });
         }
         Ok(Some(start))
     };
@@ -159,13 +164,29 @@ fn layout(h: &Header, len: u64) -> Result<Layout, HairError> {
     let transparency = take(h.flags & HAS_TRANSPARENCY != 0, "transparency", 4 * pc)?;
     let color = take(h.flags & HAS_COLOR != 0, "color", 12 * pc)?;
     if at < len {
-        return Err(HairError::TrailingBytes { expected: at, len, extra: len - at });
+        return Err(HairError::TrailingBytes {
+            expected: at,
+            len,
+            extra: len - at,
+        });
     }
-    Ok(Layout { segments, points, thickness, transparency, color })
+    Ok(Layout {
+        segments,
+        points,
+        thickness,
+        transparency,
+        color,
+    })
 }
 
 fn bad(field: &'static str, index: u64, offset: u64, value: impl ToString, expected: &'static str) -> HairError {
-    HairError::BadValue { field, index, offset, value: value.to_string(), expected }
+    HairError::BadValue {
+        field,
+        index,
+        offset,
+        value: value.to_string(),
+        expected,
+    }
 }
 
 /// Reads `count` values of `stride` bytes from `start`, checking each with `ok`.
@@ -194,7 +215,12 @@ fn read_array<'a, T: ToString>(
 pub fn read(bytes: &[u8]) -> Result<Strands, HairError> {
     let len = bytes.len() as u64;
     if bytes.len() < HEADER_BYTES {
-        return Err(HairError::Truncated { field: "header", offset: 0, needed: HEADER_BYTES as u64, len });
+        return Err(HairError::Truncated {
+            field: "header",
+            offset: 0,
+            needed: HEADER_BYTES as u64,
+            len,
+        });
     }
     let b = Bytes(bytes);
     let magic: [u8; 4] = b.array(0);
@@ -213,7 +239,11 @@ pub fn read(bytes: &[u8]) -> Result<Strands, HairError> {
     }
     let at = layout(&h, len)?;
 
-    let mismatch = |field, implied| HairError::PointCountMismatch { field, implied, point_count: h.point_count };
+    let mismatch = |field, implied| HairError::PointCountMismatch {
+        field,
+        implied,
+        point_count: h.point_count,
+    };
     let counts: Vec<u32> = match at.segments {
         Some(start) => {
             let expected = "must be ≥ 1 (a strand needs 2 points)";
@@ -233,7 +263,13 @@ pub fn read(bytes: &[u8]) -> Result<Strands, HairError> {
         }
         None => {
             if h.default_segments == 0 && h.hair_count > 0 {
-                return Err(bad("default_segments", 0, 16, 0, "must be ≥ 1 (a strand needs 2 points)"));
+                return Err(bad(
+                    "default_segments",
+                    0,
+                    16,
+                    0,
+                    "must be ≥ 1 (a strand needs 2 points)",
+                ));
             }
             // Checked before allocating: hair_count is not bounded by the file length here.
             let implied = u64::from(h.hair_count) * (u64::from(h.default_segments) + 1);
@@ -252,8 +288,14 @@ pub fn read(bytes: &[u8]) -> Result<Strands, HairError> {
     }));
 
     let pc = h.point_count;
-    let points =
-        read_array(&b, ("points", at.points, 12), pc, Bytes::vec3, |p: &Vec3| p.is_finite(), "must be finite")?;
+    let points = read_array(
+        &b,
+        ("points", at.points, 12),
+        pc,
+        Bytes::vec3,
+        |p: &Vec3| p.is_finite(),
+        "must be finite",
+    )?;
     let radius = match at.thickness {
         Some(start) => read_array(
             &b,
@@ -277,14 +319,36 @@ pub fn read(bytes: &[u8]) -> Result<Strands, HairError> {
     let transparency = at
         .transparency
         .map(|start| {
-            read_array(&b, ("transparency", start, 4), pc, Bytes::f32, |t| (0.0..=1.0).contains(t), "must be in [0, 1]")
+            read_array(
+                &b,
+                ("transparency", start, 4),
+                pc,
+                Bytes::f32,
+                |t| (0.0..=1.0).contains(t),
+                "must be in [0, 1]",
+            )
         })
         .transpose()?;
     let color = at
         .color
-        .map(|start| read_array(&b, ("color", start, 12), pc, Bytes::vec3, |c: &Vec3| c.is_finite(), "must be finite"))
+        .map(|start| {
+            read_array(
+                &b,
+                ("color", start, 12),
+                pc,
+                Bytes::vec3,
+                |c: &Vec3| c.is_finite(),
+                "must be finite",
+            )
+        })
         .transpose()?;
-    let strands = Strands { points, offsets, radius, color, transparency };
+    let strands = Strands {
+        points,
+        offsets,
+        radius,
+        color,
+        transparency,
+    };
     strands.validate()?;
     Ok(strands)
 }
@@ -295,7 +359,11 @@ pub fn write(strands: &Strands) -> Result<Vec<u8>, HairError> {
     strands.validate()?;
     let n = strands.point_count();
     let mut flags = HAS_SEGMENTS | HAS_POINTS | HAS_THICKNESS;
-    flags |= if strands.transparency.is_some() { HAS_TRANSPARENCY } else { 0 };
+    flags |= if strands.transparency.is_some() {
+        HAS_TRANSPARENCY
+    } else {
+        0
+    };
     flags |= if strands.color.is_some() { HAS_COLOR } else { 0 };
     let mut out = Vec::with_capacity(HEADER_BYTES + 2 * strands.strand_count() + 32 * n);
     out.extend_from_slice(b"HAIR");
@@ -310,7 +378,10 @@ pub fn write(strands: &Strands) -> Result<Vec<u8>, HairError> {
     info[..12].copy_from_slice(b"hair-lookdev");
     out.extend_from_slice(&info);
     for (strand, r) in strands.ranges().enumerate() {
-        let segments = u16::try_from(r.len() - 1).map_err(|_| HairError::StrandTooLong { strand, points: r.len() })?;
+        let segments = u16::try_from(r.len() - 1).map_err(|_| HairError::StrandTooLong {
+            strand,
+            points: r.len(),
+        })?;
         out.extend_from_slice(&segments.to_le_bytes());
     }
     let put =
@@ -331,7 +402,11 @@ mod tests {
     use super::*;
 
     fn sample() -> Strands {
-        let a = [Vec3::new(0.1, 0.2, 0.3), Vec3::new(1.0, -2.5, 3.25), Vec3::new(1e-7, 7.0, -0.0)];
+        let a = [
+            Vec3::new(0.1, 0.2, 0.3),
+            Vec3::new(1.0, -2.5, 3.25),
+            Vec3::new(1e-7, 7.0, -0.0),
+        ];
         let b = [Vec3::Y, Vec3::new(0.0, -3.0, 4.0)];
         let mut s = Strands::from_polylines([&a[..], &b[..]], 3.3e-5);
         s.radius[2] = 1.234_567e-4;
@@ -366,11 +441,18 @@ mod tests {
         f.extend_from_slice(&[2, 0, 1, 0]); // segments: 2, 1
         let floats =
             |f: &mut Vec<u8>, xs: &[f32]| xs.iter().for_each(|x| f.extend_from_slice(&x.to_bits().to_le_bytes()));
-        let pts = [0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.5, 2.0, 0.0, 3.0, 0.0, 0.0, 3.0, -1.0, 0.25];
+        let pts = [
+            0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.5, 2.0, 0.0, 3.0, 0.0, 0.0, 3.0, -1.0, 0.25,
+        ];
         floats(&mut f, &pts);
         floats(&mut f, &[0.1, 0.08, 0.06, 0.2, 0.1]); // thickness (diameter)
         floats(&mut f, &[0.0, 0.1, 0.2, 0.3, 0.4]); // transparency
-        floats(&mut f, &[1.0, 0.5, 0.25, 1.0, 0.5, 0.25, 0.9, 0.9, 0.9, 0.1, 0.2, 0.3, 0.0, 0.0, 1.0]);
+        floats(
+            &mut f,
+            &[
+                1.0, 0.5, 0.25, 1.0, 0.5, 0.25, 0.9, 0.9, 0.9, 0.1, 0.2, 0.3, 0.0, 0.0, 1.0,
+            ],
+        );
         assert_eq!(f.len(), 128 + 4 + 60 + 20 + 20 + 60);
 
         let s = read(&f).unwrap();
@@ -404,7 +486,10 @@ mod tests {
 
     #[test]
     fn bad_files_give_clear_errors() {
-        assert!(matches!(read(b"HAIR"), Err(HairError::Truncated { field: "header", .. })));
+        assert!(matches!(
+            read(b"HAIR"),
+            Err(HairError::Truncated { field: "header", .. })
+        ));
         let mut f = header(1, 2, HAS_POINTS, 1);
         f[0] = b'X';
         assert!(matches!(read(&f), Err(HairError::BadMagic { .. })));
@@ -412,13 +497,28 @@ mod tests {
         let mut f = header(u32::MAX, 2, HAS_POINTS | HAS_SEGMENTS, 1);
         f.resize(200, 0);
         let e = read(&f).unwrap_err();
-        assert_eq!(e, HairError::Truncated { field: "segments", offset: 128, needed: 2 * u32::MAX as u64, len: 200 });
+        assert_eq!(
+            e,
+            HairError::Truncated {
+                field: "segments",
+                offset: 128,
+                needed: 2 * u32::MAX as u64,
+                len: 200
+            }
+        );
         assert!(e.to_string().contains("byte offset 128"), "{e}");
         let f = header(1, 2, HAS_SEGMENTS, 1);
         assert!(matches!(read(&f), Err(HairError::NoPoints { .. })));
         let mut f = header(1, 3, HAS_POINTS, 1);
         f.resize(128 + 36, 0);
-        assert!(matches!(read(&f), Err(HairError::PointCountMismatch { field: "default_segments", implied: 2, .. })));
+        assert!(matches!(
+            read(&f),
+            Err(HairError::PointCountMismatch {
+                field: "default_segments",
+                implied: 2,
+                ..
+            })
+        ));
         let mut f = header(1, 2, HAS_POINTS, 1);
         f.resize(128 + 24 + 3, 0);
         assert!(matches!(read(&f), Err(HairError::TrailingBytes { extra: 3, .. })));
@@ -426,7 +526,18 @@ mod tests {
         f.resize(128 + 24, 0);
         f[128 + 16..128 + 20].copy_from_slice(&f32::NAN.to_le_bytes());
         let e = read(&f).unwrap_err();
-        assert!(matches!(e, HairError::BadValue { field: "points", index: 1, offset: 140, .. }), "{e}");
+        assert!(
+            matches!(
+                e,
+                HairError::BadValue {
+                    field: "points",
+                    index: 1,
+                    offset: 140,
+                    ..
+                }
+            ),
+            "{e}"
+        );
     }
 
     /// Thousands of corrupted and random files: each must read as valid strands or give an error.

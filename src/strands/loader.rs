@@ -80,7 +80,13 @@ pub struct GroomRecipeLoader;
 
 async fn read_all(reader: &mut dyn Reader, path: &Path) -> Result<Vec<u8>, GroomFileError> {
     let mut bytes = Vec::new();
-    reader.read_to_end(&mut bytes).await.map_err(|source| GroomFileError::Io { path: path.to_path_buf(), source })?;
+    reader
+        .read_to_end(&mut bytes)
+        .await
+        .map_err(|source| GroomFileError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
     Ok(bytes)
 }
 
@@ -91,7 +97,10 @@ async fn load_parsed(
 ) -> Result<GroomAsset, GroomLoaderError> {
     let path = cx.path().path();
     let bytes = read_all(reader, path).await?;
-    Ok(GroomAsset { strands: parse(format, path, &bytes)?, meshes: Vec::new() })
+    Ok(GroomAsset {
+        strands: parse(format, path, &bytes)?,
+        meshes: Vec::new(),
+    })
 }
 
 impl AssetLoader for HairLoader {
@@ -129,17 +138,28 @@ impl AssetLoader for GltfStrandsLoader {
 
     async fn load(&self, reader: &mut dyn Reader, _: &(), cx: &mut LoadContext<'_>) -> Result<GroomAsset, Self::Error> {
         let path = cx.path().path().to_path_buf();
-        let gltf_err = |source| GroomFileError::Gltf { path: path.clone(), source };
+        let gltf_err = |source| GroomFileError::Gltf {
+            path: path.clone(),
+            source,
+        };
         let doc = GltfDocument::parse(&read_all(reader, &path).await?).map_err(gltf_err)?;
         let mut buffers = Vec::new();
         for uri in doc.external_uris() {
             let (p, u) = (path.clone(), uri.clone());
-            let asset_path = cx
-                .path()
-                .resolve_embed_str(&decode_uri(&uri))
-                .map_err(|source| GroomLoaderError::BadUri { path: p, uri: u, source })?;
+            let asset_path =
+                cx.path()
+                    .resolve_embed_str(&decode_uri(&uri))
+                    .map_err(|source| GroomLoaderError::BadUri {
+                        path: p,
+                        uri: u,
+                        source,
+                    })?;
             let bytes = cx.read_asset_bytes(asset_path).await;
-            buffers.push(bytes.map_err(|source| GroomLoaderError::Buffer { path: path.clone(), uri, source })?);
+            buffers.push(bytes.map_err(|source| GroomLoaderError::Buffer {
+                path: path.clone(),
+                uri,
+                source,
+            })?);
         }
         let scene = doc.read(buffers).map_err(gltf_err)?;
         let meshes = scene
@@ -148,7 +168,10 @@ impl AssetLoader for GltfStrandsLoader {
             .enumerate()
             .map(|(i, m)| cx.add_labeled_asset(format!("Mesh{i}"), tri_mesh(m)))
             .collect();
-        Ok(GroomAsset { strands: scene.strands, meshes })
+        Ok(GroomAsset {
+            strands: scene.strands,
+            meshes,
+        })
     }
 
     fn extensions(&self) -> &[&str] {
@@ -159,7 +182,10 @@ impl AssetLoader for GltfStrandsLoader {
 /// A glTF triangle mesh as a Bevy mesh: positions, normals (computed when the file has none), indices.
 pub fn tri_mesh(m: &TriMesh) -> Mesh {
     let mut mesh = Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default());
-    mesh.insert_attribute(Mesh::ATTRIBUTE_POSITION, m.positions.iter().map(|p| p.to_array()).collect::<Vec<_>>());
+    mesh.insert_attribute(
+        Mesh::ATTRIBUTE_POSITION,
+        m.positions.iter().map(|p| p.to_array()).collect::<Vec<_>>(),
+    );
     mesh.insert_attribute(
         Mesh::ATTRIBUTE_NORMAL,
         m.normals_or_smooth().iter().map(|n| n.to_array()).collect::<Vec<_>>(),
@@ -180,9 +206,15 @@ mod tests {
 
     fn app(assets: &str) -> App {
         let mut app = App::new();
-        app.add_plugins((MinimalPlugins, AssetPlugin { file_path: assets.to_string(), ..default() }))
-            .init_asset::<Mesh>()
-            .add_plugins(StrandsPlugin);
+        app.add_plugins((
+            MinimalPlugins,
+            AssetPlugin {
+                file_path: assets.to_string(),
+                ..default()
+            },
+        ))
+        .init_asset::<Mesh>()
+        .add_plugins(StrandsPlugin);
         app
     }
 
@@ -228,7 +260,11 @@ mod tests {
 
         let mut app = app(dir.to_str().unwrap());
         let server = app.world().resource::<AssetServer>().clone();
-        let (g, h, bad) = (server.load("sub/g.gltf"), server.load("g.hair"), server.load::<GroomAsset>("bad.hair"));
+        let (g, h, bad) = (
+            server.load("sub/g.gltf"),
+            server.load("g.hair"),
+            server.load::<GroomAsset>("bad.hair"),
+        );
         assert!(wait(&mut app, &g).is_loaded());
         assert!(wait(&mut app, &h).is_loaded());
         assert!(wait(&mut app, &bad).is_failed());

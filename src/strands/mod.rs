@@ -87,7 +87,10 @@ pub enum StrandsError {
 impl Strands {
     /// Builds strands from one polyline per strand with a constant radius (scene units); not validated.
     pub fn from_polylines<'a>(lines: impl IntoIterator<Item = &'a [Vec3]>, radius: f32) -> Self {
-        let mut s = Self { offsets: vec![0], ..Self::default() };
+        let mut s = Self {
+            offsets: vec![0],
+            ..Self::default()
+        };
         for line in lines {
             s.points.extend_from_slice(line);
             s.offsets.push(s.points.len() as u32);
@@ -123,13 +126,19 @@ impl Strands {
 
     /// Every segment, in order, as (strand, index of its first point); it runs to the next point.
     pub fn segments(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
-        self.ranges().enumerate().flat_map(|(k, r)| (r.start..r.end - 1).map(move |i| (k, i)))
+        self.ranges()
+            .enumerate()
+            .flat_map(|(k, r)| (r.start..r.end - 1).map(move |i| (k, i)))
     }
 
     /// Axis-aligned bounds of the points, scene units, `(min, max)`; radii are not included.
     /// An empty groom gives `(+∞, −∞)`.
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        self.points.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| (lo.min(*p), hi.max(*p)))
+        self.points
+            .iter()
+            .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(*p), hi.max(*p))
+            })
     }
 
     /// Heap memory held by the arrays, bytes (capacity × element size).
@@ -139,7 +148,10 @@ impl Strands {
             + self.offsets.capacity() * size_of::<u32>()
             + self.radius.capacity() * size_of::<f32>()
             + self.color.as_ref().map_or(0, |c| c.capacity() * size_of::<Vec3>())
-            + self.transparency.as_ref().map_or(0, |t| t.capacity() * size_of::<f32>())
+            + self
+                .transparency
+                .as_ref()
+                .map_or(0, |t| t.capacity() * size_of::<f32>())
     }
 
     /// Releases spare capacity (after building the arrays by pushing), so [`Strands::memory_bytes`] is the payload.
@@ -159,7 +171,11 @@ impl Strands {
             return Err(StrandsError::Empty);
         }
         let len = |field, found, expected| {
-            if found == expected { Ok(()) } else { Err(StrandsError::Length { field, found, expected }) }
+            if found == expected {
+                Ok(())
+            } else {
+                Err(StrandsError::Length { field, found, expected })
+            }
         };
         len("radius", self.radius.len(), n)?;
         if let Some(c) = &self.color {
@@ -169,21 +185,38 @@ impl Strands {
             len("transparency", t.len(), n)?;
         }
         if self.offsets[0] != 0 {
-            return Err(StrandsError::Offsets { index: 0, value: self.offsets[0] });
+            return Err(StrandsError::Offsets {
+                index: 0,
+                value: self.offsets[0],
+            });
         }
         for (strand, w) in self.offsets.windows(2).enumerate() {
             if w[1] < w[0] || w[1] as usize > n {
-                return Err(StrandsError::Offsets { index: strand + 1, value: w[1] });
+                return Err(StrandsError::Offsets {
+                    index: strand + 1,
+                    value: w[1],
+                });
             }
             if w[1] - w[0] < 2 {
-                return Err(StrandsError::TooFewPoints { strand, points: (w[1] - w[0]) as usize });
+                return Err(StrandsError::TooFewPoints {
+                    strand,
+                    points: (w[1] - w[0]) as usize,
+                });
             }
         }
         let last = self.offsets[self.offsets.len() - 1];
         if last as usize != n {
-            return Err(StrandsError::Offsets { index: self.offsets.len() - 1, value: last });
+            return Err(StrandsError::Offsets {
+                index: self.offsets.len() - 1,
+                value: last,
+            });
         }
-        let bad = |field, index, value: String, expected| StrandsError::BadValue { field, index, value, expected };
+        let bad = |field, index, value: String, expected| StrandsError::BadValue {
+            field,
+            index,
+            value,
+            expected,
+        };
         if let Some(i) = self.points.iter().position(|p| !p.is_finite()) {
             return Err(bad("points", i, format!("{}", self.points[i]), "must be finite"));
         }
@@ -193,7 +226,12 @@ impl Strands {
         if let Some(i) = self.color.iter().flatten().position(|c| !c.is_finite()) {
             return Err(bad("color", i, "non-finite".into(), "must be finite"));
         }
-        if let Some(i) = self.transparency.iter().flatten().position(|t| !(0.0..=1.0).contains(t)) {
+        if let Some(i) = self
+            .transparency
+            .iter()
+            .flatten()
+            .position(|t| !(0.0..=1.0).contains(t))
+        {
             return Err(bad("transparency", i, "out of range".into(), "must be in [0, 1]"));
         }
         Ok(())
@@ -276,13 +314,19 @@ pub fn parse(format: GroomFormat, path: &Path, bytes: &[u8]) -> Result<Strands, 
 /// Reads and validates the strands of a `.hair`, glTF (external buffers read beside it) or `*.groom.ron`
 /// file. Triangle meshes in a glTF file are dropped here (the Bevy loader keeps them).
 pub fn read_file(path: &Path) -> Result<Strands, GroomFileError> {
-    let format =
-        GroomFormat::from_path(path).ok_or_else(|| GroomFileError::UnknownFormat { path: path.to_path_buf() })?;
-    let bytes = std::fs::read(path).map_err(|source| GroomFileError::Io { path: path.to_path_buf(), source })?;
+    let format = GroomFormat::from_path(path).ok_or_else(|| GroomFileError::UnknownFormat {
+        path: path.to_path_buf(),
+    })?;
+    let bytes = std::fs::read(path).map_err(|source| GroomFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let dir = path.parent().unwrap_or(Path::new("."));
     parse_with_buffers(format, path, &bytes, |uri| {
         let file = dir.join(gltf::decode_uri(uri));
-        std::fs::read(&file).map(Some).map_err(|source| GroomFileError::Io { path: file, source })
+        std::fs::read(&file)
+            .map(Some)
+            .map_err(|source| GroomFileError::Io { path: file, source })
     })
 }
 
@@ -335,10 +379,24 @@ mod tests {
     fn validation_names_the_field() {
         let mut s = two_strands();
         s.points[4].y = f32::NAN;
-        assert!(matches!(s.validate(), Err(StrandsError::BadValue { field: "points", index: 4, .. })));
+        assert!(matches!(
+            s.validate(),
+            Err(StrandsError::BadValue {
+                field: "points",
+                index: 4,
+                ..
+            })
+        ));
         let mut s = two_strands();
         s.radius[1] = 0.0;
-        assert!(matches!(s.validate(), Err(StrandsError::BadValue { field: "radius", index: 1, .. })));
+        assert!(matches!(
+            s.validate(),
+            Err(StrandsError::BadValue {
+                field: "radius",
+                index: 1,
+                ..
+            })
+        ));
         let mut s = two_strands();
         s.offsets = vec![0, 1, 5];
         assert_eq!(s.validate(), Err(StrandsError::TooFewPoints { strand: 0, points: 1 }));
@@ -366,7 +424,10 @@ mod tests {
 
     #[test]
     fn format_from_extension() {
-        assert_eq!(GroomFormat::from_path(Path::new("a/b.GROOM.ron")), Some(GroomFormat::GroomRon));
+        assert_eq!(
+            GroomFormat::from_path(Path::new("a/b.GROOM.ron")),
+            Some(GroomFormat::GroomRon)
+        );
         assert_eq!(GroomFormat::from_path(Path::new("x.hair")), Some(GroomFormat::Hair));
         assert_eq!(GroomFormat::from_path(Path::new("x.glb")), Some(GroomFormat::Gltf));
         assert_eq!(GroomFormat::from_path(Path::new("x.ron")), None);

@@ -37,7 +37,10 @@ pub fn ribbons(strands: &Strands) -> Ribbons {
         widths: Vec::with_capacity(2 * n),
         strand_t: Vec::with_capacity(2 * n),
         sides: [-1.0, 1.0].repeat(n),
-        colors: strands.color.as_ref().map(|c| c.iter().flat_map(|c| [*c, *c]).collect()),
+        colors: strands
+            .color
+            .as_ref()
+            .map(|c| c.iter().flat_map(|c| [*c, *c]).collect()),
         indices: Vec::with_capacity(6 * strands.segment_count()),
     };
     for range in strands.ranges() {
@@ -50,7 +53,11 @@ pub fn ribbons(strands: &Strands) -> Ribbons {
                 arc += pts[j - 1].distance(*p);
             }
             let tangent = (pts[(j + 1).min(last)] - pts[j.saturating_sub(1)]).normalize_or(Vec3::Y);
-            let t = if total > 0.0 { arc / total } else { j as f32 / last as f32 };
+            let t = if total > 0.0 {
+                arc / total
+            } else {
+                j as f32 / last as f32
+            };
             let width = 2.0 * strands.radius[range.start + j];
             r.centers.extend([*p, *p]);
             r.tangents.extend([tangent, tangent]);
@@ -78,14 +85,28 @@ pub const ATTRIBUTE_HAIR_SIDE_WIDTH: MeshVertexAttribute =
 /// The mesh's AABB covers the centre lines only (ribbons add half a hair width).
 pub fn ribbon_mesh(r: &Ribbons, usage: RenderAssetUsages) -> Mesh {
     let mut mesh = Mesh::new(PrimitiveTopology::TriangleList, usage);
-    mesh.insert_attribute(Mesh::ATTRIBUTE_POSITION, r.centers.iter().map(|p| p.to_array()).collect::<Vec<_>>());
-    mesh.insert_attribute(ATTRIBUTE_HAIR_TANGENT, r.tangents.iter().map(|t| t.to_array()).collect::<Vec<_>>());
+    mesh.insert_attribute(
+        Mesh::ATTRIBUTE_POSITION,
+        r.centers.iter().map(|p| p.to_array()).collect::<Vec<_>>(),
+    );
+    mesh.insert_attribute(
+        ATTRIBUTE_HAIR_TANGENT,
+        r.tangents.iter().map(|t| t.to_array()).collect::<Vec<_>>(),
+    );
     let side_width: Vec<[f32; 2]> = r.sides.iter().zip(&r.widths).map(|(s, w)| [*s, *w]).collect();
     mesh.insert_attribute(ATTRIBUTE_HAIR_SIDE_WIDTH, side_width);
-    let uv: Vec<[f32; 2]> = r.sides.iter().zip(&r.strand_t).map(|(s, t)| [0.5 + 0.5 * s, *t]).collect();
+    let uv: Vec<[f32; 2]> = r
+        .sides
+        .iter()
+        .zip(&r.strand_t)
+        .map(|(s, t)| [0.5 + 0.5 * s, *t])
+        .collect();
     mesh.insert_attribute(Mesh::ATTRIBUTE_UV_0, uv);
     if let Some(c) = &r.colors {
-        mesh.insert_attribute(Mesh::ATTRIBUTE_COLOR, c.iter().map(|c| c.extend(1.0).to_array()).collect::<Vec<_>>());
+        mesh.insert_attribute(
+            Mesh::ATTRIBUTE_COLOR,
+            c.iter().map(|c| c.extend(1.0).to_array()).collect::<Vec<_>>(),
+        );
     }
     mesh.insert_indices(Indices::U32(r.indices.clone()));
     mesh
@@ -105,7 +126,10 @@ mod tests {
     fn two_vertices_per_point_two_triangles_per_segment() {
         let r = ribbons(&strands());
         assert_eq!(r.centers.len(), 10);
-        assert_eq!([r.tangents.len(), r.sides.len(), r.widths.len(), r.strand_t.len()], [10; 4]);
+        assert_eq!(
+            [r.tangents.len(), r.sides.len(), r.widths.len(), r.strand_t.len()],
+            [10; 4]
+        );
         assert_eq!(r.indices.len(), 6 * 3);
         assert_eq!(&r.indices[12..], &[6, 7, 8, 8, 7, 9]);
         assert!(r.indices.iter().all(|&i| (i as usize) < r.centers.len()));

@@ -39,7 +39,12 @@ pub struct LookEditor {
 impl LookEditor {
     /// An editor showing `fiber`.
     pub fn new(fiber: &FiberParams) -> Self {
-        Self { draft: fiber.clone(), message: None, save_path: "my_look.fiber.ron".into(), load_path: String::new() }
+        Self {
+            draft: fiber.clone(),
+            message: None,
+            save_path: "my_look.fiber.ron".into(),
+            load_path: String::new(),
+        }
     }
 
     /// Commits the draft to the look if it is valid and differs; an invalid draft is reported, not applied.
@@ -66,7 +71,13 @@ fn rgb(ui: &mut egui::Ui, label: &str, v: &mut Vec3, range: std::ops::RangeInclu
 }
 
 /// Linked TT/TRT value: `None` follows the Marschner relation, a checkbox frees it.
-fn linked(ui: &mut egui::Ui, label: &str, value: &mut Option<f32>, derived: f32, range: std::ops::RangeInclusive<f32>) -> bool {
+fn linked(
+    ui: &mut egui::Ui,
+    label: &str,
+    value: &mut Option<f32>,
+    derived: f32,
+    range: std::ops::RangeInclusive<f32>,
+) -> bool {
     let mut free = value.is_some();
     let mut changed = ui.checkbox(&mut free, format!("free {label}")).changed();
     if free {
@@ -93,7 +104,11 @@ fn fibre_controls(ui: &mut egui::Ui, f: &mut FiberParams) -> bool {
     });
     match &mut f.model {
         FiberModel::Marschner(m) => {
-            let MarschnerLobes { alpha_r_deg, beta_r_deg, .. } = m.clone();
+            let MarschnerLobes {
+                alpha_r_deg,
+                beta_r_deg,
+                ..
+            } = m.clone();
             changed |= slider(ui, "α_R (°)", &mut m.alpha_r_deg, -15.0..=5.0);
             changed |= linked(ui, "α_TT (°)", &mut m.alpha_tt_deg, -0.5 * alpha_r_deg, -15.0..=15.0);
             changed |= linked(ui, "α_TRT (°)", &mut m.alpha_trt_deg, -1.5 * alpha_r_deg, -20.0..=20.0);
@@ -112,7 +127,13 @@ fn fibre_controls(ui: &mut egui::Ui, f: &mut FiberParams) -> bool {
     ui.horizontal(|ui| {
         let kinds: [(&str, Absorption); 3] = [
             ("σ_a", Absorption::SigmaA(f.sigma_a())),
-            ("melanin", Absorption::Melanin { eumelanin: 0.3, pheomelanin: 0.0 }),
+            (
+                "melanin",
+                Absorption::Melanin {
+                    eumelanin: 0.3,
+                    pheomelanin: 0.0,
+                },
+            ),
             ("colour", Absorption::Color(Vec3::new(0.8, 0.6, 0.35))),
         ];
         for (name, default) in kinds {
@@ -198,7 +219,13 @@ pub fn panel(
     let mut layers = settings.layers;
     let mut dom = settings.clone();
     let mut rig = lights.0.clone();
-    let mut root = egui::Ui::new(ctx.clone(), "lookdev_root".into(), egui::UiBuilder::new().layer_id(egui::LayerId::background()).max_rect(ctx.viewport_rect()));
+    let mut root = egui::Ui::new(
+        ctx.clone(),
+        "lookdev_root".into(),
+        egui::UiBuilder::new()
+            .layer_id(egui::LayerId::background())
+            .max_rect(ctx.viewport_rect()),
+    );
     egui::Panel::left("lookdev").resizable(true).show(&mut root, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
             ui.heading("Fibre");

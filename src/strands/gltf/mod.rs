@@ -60,7 +60,10 @@ pub enum GltfError {
 }
 
 fn field_err(field: impl Into<String>, expected: impl Into<String>) -> GltfError {
-    GltfError::Field { field: field.into(), expected: expected.into() }
+    GltfError::Field {
+        field: field.into(),
+        expected: expected.into(),
+    }
 }
 
 #[derive(Debug, Default, Serialize, Deserialize)]
@@ -221,8 +224,10 @@ pub fn decode_uri(uri: &str) -> String {
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;
     while i < b.len() {
-        let hex =
-            b.get(i + 1..i + 3).and_then(|h| std::str::from_utf8(h).ok()).and_then(|h| u8::from_str_radix(h, 16).ok());
+        let hex = b
+            .get(i + 1..i + 3)
+            .and_then(|h| std::str::from_utf8(h).ok())
+            .and_then(|h| u8::from_str_radix(h, 16).ok());
         match (b[i], hex) {
             (b'%', Some(v)) => {
                 out.push(v);
@@ -238,7 +243,10 @@ pub fn decode_uri(uri: &str) -> String {
 }
 
 fn glb_u32(bytes: &[u8], at: usize) -> Result<u32, GltfError> {
-    let b = bytes.get(at..at + 4).ok_or(GltfError::Glb { offset: at, expected: "4 more bytes" })?;
+    let b = bytes.get(at..at + 4).ok_or(GltfError::Glb {
+        offset: at,
+        expected: "4 more bytes",
+    })?;
     Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
 }
 
@@ -246,20 +254,29 @@ impl GltfDocument {
     /// Parses `.gltf` JSON or a `.glb` container (detected by its `glTF` magic).
     pub fn parse(bytes: &[u8]) -> Result<Self, GltfError> {
         if !bytes.starts_with(b"glTF") {
-            return Ok(Self { root: serde_json::from_slice(bytes)?, bin: None });
+            return Ok(Self {
+                root: serde_json::from_slice(bytes)?,
+                bin: None,
+            });
         }
         if glb_u32(bytes, 4)? != 2 {
-            return Err(GltfError::Glb { offset: 4, expected: "container version 2" });
+            return Err(GltfError::Glb {
+                offset: 4,
+                expected: "container version 2",
+            });
         }
         let total = (glb_u32(bytes, 8)? as usize).min(bytes.len());
         let (mut json, mut bin, mut at) = (None, None, 12usize);
         while at + 8 <= total {
             let len = glb_u32(bytes, at)? as usize;
             let kind = glb_u32(bytes, at + 4)?;
-            let data = at.checked_add(8 + len).and_then(|end| bytes.get(at + 8..end.min(total).max(at + 8)));
-            let data = data
-                .filter(|d| d.len() == len)
-                .ok_or(GltfError::Glb { offset: at, expected: "a chunk within the file" })?;
+            let data = at
+                .checked_add(8 + len)
+                .and_then(|end| bytes.get(at + 8..end.min(total).max(at + 8)));
+            let data = data.filter(|d| d.len() == len).ok_or(GltfError::Glb {
+                offset: at,
+                expected: "a chunk within the file",
+            })?;
             match kind {
                 0x4E4F_534A if json.is_none() => json = Some(data),
                 0x004E_4942 if bin.is_none() => bin = Some(data.to_vec()),
@@ -267,13 +284,24 @@ impl GltfDocument {
             }
             at += 8 + len;
         }
-        let json = json.ok_or(GltfError::Glb { offset: 12, expected: "a JSON chunk" })?;
-        Ok(Self { root: serde_json::from_slice(json)?, bin })
+        let json = json.ok_or(GltfError::Glb {
+            offset: 12,
+            expected: "a JSON chunk",
+        })?;
+        Ok(Self {
+            root: serde_json::from_slice(json)?,
+            bin,
+        })
     }
 
     /// The relative URIs of the external buffers, in buffer order: fetch them for [`GltfDocument::read`].
     pub fn external_uris(&self) -> Vec<String> {
-        self.root.buffers.iter().filter_map(|b| b.uri.clone()).filter(|u| !u.starts_with("data:")).collect()
+        self.root
+            .buffers
+            .iter()
+            .filter_map(|b| b.uri.clone())
+            .filter(|u| !u.starts_with("data:"))
+            .collect()
     }
 
     /// Reads strands and triangle meshes, given the external buffers' bytes in [`GltfDocument::external_uris`] order.
@@ -284,7 +312,9 @@ impl GltfDocument {
             .map(|(i, b)| {
                 let f = format!("buffers[{i}]");
                 let data = match &b.uri {
-                    None => bin.take().ok_or_else(|| field_err(&f, "no uri and no GLB binary chunk"))?,
+                    None => bin
+                        .take()
+                        .ok_or_else(|| field_err(&f, "no uri and no GLB binary chunk"))?,
                     Some(u) if u.starts_with("data:") => {
                         let b64 = u
                             .split_once(";base64,")
@@ -294,9 +324,9 @@ impl GltfDocument {
                             .decode(b64.as_bytes())
                             .map_err(|e| field_err(format!("{f}.uri"), format!("bad base64: {e}")))?
                     }
-                    Some(_) => {
-                        external.next().ok_or_else(|| field_err(format!("{f}.uri"), "external buffer not supplied"))?
-                    }
+                    Some(_) => external
+                        .next()
+                        .ok_or_else(|| field_err(format!("{f}.uri"), "external buffer not supplied"))?,
                 };
                 if (data.len() as u64) < b.byte_length {
                     return Err(field_err(
@@ -307,7 +337,11 @@ impl GltfDocument {
                 Ok(data)
             })
             .collect::<Result<Vec<_>, _>>()?;
-        Reader { root: &self.root, buffers }.scene()
+        Reader {
+            root: &self.root,
+            buffers,
+        }
+        .scene()
     }
 }
 
@@ -348,12 +382,19 @@ impl Reader<'_> {
         kinds: &[&str],
     ) -> Result<(Elements<'_>, &Accessor), GltfError> {
         let f = format!("accessors[{index}]");
-        let a = self.root.accessors.get(index).ok_or_else(|| field_err(&f, "no such accessor"))?;
+        let a = self
+            .root
+            .accessors
+            .get(index)
+            .ok_or_else(|| field_err(&f, "no such accessor"))?;
         if a.sparse.is_some() {
             return Err(field_err(format!("{f}.sparse"), "sparse accessors are not supported"));
         }
         if !component_types.contains(&a.component_type) {
-            return Err(field_err(format!("{f}.componentType"), format!("must be one of {component_types:?}")));
+            return Err(field_err(
+                format!("{f}.componentType"),
+                format!("must be one of {component_types:?}"),
+            ));
         }
         if !kinds.contains(&a.kind.as_str()) {
             return Err(field_err(format!("{f}.type"), format!("must be one of {kinds:?}")));
@@ -364,9 +405,12 @@ impl Reader<'_> {
             _ => 4,
         };
         let size = comp * components(&a.kind).unwrap_or(1);
-        let vi = a
-            .buffer_view
-            .ok_or_else(|| field_err(format!("{f}.bufferView"), "accessors without a buffer view are not supported"))?;
+        let vi = a.buffer_view.ok_or_else(|| {
+            field_err(
+                format!("{f}.bufferView"),
+                "accessors without a buffer view are not supported",
+            )
+        })?;
         let v = self
             .root
             .buffer_views
@@ -376,9 +420,16 @@ impl Reader<'_> {
             .buffers
             .get(v.buffer)
             .ok_or_else(|| field_err(format!("bufferViews[{vi}].buffer"), "no such buffer"))?;
-        let view_end = v.byte_offset.checked_add(v.byte_length).filter(|e| *e <= buf.len() as u64);
-        let view_end = view_end
-            .ok_or_else(|| field_err(format!("bufferViews[{vi}]"), "byteOffset + byteLength exceeds the buffer"))?;
+        let view_end = v
+            .byte_offset
+            .checked_add(v.byte_length)
+            .filter(|e| *e <= buf.len() as u64);
+        let view_end = view_end.ok_or_else(|| {
+            field_err(
+                format!("bufferViews[{vi}]"),
+                "byteOffset + byteLength exceeds the buffer",
+            )
+        })?;
         let view = &buf[v.byte_offset as usize..view_end as usize];
         let stride = v.byte_stride.unwrap_or(size as u64);
         if stride < size as u64 {
@@ -397,11 +448,22 @@ impl Reader<'_> {
         if needed.is_none_or(|n| n > view.len() as u64) {
             return Err(field_err(
                 format!("{f}.count"),
-                format!("{} elements from byteOffset {} exceed buffer view {vi}", a.count, a.byte_offset),
+                format!(
+                    "{} elements from byteOffset {} exceed buffer view {vi}",
+                    a.count, a.byte_offset
+                ),
             ));
         }
         let data = view.get(a.byte_offset as usize..).unwrap_or_default();
-        Ok((Elements { data, stride: stride as usize, size, count: a.count as usize }, a))
+        Ok((
+            Elements {
+                data,
+                stride: stride as usize,
+                size,
+                count: a.count as usize,
+            },
+            a,
+        ))
     }
 
     /// Float vectors of an attribute; the first `n` components of each element.
@@ -427,8 +489,9 @@ impl Reader<'_> {
             5123 => 0xffff,
             _ => u32::MAX,
         };
-        let out: Vec<u32> =
-            (0..e.count).map(|i| e.get(i).iter().rev().fold(0u32, |acc, b| (acc << 8) | u32::from(*b))).collect();
+        let out: Vec<u32> = (0..e.count)
+            .map(|i| e.get(i).iter().rev().fold(0u32, |acc, b| (acc << 8) | u32::from(*b)))
+            .collect();
         if let Some(bad) = out.iter().position(|&i| i != restart && i as usize >= vertices) {
             return Err(field_err(
                 format!("accessors[{index}]"),
@@ -446,7 +509,9 @@ impl Reader<'_> {
         }
         let roots: Vec<usize> = match r.scenes.get(r.scene.unwrap_or(0)) {
             Some(s) => s.nodes.clone(),
-            None => (0..r.nodes.len()).filter(|i| !r.nodes.iter().any(|n| n.children.contains(i))).collect(),
+            None => (0..r.nodes.len())
+                .filter(|i| !r.nodes.iter().any(|n| n.children.contains(i)))
+                .collect(),
         };
         let mut seen = vec![false; r.nodes.len()];
         let mut stack: Vec<(usize, Mat4)> = roots.into_iter().map(|n| (n, Mat4::IDENTITY)).collect();
@@ -461,7 +526,8 @@ impl Reader<'_> {
                 Some(m) => Mat4::from_cols_array(&m),
                 None => Mat4::from_scale_rotation_translation(
                     node.scale.map_or(Vec3::ONE, Vec3::from),
-                    node.rotation.map_or(Quat::IDENTITY, |q| Quat::from_array(q).normalize()),
+                    node.rotation
+                        .map_or(Quat::IDENTITY, |q| Quat::from_array(q).normalize()),
                     node.translation.map_or(Vec3::ZERO, Vec3::from),
                 ),
             };
@@ -475,11 +541,18 @@ impl Reader<'_> {
     }
 
     fn scene(&self) -> Result<GltfScene, GltfError> {
-        let mut strands = Strands { offsets: vec![0], ..Strands::default() };
+        let mut strands = Strands {
+            offsets: vec![0],
+            ..Strands::default()
+        };
         let mut colors: Vec<Vec3> = Vec::new();
         let mut meshes = Vec::new();
         for (m, world) in self.instances()? {
-            let mesh = self.root.meshes.get(m).ok_or_else(|| field_err(format!("meshes[{m}]"), "no such mesh"))?;
+            let mesh = self
+                .root
+                .meshes
+                .get(m)
+                .ok_or_else(|| field_err(format!("meshes[{m}]"), "no such mesh"))?;
             for (p, prim) in mesh.primitives.iter().enumerate() {
                 let f = format!("meshes[{m}].primitives[{p}]");
                 let pos = *prim
@@ -496,7 +569,11 @@ impl Reader<'_> {
                     MODE_LINE_STRIP => {
                         let scale = world.determinant().abs().cbrt();
                         let radius = match prim.attributes.get("_WIDTH") {
-                            Some(&w) => self.floats(w, &["SCALAR"], 1)?.iter().map(|w| w[0] * 0.5 * scale).collect(),
+                            Some(&w) => self
+                                .floats(w, &["SCALAR"], 1)?
+                                .iter()
+                                .map(|w| w[0] * 0.5 * scale)
+                                .collect(),
                             None => vec![DEFAULT_RADIUS; positions.len()],
                         };
                         let color = match prim.attributes.get("COLOR_0") {
@@ -546,7 +623,11 @@ impl Reader<'_> {
                             ),
                             None => None,
                         };
-                        meshes.push(TriMesh { positions, normals, indices: indices.map(|(i, _)| i) });
+                        meshes.push(TriMesh {
+                            positions,
+                            normals,
+                            indices: indices.map(|(i, _)| i),
+                        });
                     }
                     other => {
                         return Err(field_err(

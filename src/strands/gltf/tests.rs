@@ -4,7 +4,11 @@ use super::*;
 use crate::strands::groom::SplitMix64;
 
 fn sample() -> Strands {
-    let a = [Vec3::new(0.1, 0.2, 0.3), Vec3::new(1.0, -2.5, 3.25), Vec3::new(1e-7, 7.0, -0.0)];
+    let a = [
+        Vec3::new(0.1, 0.2, 0.3),
+        Vec3::new(1.0, -2.5, 3.25),
+        Vec3::new(1e-7, 7.0, -0.0),
+    ];
     let b = [Vec3::Y, Vec3::new(0.0, -3.0, 4.0)];
     let mut s = Strands::from_polylines([&a[..], &b[..]], 3.3e-5);
     s.radius[4] = 1.234_567e-4;
@@ -22,14 +26,22 @@ fn round_trip_is_exact_in_both_layouts() {
         assert_eq!(read_str(&write(&s, layout).unwrap()).unwrap().strands, s);
     }
     s.color = Some(vec![Vec3::new(0.9, 0.6, 0.3); 5]);
-    assert_eq!(read_str(&write(&s, StripLayout::PrimitiveRestart).unwrap()).unwrap().strands, s);
+    assert_eq!(
+        read_str(&write(&s, StripLayout::PrimitiveRestart).unwrap())
+            .unwrap()
+            .strands,
+        s
+    );
 }
 
 /// A tiny buffer: 4 positions (f32×3), then u16 indices.
 fn buffer_uri(floats: &[f32], u16s: &[u16]) -> (String, usize) {
     let mut b: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
     b.extend(u16s.iter().flat_map(|i| i.to_le_bytes()));
-    (format!("data:application/octet-stream;base64,{}", BASE64.encode(&b)), b.len())
+    (
+        format!("data:application/octet-stream;base64,{}", BASE64.encode(&b)),
+        b.len(),
+    )
 }
 
 const QUAD: [f32; 12] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0];
@@ -82,7 +94,11 @@ const GLB_JSON: &str = r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":48
 #[test]
 fn reads_glb_and_external_buffers() {
     let bin: Vec<u8> = QUAD.iter().flat_map(|f| f.to_le_bytes()).collect();
-    let s = GltfDocument::parse(&glb(GLB_JSON, &bin)).unwrap().read(Vec::new()).unwrap().strands;
+    let s = GltfDocument::parse(&glb(GLB_JSON, &bin))
+        .unwrap()
+        .read(Vec::new())
+        .unwrap()
+        .strands;
     assert_eq!((s.strand_count(), s.points[2]), (1, Vec3::new(1.0, 1.0, 0.0)));
     let ext = GLB_JSON.replace(r#"{"byteLength":48}"#, r#"{"uri":"hair%20data.bin","byteLength":48}"#);
     let doc = GltfDocument::parse(ext.as_bytes()).unwrap();
@@ -101,19 +117,29 @@ fn bad_files_name_the_field() {
         "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"mode":MODE}}]}}]}}"#
     );
     let case = |count: &str, mode: &str| {
-        read_str(&base.replace("COUNT", count).replace("MODE", mode)).unwrap_err().to_string()
+        read_str(&base.replace("COUNT", count).replace("MODE", mode))
+            .unwrap_err()
+            .to_string()
     };
     assert!(case("5", "3").contains("accessors[0].count"), "{}", case("5", "3"));
     assert!(case("4000000000", "3").contains("accessors[0].count"));
     assert!(case("4", "1").contains("meshes[0].primitives[0].mode"));
     assert!(case("4", "4").contains("no LINE_STRIP"));
     assert!(case("1", "3").contains("at least 2"));
-    let cyclic =
-        GLB_JSON.replace(r#""meshes""#, r#""nodes":[{"mesh":0,"children":[0]}],"scenes":[{"nodes":[0]}],"meshes""#);
+    let cyclic = GLB_JSON.replace(
+        r#""meshes""#,
+        r#""nodes":[{"mesh":0,"children":[0]}],"scenes":[{"nodes":[0]}],"meshes""#,
+    );
     let bin: Vec<u8> = QUAD.iter().flat_map(|f| f.to_le_bytes()).collect();
-    let e = GltfDocument::parse(&glb(&cyclic, &bin)).unwrap().read(Vec::new()).unwrap_err();
+    let e = GltfDocument::parse(&glb(&cyclic, &bin))
+        .unwrap()
+        .read(Vec::new())
+        .unwrap_err();
     assert!(e.to_string().contains("nodes[0]"), "{e}");
-    assert!(matches!(GltfDocument::parse(b"glTF\x02\0\0\0"), Err(GltfError::Glb { offset: 8, .. })));
+    assert!(matches!(
+        GltfDocument::parse(b"glTF\x02\0\0\0"),
+        Err(GltfError::Glb { offset: 8, .. })
+    ));
 }
 
 /// Corrupted JSON text and GLB bytes: every case is an error or valid strands, never a panic.
