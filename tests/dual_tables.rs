@@ -92,15 +92,15 @@ fn interpolation_error(params: &FiberParams) -> (f32, f32, f32) {
             *band = band.max(diff);
         }
     }
-    // Shading over a grid of directions, in and out of shadow: mean relative error.
+    // Shading over a grid of directions (θ_i × θ_o × φ), in and out of shadow: mean relative error.
     let (mut num, mut den) = (0.0f32, 0.0f32);
-    for i in 0..24 {
-        for j in 0..24 {
+    for i in 0..16 {
+        for (j, l) in (0..8).flat_map(|j| (0..12).map(move |l| (j, l))) {
             for &n in &[0.0, 3.0] {
                 let a = FiberAngles {
-                    theta_i: -1.3 + 2.6 * i as f32 / 23.0,
-                    theta_o: 0.4 - 0.6 * j as f32 / 23.0,
-                    phi: -PI + 2.0 * PI * j as f32 / 23.0,
+                    theta_i: -1.3 + 2.6 * i as f32 / 15.0,
+                    theta_o: -1.0 + 1.4 * j as f32 / 7.0,
+                    phi: -PI + 2.0 * PI * l as f32 / 11.0,
                 };
                 let (x, y) = (
                     shade(&coarse, a, ShadowPath::Count { n }, Terms::DUAL),
@@ -123,15 +123,16 @@ fn default_resolution_is_close_to_a_four_times_finer_bake() {
         marschner(Vec3::new(0.03, 0.07, 0.15), 5.0),
     ] {
         let (table, grazing, shading) = interpolation_error(&params);
+        // Measured: 0.004 (Chiang), 0.018 and 0.020 (Marschner); grazing 0.006 and 0.106; shading 0.0011.
         assert!(table < 0.025, "{:?}: table interpolation error {table}", params.model);
         // Beyond 80° Marschner's lobes are clipped at θ_i = ±90° and A_b amplifies a_f's error 2/(1 − a_f²)-fold.
         assert!(
-            grazing < 0.15,
+            grazing < 0.12,
             "{:?}: grazing-band interpolation error {grazing}",
             params.model
         );
         assert!(
-            shading < 0.01,
+            shading < 0.002,
             "{:?}: shading mean relative error {shading}",
             params.model
         );
@@ -267,44 +268,47 @@ fn closed_forms_stay_finite_and_clamped_as_a_f_tends_to_one() {
     }
 }
 
+/// ∫ d_b f_back cos θ_i dω_i against d_b A_b, the normalisation derived in `dual::shading` (the printed form
+/// gives 8 A_b), to first order in the lobe width (A_b and the cos² factor at the lobe's peak θ_h = Δ_b(θ_d)).
+/// The form's cos²θ_i / cos²θ_d factor and the clipping at θ_i = ±90° lose energy as the lobe widens: measured
+/// 3–5 % at β 0.1, 21–26 % at the default β 0.3, 49–54 % at β 0.6 (blond σ_a, θ_o 0.3).
 #[test]
 fn backscatter_lobe_carries_the_energy_a_b() {
-    // ∫ f_back cos θ_i dω_i = A_b: the normalisation derived in `dual::shading` (the printed form gives 8 A_b).
-    // Narrow lobes, so the cos²θ_i / cos²θ_d factor of the form stays near 1 (wide ones lose up to ~30 % to it).
-    let params = chiang(Vec3::new(0.1, 0.15, 0.25), 0.1);
-    let t = bake_tables(&params, TableDims::default());
-    let local = Terms {
-        local_backscatter: true,
-        global_forward: false,
-        all_orders: false,
-    };
-    let theta_o = 0.3f32;
-    let q = hair_lookdev::fiber::quadrature::gauss_legendre(200);
-    let mut e = Vec3::ZERO;
-    for n in &q {
-        let ti = n.x * FRAC_PI_2;
-        for j in 0..90 {
-            let phi = -PI + 2.0 * PI * (j as f32 + 0.5) / 90.0;
-            let a = FiberAngles {
-                theta_i: ti,
-                theta_o,
-                phi,
-            };
-            let back = shade(&t, a, ShadowPath::Count { n: 0.0 }, local)
-                - shade(&t, a, ShadowPath::Count { n: 0.0 }, Terms::SINGLE);
-            e += back * (n.w * FRAC_PI_2 * 2.0 * PI / 90.0 * ti.cos().powi(2));
+    for (beta, lo, hi) in [(0.1f32, 0.94, 0.98), (0.3, 0.72, 0.81), (0.6, 0.44, 0.53)] {
+        let t = bake_tables(&chiang(Vec3::new(0.1, 0.15, 0.25), beta), TableDims::default());
+        let local = Terms {
+            local_backscatter: true,
+            global_forward: false,
+            all_orders: false,
+        };
+        let theta_o = 0.3f32;
+        let q = hair_lookdev::fiber::quadrature::gauss_legendre(200);
+        let mut e = Vec3::ZERO;
+        for n in &q {
+            let ti = n.x * FRAC_PI_2;
+            for j in 0..90 {
+                let phi = -PI + 2.0 * PI * (j as f32 + 0.5) / 90.0;
+                let a = FiberAngles {
+                    theta_i: ti,
+                    theta_o,
+                    phi,
+                };
+                let back = shade(&t, a, ShadowPath::Count { n: 0.0 }, local)
+                    - shade(&t, a, ShadowPath::Count { n: 0.0 }, Terms::SINGLE);
+                e += back * (n.w * FRAC_PI_2 * 2.0 * PI / 90.0 * ti.cos().powi(2));
+            }
         }
+        let delta = lerp_theta(&t.dims, &t.delta_b, theta_o);
+        let expect = Vec3::from_array(std::array::from_fn(|c| {
+            let (theta_i, theta_d) = (2.0 * delta[c] - theta_o, theta_o - delta[c]);
+            t.d_b * lerp_theta(&t.dims, &t.a_b_paper, theta_d)[c] * (theta_i.cos() / theta_d.cos()).powi(2)
+        }));
+        let ratio = e / expect;
+        assert!(
+            ratio.min_element() > lo && ratio.max_element() < hi,
+            "β {beta}: ∫ d_b f_back cos = {e}, d_b A_b = {expect}"
+        );
     }
-    // First order in the lobe width: A_b and the cos² factor taken at the lobe's peak θ_h = Δ_b(θ_d).
-    let delta = lerp_theta(&t.dims, &t.delta_b, theta_o);
-    let expect = Vec3::from_array(std::array::from_fn(|c| {
-        let (theta_i, theta_d) = (2.0 * delta[c] - theta_o, theta_o - delta[c]);
-        t.d_b * lerp_theta(&t.dims, &t.a_b_paper, theta_d)[c] * (theta_i.cos() / theta_d.cos()).powi(2)
-    }));
-    assert!(
-        ((e - expect) / expect).abs().max_element() < 0.05,
-        "∫ d_b f_back cos = {e}, d_b A_b = {expect}"
-    );
 }
 
 /// The all-orders A_b of a random hair volume (`series::medium_all_orders`) against an independent oracle: a
@@ -370,8 +374,8 @@ fn global_azimuthal_table_averages_the_half_circle_towards_the_light() {
                     .map(|i| delta - FRAC_PI_2 + PI * (i as f32 + 0.5) / n as f32)
                     .collect();
                 let rows = fiber.azimuthal(theta, &phis, &h);
-                for p in 0..3 {
-                    let mean = rows[p].iter().sum::<Vec3>() / n as f32;
+                for (p, row) in rows.iter().enumerate().take(3) {
+                    let mean = row.iter().sum::<Vec3>() / n as f32;
                     let table = t.azimuthal_global[p][k * dims.phi + j];
                     let row = &t.azimuthal_global[p][k * dims.phi..(k + 1) * dims.phi];
                     let scale = row.iter().fold(0.0f32, |m, v| m.max(v.max_element())).max(1e-6);
@@ -445,4 +449,59 @@ fn backscatter_leaves_towards_the_light() {
         ((front - 2.0 * side) / front).abs().max_element() < 1e-4,
         "φ = 0: {front}, π/2: {side}"
     );
+}
+
+/// What a_f and a_b mean, checked against a direct quadrature of the fibre: a_f(θ) = ∫_{|φ|>π/2} S cos θ' dω'
+/// and a_b(θ) the same over |φ| < π/2, with ω at inclination θ (the module doc of `dual::tables`). Swapping
+/// the halves, or integrating the wrong direction, fails this; so does a Marschner fibre returning more than it
+/// receives (a_f + a_b ≤ 1, the bake's energy bound).
+#[test]
+fn front_and_back_attenuation_are_the_fibre_integrated_over_each_half() {
+    let gl = hair_lookdev::fiber::quadrature::gauss_legendre(192);
+    for params in [
+        chiang(Vec3::new(0.2, 0.3, 0.5), 0.3),
+        chiang(Vec3::splat(0.05), 0.6),
+        marschner(Vec3::new(0.15, 0.2, 0.3), 7.5),
+    ] {
+        let t = bake_tables(&params, TableDims::default());
+        for k in [
+            t.dims.theta / 2,
+            t.dims.theta * 5 / 8,
+            t.dims.theta * 3 / 4,
+            t.dims.theta / 5,
+        ] {
+            let theta = t.dims.theta_at(k);
+            let (mut front, mut back) = (Vec3::ZERO, Vec3::ZERO);
+            let n_phi = 360;
+            for node in &gl {
+                let ti = node.x * FRAC_PI_2;
+                for j in 0..n_phi {
+                    let phi = -PI + 2.0 * PI * (j as f32 + 0.5) / n_phi as f32;
+                    let a = FiberAngles {
+                        theta_i: ti,
+                        theta_o: theta,
+                        phi,
+                    };
+                    let w = node.w * FRAC_PI_2 * (2.0 * PI / n_phi as f32) * ti.cos().powi(2);
+                    let f = t.fiber.eval(a) * w;
+                    if phi.abs() > FRAC_PI_2 { front += f } else { back += f }
+                }
+            }
+            let excess = (front + back).max(Vec3::ONE);
+            let (front, back) = (front / excess, back / excess);
+            // Measured: within 0.0015 for Chiang, 0.006 for Marschner near grazing.
+            let close = |a: Vec3, b: Vec3| (a - b).abs().max_element() <= 0.008;
+            assert!(
+                close(t.a_f[k], front) && close(t.a_b[k], back),
+                "θ {:.1}°: a_f {} vs {front}, a_b {} vs {back}",
+                theta.to_degrees(),
+                t.a_f[k],
+                t.a_b[k]
+            );
+            assert!(
+                (t.a_f[k] + t.a_b[k]).max_element() <= 1.0 + 1e-5,
+                "energy bound at {theta}"
+            );
+        }
+    }
 }

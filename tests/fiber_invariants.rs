@@ -162,3 +162,42 @@ fn sampling_matches_quadrature() {
         assert!((pdf_total.x - 1.0).abs() < 0.01, "pdf integrates to {}", pdf_total.x);
     }
 }
+
+/// pbrt-v4's sampled white furnace (`HairBSDF, WhiteFurnaceSampled`): with σ_a = 0 the sampling pdf is the
+/// BCSDF times cos θ_i itself, so every sample carries f cos θ_i / pdf = 1, over a sweep of β_m × β_n, random
+/// views and offsets h, and the edges h = ±1 included.
+#[test]
+fn lossless_samples_carry_unit_weight_over_a_width_sweep() {
+    let mut rng = Rng(11);
+    let widths = [0.1f32, 0.3, 0.5, 0.7, 0.9];
+    for &beta_m in &widths {
+        for &beta_n in &widths {
+            let lobes = ChiangLobes {
+                beta_m,
+                beta_n,
+                ..ChiangLobes::default()
+            };
+            let c = Chiang::new(&lobes, Vec3::ZERO, 1.55);
+            for k in 0..400 {
+                let h = match k {
+                    0 => -1.0,
+                    1 => 1.0,
+                    _ => 2.0 * rng.next() - 1.0,
+                };
+                let wo = FiberDir::new(PI * (rng.next() - 0.5), TAU * rng.next() - PI);
+                let s = c.sample(h, wo, [rng.next(), rng.next(), rng.next(), rng.next()]);
+                assert!(
+                    s.pdf.is_finite() && s.f_cos.is_finite(),
+                    "β_m {beta_m} β_n {beta_n} h {h}: {s:?}"
+                );
+                if s.pdf > 0.0 {
+                    let w = s.f_cos / s.pdf;
+                    assert!(
+                        (w - Vec3::ONE).abs().max_element() < 0.01,
+                        "β_m {beta_m} β_n {beta_n} h {h} wo {wo:?}: weight {w}"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -5,7 +5,7 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use super::reference::{ReferenceCliError, sidecar};
-use crate::reference::image::{Image, read_mask_png};
+use crate::linear_image::{Image, read_mask_png};
 use crate::reference::metrics::{Metrics, compare, write_difference_png};
 
 /// Arguments of `compare`.
@@ -37,10 +37,11 @@ pub fn metrics(args: &CompareArgs) -> Result<Metrics, ReferenceCliError> {
             .unwrap_or_else(|| sidecar(&args.b, "mask.png")),
     };
     let (_, _, coverage) = read_mask_png(&mask)?;
-    if let Some(d) = &args.diff {
-        if coverage.len() == b.pixels.len() && a.pixels.len() == b.pixels.len() {
-            write_difference_png(d, &a, &b, &coverage, args.range)?;
-        }
+    if let Some(d) = &args.diff
+        && coverage.len() == b.pixels.len()
+        && a.pixels.len() == b.pixels.len()
+    {
+        write_difference_png(d, &a, &b, &coverage, args.range)?;
     }
     compare(&a, &b, &coverage).map_err(|source| ReferenceCliError::Metrics {
         path: args.b.clone(),

@@ -11,7 +11,7 @@ use std::time::Instant;
 use thiserror::Error;
 
 use crate::dual::Terms;
-use crate::reference::image::{ImageError, check_linear_path, write_mask_png};
+use crate::linear_image::{ImageError, check_linear_path, write_mask_png};
 use crate::reference::mitsuba::ExportError;
 use crate::reference::offline_dual::{BackscatterNorm, OfflineDual};
 use crate::reference::shadow_grid::{GridError, PAPER_CELL};

@@ -23,7 +23,7 @@ pub struct RenderArgs {
 pub fn run(args: &RenderArgs) -> Result<(), RenderError> {
     let start = Instant::now();
     if let Some(exr) = &args.exr {
-        crate::reference::image::check_linear_path(exr)?;
+        crate::linear_image::check_linear_path(exr)?;
     }
     let image = render(RenderRequest::from_scene(&args.scene)?)?.to_image();
     image.write_png(&args.out)?;

@@ -16,8 +16,8 @@ use std::time::Instant;
 use glam::Vec3;
 
 use super::reference::{Method, ReferenceArgs, ReferenceCliError, integrator};
+use crate::linear_image::Image;
 use crate::reference::attribution::{Aovs, EVENT_NAMES, Split, TERM_NAMES};
-use crate::reference::image::Image;
 use crate::reference::metrics::{BLOCK, MASK_THRESHOLD, block_rel_rmse, compare};
 use crate::reference::shadow_grid::PAPER_CELL;
 use crate::reference::{ReferenceScene, Rendered, render};

@@ -127,10 +127,9 @@ pub fn layered_sums(af: f64, ab: f64, orders: usize, max_events: usize) -> Layer
     };
     for _ in 0..max_events {
         let mut next = zero.clone();
-        for dir in 0..2 {
-            for b in 0..nb {
-                for l in 0..layers - 1 {
-                    let (w, wf) = state[dir][b][l];
+        for (dir, planes) in state.iter().enumerate() {
+            for (b, row) in planes.iter().enumerate() {
+                for (l, &(w, wf)) in row.iter().enumerate().take(layers - 1) {
                     if w == 0.0 {
                         continue;
                     }
@@ -221,13 +220,14 @@ mod tests {
             let printed = p - 4.0 * alpha_b * ab * ab / (q * q);
             assert!((printed - e).abs() > (p - e).abs());
         }
-        // σ_b: the paper's fit is within a factor (1 + d_b a_f²)·[1 ± 40 %] of the exact square-root average.
+        // σ_b: the paper's fit (d_b = 0) is narrower than the exact square-root average of the 1 + 3 model,
+        // the more so as a_f → 1: measured 0.90, 0.75 and 0.49 of it at these points.
         let (bf2, bb2) = (0.02, 0.01);
-        for &(af, ab) in &[(0.5, 0.1), (0.7, 0.2), (0.9, 0.05)] {
+        for &(af, ab, ratio) in &[(0.5, 0.1, 0.90), (0.7, 0.2, 0.75), (0.9, 0.05, 0.49)] {
             let e = spread_exact(af, ab, bf2, bb2);
             let p = spread_paper(af, ab, bf2, bb2, 0.0);
             assert!(
-                e.is_finite() && p > 0.3 * e && p < 1.4 * e,
+                e.is_finite() && (p / e - ratio).abs() < 0.02,
                 "σ_b at {af},{ab}: exact {e} paper {p}"
             );
         }

@@ -42,7 +42,8 @@ pub struct TableDims {
 }
 
 impl Default for TableDims {
-    /// 64 × 64 with 32 h nodes: within 1 % of a 4× finer bake (see `tests/dual_tables.rs`).
+    /// 64 × 64 with 32 h nodes. Against a 4× finer bake (`tests/dual_tables.rs`): table entries within 0.5 %
+    /// (Chiang) and 2 % (Marschner) for |θ| ≤ 80°, 11 % in the grazing band beyond; shading within 0.2 %.
     fn default() -> Self {
         Self {
             theta: 64,
@@ -325,14 +326,13 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
     // keeps travelling away from the light, so at the shaded point it arrives from the light's side: its ω_i
     // (which points back along it) lies within π/2 of the light's azimuth φ_d, and N_p is taken at
     // φ_i − φ_o = (φ_i − φ_d) + Δφ, with Δφ = φ_d − φ_o the light–view azimuth the table is looked up at.
-    for p in 0..N_LOBES {
-        for k in 0..n {
-            let cum = &cums[p][k];
+    for (global, cums) in t.azimuthal_global.iter_mut().zip(&cums) {
+        for cum in cums {
             for j in 0..dims.phi {
                 let delta = dims.phi_at(j);
                 let lo = antiderivative(cum, dphi, delta - FRAC_PI_2);
                 let hi = antiderivative(cum, dphi, delta + FRAC_PI_2);
-                t.azimuthal_global[p].push((hi - lo) / PI);
+                global.push((hi - lo) / PI);
             }
         }
     }

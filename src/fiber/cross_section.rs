@@ -157,9 +157,9 @@ pub fn far_field(
     for node in h_nodes {
         let cs = CrossSection::new(theta, node.x, eta, sigma_a);
         let wh = 0.5 * node.w;
-        for p in 0..3 {
+        for (p, out) in out.iter_mut().enumerate().take(3) {
             let (a, centre) = (cs.attenuation[p] * (wh * norm), cs.phi(p));
-            for (o, &phi) in out[p].iter_mut().zip(phis) {
+            for (o, &phi) in out.iter_mut().zip(phis) {
                 *o += a * kernel.unnormalised(phi - centre);
             }
         }
@@ -222,8 +222,8 @@ mod tests {
             AzimuthalKernel::Logistic { s: 0.2 },
             &h,
         );
-        for p in 0..N_LOBES {
-            let int: Vec3 = nf[p].iter().sum::<Vec3>() * (TAU / n as f32);
+        for (p, nf) in nf.iter().enumerate() {
+            let int: Vec3 = nf.iter().sum::<Vec3>() * (TAU / n as f32);
             let expect: Vec3 = h
                 .iter()
                 .map(|nd| 0.5 * nd.w * CrossSection::new(0.3, nd.x, 1.55, Vec3::new(0.2, 0.3, 0.5)).attenuation[p])

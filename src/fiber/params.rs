@@ -224,7 +224,7 @@ pub enum FiberFileError {
         /// The file.
         path: PathBuf,
         /// The parser's error with its position.
-        error: ron::error::SpannedError,
+        error: Box<ron::error::SpannedError>,
     },
     /// Parsed, but a value is out of range.
     #[error("{path}: {error}")]
@@ -241,7 +241,7 @@ impl FiberParams {
     pub fn from_ron(text: &str, origin: &Path) -> Result<Self, FiberFileError> {
         let params: Self = ron::from_str(text).map_err(|error| FiberFileError::Parse {
             path: origin.to_owned(),
-            error,
+            error: Box::new(error),
         })?;
         params.validate().map_err(|error| FiberFileError::Invalid {
             path: origin.to_owned(),
@@ -320,8 +320,10 @@ mod tests {
 
     #[test]
     fn rejects_nan_negative_and_out_of_range_naming_the_field() {
-        let mut p = FiberParams::default();
-        p.absorption = Absorption::SigmaA(Vec3::new(0.1, f32::NAN, 0.2));
+        let mut p = FiberParams {
+            absorption: Absorption::SigmaA(Vec3::new(0.1, f32::NAN, 0.2)),
+            ..FiberParams::default()
+        };
         assert_eq!(p.validate().unwrap_err().field, "absorption.sigma_a.g");
         p.absorption = Absorption::SigmaA(Vec3::new(-0.1, 0.1, 0.2));
         assert_eq!(p.validate().unwrap_err().field, "absorption.sigma_a.r");
@@ -359,13 +361,39 @@ mod tests {
         assert!(e.contains("model.beta_r_deg") && e.contains("NaN"), "{e}");
     }
 
+    /// Against published numbers rather than the code's own expression: pbrt-v4's per-concentration melanin
+    /// absorption (eumelanin (0.419, 0.697, 1.37), pheomelanin (0.187, 0.4, 1.05)), and Chiang et al. 2016
+    /// eq. 9 worked by hand at β_n = 0.3 and 0.8 (denominators 5.888415 and 4.287112).
     #[test]
-    fn melanin_and_colour_give_sensible_absorption() {
-        let blond = sigma_a_from_melanin(0.3, 0.0);
-        assert!((blond - 0.3 * EUMELANIN_SIGMA_A).abs().max_element() < 1e-6);
-        // Colour inversion: white → no absorption, darker → more, blue absorbed most for a warm colour.
-        assert!(sigma_a_from_color(Vec3::ONE, 0.3).max_element() < 1e-9);
-        let s = sigma_a_from_color(Vec3::new(0.8, 0.5, 0.2), 0.3);
-        assert!(s.x < s.y && s.y < s.z && s.x > 0.0);
+    fn melanin_and_colour_match_published_values() {
+        let close = |a: Vec3, b: Vec3, tol: f32| (a - b).abs().max_element() <= tol * b.max_element();
+        assert!(close(
+            sigma_a_from_melanin(1.0, 0.0),
+            Vec3::new(0.419, 0.697, 1.37),
+            1e-6
+        ));
+        assert!(close(sigma_a_from_melanin(0.0, 1.0), Vec3::new(0.187, 0.4, 1.05), 1e-6));
+        assert!(close(
+            sigma_a_from_melanin(1.3, 0.5),
+            Vec3::new(0.6382, 1.1061, 2.306),
+            1e-5
+        ));
+        let warm = Vec3::new(0.8, 0.5, 0.2);
+        let at_03 = Vec3::new(0.001_436_058, 0.013_856_52, 0.074_705_34);
+        let at_08 = Vec3::new(0.002_709_187, 0.026_140_94, 0.140_935);
+        assert!(
+            close(sigma_a_from_color(warm, 0.3), at_03, 1e-5),
+            "{}",
+            sigma_a_from_color(warm, 0.3)
+        );
+        assert!(
+            close(sigma_a_from_color(warm, 0.8), at_08, 1e-5),
+            "{}",
+            sigma_a_from_color(warm, 0.8)
+        );
+        assert!(
+            sigma_a_from_color(Vec3::ONE, 0.3).max_element() < 1e-9,
+            "white: no absorption"
+        );
     }
 }

@@ -24,7 +24,7 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::image::{Image, ImageError};
+use crate::linear_image::{Image, ImageError};
 
 /// Names of the four terms, in [`Split::terms`] order (also the AOV file stems).
 pub const TERM_NAMES: [&str; 4] = ["direct", "lit_multiple", "shadowed_forward", "shadowed_back"];

@@ -16,7 +16,7 @@
 
 use glam::Vec3;
 
-use super::image::{Image, write_rgb8_png};
+use crate::linear_image::{Image, write_rgb8_png};
 
 /// Coverage from which a pixel counts as hair.
 pub const MASK_THRESHOLD: f32 = 0.5;
@@ -149,7 +149,7 @@ pub fn write_difference_png(
     reference: &Image,
     coverage: &[f32],
     range: f32,
-) -> Result<(), super::image::ImageError> {
+) -> Result<(), crate::linear_image::ImageError> {
     write_rgb8_png(
         path,
         reference.width,

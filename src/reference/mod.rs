@@ -9,11 +9,11 @@
 pub mod attribution;
 pub mod bvh;
 pub mod chart;
-pub mod image;
 pub mod metrics;
 pub mod mitsuba;
 pub mod offline_dual;
 pub mod shadow_grid;
+pub mod shadow_path;
 pub mod tracer;
 
 use std::path::Path;
@@ -23,12 +23,12 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::fiber::FiberParams;
+use crate::linear_image::Image;
 use crate::scene::{CameraDesc, Light, Scene, SceneError};
 use crate::strands::Strands;
 use crate::strands::groom::SplitMix64;
 use attribution::{Aovs, Split};
 use bvh::{Ray, SegmentBvh};
-use image::Image;
 
 /// A pinhole camera ready to generate rays.
 #[derive(Clone, Copy, Debug)]

@@ -10,58 +10,17 @@
 //!
 //! With [`OfflineDual::voxel_grid`] the shadow paths come from the paper's precomputed grid instead
 //! ([`super::shadow_grid`]).
-//!
-//! Crossings are counted per segment: a shadow ray passing within r of a joint counts that fibre twice
-//! (a fraction ≈ 2r/segment length ≈ 1 % of crossings in the shipped grooms).
-
-use glam::Vec3;
 
 use super::attribution::Split;
-use super::bvh::SegmentBvh;
 use super::bvh::{NO_SEGMENT, Ray};
 use super::shadow_grid::{GridError, RAYS_PER_NODE, ShadowGrid};
+use super::shadow_path::{PathSums, trace_sums};
 use super::{Estimate, Integrator, ReferenceScene, light_sample};
 pub use crate::dual::shading::BackscatterNorm;
 use crate::dual::shading::shade_terms_with;
-use crate::dual::tables::lerp_theta;
-use crate::dual::{DualTables, ShadowPath, TableDims, Terms, bake_tables};
+use crate::dual::{DualTables, TableDims, Terms, bake_tables};
 use crate::fiber::frame::FiberAngles;
 use crate::strands::groom::SplitMix64;
-
-/// What a shadow ray crosses, summed over the fibres as [`ShadowPath::Accumulated`] holds it: the count n,
-/// Σ −ln a_f (RGB) and Σ β_f² (radians²).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PathSums {
-    /// Fibres crossed (a fraction of rays shadowed, from the grid).
-    pub n: f32,
-    /// Σ −ln a_f(θ_k), RGB.
-    pub neg_ln_af: Vec3,
-    /// Σ β_f²(θ_k), radians².
-    pub sigma_f2: f32,
-}
-
-impl From<PathSums> for ShadowPath {
-    fn from(s: PathSums) -> Self {
-        ShadowPath::Accumulated {
-            n: s.n,
-            neg_ln_af: s.neg_ln_af,
-            sigma_f2: s.sigma_f2,
-        }
-    }
-}
-
-/// Traces the shadow ray and accumulates, for every fibre piece k it crosses outside `skip`'s segment and its
-/// neighbours, −ln a_f(θ_k) and β_f²(θ_k) (channel mean) at the fibre's own inclination θ_k = asin(ω · u_k).
-pub(super) fn trace_sums(bvh: &SegmentBvh, tables: &DualTables, ray: &Ray, dist: f32, skip: u32) -> PathSums {
-    let mut s = PathSums::default();
-    bvh.for_each_crossing(ray, dist, skip, |k| {
-        let theta = ray.dir.dot(bvh.segments[k as usize].tangent()).clamp(-1.0, 1.0).asin();
-        s.n += 1.0;
-        s.neg_ln_af -= lerp_theta(&tables.dims, &tables.a_f, theta).max(Vec3::splat(1e-6)).ln();
-        s.sigma_f2 += lerp_theta(&tables.dims, &tables.beta_f2, theta).element_sum() / 3.0;
-    });
-    s
-}
 
 /// Offline dual or single scattering: the baked tables and which terms to shade with.
 #[derive(Clone, Debug)]
@@ -140,11 +99,8 @@ impl Integrator for OfflineDual {
                 .shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment)
                 .into();
             let a = FiberAngles::from_world(tangent, wi, -ray.dir);
-            for (acc, term) in split
-                .terms
-                .iter_mut()
-                .zip(shade_terms_with(&self.tables, a, path, self.terms, self.norm).to_array())
-            {
+            let terms = shade_terms_with(&self.tables, a, path, self.terms, self.norm);
+            for (acc, term) in split.terms.iter_mut().zip(terms.to_array()) {
                 *acc += term * a.theta_i.cos() * irradiance;
             }
         }

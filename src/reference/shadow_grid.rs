@@ -17,7 +17,7 @@ use rayon::prelude::*;
 
 use super::bvh::{NO_SEGMENT, Ray, SegmentBvh};
 use super::light_sample;
-use super::offline_dual::{PathSums, trace_sums};
+use super::shadow_path::{PathSums, trace_sums};
 use crate::dual::DualTables;
 use crate::scene::Light;
 use crate::strands::groom::SplitMix64;

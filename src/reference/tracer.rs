@@ -107,13 +107,13 @@ impl Integrator for PathTracer {
                 }
             }
             let s = fiber.sample([rng.f32(), rng.f32(), rng.f32(), rng.f32()]);
-            if !(s.pdf > 0.0) {
+            if s.pdf.is_nan() || s.pdf <= 0.0 {
                 break;
             }
             beta *= s.f_cos / s.pdf;
             if depth + 1 >= self.rr_depth {
                 let q = beta.max_element().min(0.95);
-                if !(rng.f32() < q) {
+                if rng.f32() >= q {
                     break;
                 }
                 beta /= q;
@@ -140,11 +140,14 @@ impl Integrator for PathTracer {
 mod tests {
     use super::*;
 
-    /// The sampled throughput f cos/pdf averages to the directional albedo ∫ f cos dω ≤ 1, and to 1 without
-    /// absorption (the white furnace of one fibre, which the scene-level furnace test builds on).
+    /// The sampled throughput f cos/pdf averages (over h) to the directional albedo ∫ S cos θ_i dω_i, taken by
+    /// quadrature, and to 1 without absorption (the white furnace of one fibre, which the scene-level furnace
+    /// test builds on). 20,000 samples: the mean's own noise is about 0.004.
     #[test]
     fn sampling_throughput_is_the_albedo() {
-        for (sigma, lo, hi) in [(0.0, 0.97, 1.03), (0.5, 0.2, 0.9)] {
+        use crate::fiber::quadrature::gauss_legendre;
+        use std::f32::consts::{FRAC_PI_2, PI, TAU};
+        for sigma in [0.0, 0.5] {
             let p = FiberParams {
                 model: crate::fiber::FiberModel::Chiang(Default::default()),
                 absorption: crate::fiber::Absorption::SigmaA(Vec3::splat(sigma)),
@@ -168,7 +171,26 @@ mod tests {
                 })
                 .sum::<f32>()
                 / n as f32;
-            assert!(mean > lo && mean < hi, "σ_a {sigma}: albedo {mean}");
+            let (gl, n_h, n_phi) = (gauss_legendre(96), 16, 120);
+            let mut albedo = 0.0;
+            for k in 0..n_h {
+                let h = -1.0 + 2.0 * (k as f32 + 0.5) / n_h as f32;
+                for node in &gl {
+                    let ti = node.x * FRAC_PI_2;
+                    for j in 0..n_phi {
+                        let wi = FiberDir::new(ti, wo.phi - PI + TAU * (j as f32 + 0.5) / n_phi as f32);
+                        let w = node.w * FRAC_PI_2 * (TAU / n_phi as f32) * ti.cos().powi(2) / n_h as f32;
+                        albedo += t.fiber.eval_near(h, wi, wo).element_sum() / 3.0 * w;
+                    }
+                }
+            }
+            assert!(
+                (mean - albedo).abs() < 0.015,
+                "σ_a {sigma}: sampled {mean}, quadrature {albedo}"
+            );
+            if sigma == 0.0 {
+                assert!((albedo - 1.0).abs() < 0.01, "lossless albedo {albedo}");
+            }
         }
     }
 }

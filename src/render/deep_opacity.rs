@@ -330,14 +330,18 @@ pub fn light_view(direction: Vec3, bounds: HairBounds) -> (Transform, f32, Mat4)
 /// and the hair proxy it draws.
 pub fn spawn_maps(
     commands: &mut Commands,
-    assets: &mut super::hair::HairAssets,
+    (images, buffers, depth_materials): (
+        &mut Assets<Image>,
+        &mut Assets<ShaderBuffer>,
+        &mut Assets<DomDepthMaterial>,
+    ),
     hair: (&Handle<Mesh>, &Handle<ShaderBuffer>),
     slot: usize,
     settings: &DeepOpacitySettings,
 ) -> DeepOpacityMaps {
     let r = settings.resolution;
-    let depth = assets.images.add(float_target(r, r));
-    let counts = assets.buffers.add(counts_buffer(r));
+    let depth = images.add(float_target(r, r));
+    let counts = buffers.add(counts_buffer(r));
     let camera = commands
         .spawn((
             (
@@ -364,7 +368,7 @@ pub fn spawn_maps(
             },
         ))
         .id();
-    let material = assets.depth.add(DomDepthMaterial {
+    let material = depth_materials.add(DomDepthMaterial {
         pass: DomPass::default(),
     });
     commands.spawn((Mesh3d(hair.0.clone()), MeshMaterial3d(material), pass_layer(slot)));
@@ -445,10 +449,10 @@ pub fn settle_rebuilds(
             continue;
         }
         maps.frames_left -= 1;
-        if maps.frames_left == 0 {
-            if let Ok(mut camera) = cameras.get_mut(maps.camera) {
-                camera.is_active = false;
-            }
+        if maps.frames_left == 0
+            && let Ok(mut camera) = cameras.get_mut(maps.camera)
+        {
+            camera.is_active = false;
         }
     }
 }

@@ -69,7 +69,13 @@ pub fn spawn_hair(
     for (slot, light) in lights.iter().take(MAX_LIGHTS).enumerate() {
         let mut entity = commands.spawn(light.clone());
         if light.deep_opacity {
-            let maps = spawn_maps(entity.commands_mut(), assets, (&mesh, &segments), slot, settings);
+            let maps = spawn_maps(
+                entity.commands_mut(),
+                (&mut assets.images, &mut assets.buffers, &mut assets.depth),
+                (&mesh, &segments),
+                slot,
+                settings,
+            );
             let (depth, counts) = (maps.depth.clone(), maps.counts.clone());
             if slot == 0 {
                 (material.dom_depth_0, material.dom_counts_0) = (depth, counts);

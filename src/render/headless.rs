@@ -1,5 +1,5 @@
 //! Headless rendering of a scene: offscreen camera and readback into a linear image (written as EXR and a
-//! tonemapped PNG by `reference::image`, the same writers as the CPU reference's).
+//! tonemapped PNG by `linear_image`, the same writers as the CPU reference's).
 //! The same camera and lights as the CPU reference renderers read from the `*.scene.ron`.
 
 use std::path::Path;
@@ -55,7 +55,7 @@ pub enum RenderError {
     NoImage,
     /// Writing an output image (the error names the file).
     #[error(transparent)]
-    Write(#[from] crate::reference::image::ImageError),
+    Write(#[from] crate::linear_image::ImageError),
 }
 
 /// What to render.
@@ -313,8 +313,8 @@ fn drive(world: &mut World) {
 
 impl Capture {
     /// The capture as a linear RGB image (alpha dropped), for the writers and metrics the CPU reference uses.
-    pub fn to_image(&self) -> crate::reference::image::Image {
-        crate::reference::image::Image {
+    pub fn to_image(&self) -> crate::linear_image::Image {
+        crate::linear_image::Image {
             width: self.width,
             height: self.height,
             pixels: self.pixels.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect(),

@@ -7,12 +7,12 @@ use bevy::prelude::*;
 use bevy_egui::{EguiContexts, egui};
 use glam::Vec3;
 
-use crate::app::LightRig;
 use crate::dual::Terms;
 use crate::fiber::{Absorption, ChiangLobes, FiberModel, FiberParams, MarschnerLobes};
 use crate::presets;
 use crate::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySettings};
 use crate::render::luts::{HairLook, TableBakes};
+use crate::rig::LightRig;
 
 /// Strand and segment counts for the stats line.
 #[derive(Resource, Clone, Copy, Debug, Default)]

@@ -2,18 +2,23 @@
 //! an optional `_WIDTH` attribute (diameter, scene units; radius = width / 2) and optional `COLOR_0`;
 //! triangle primitives in the same file (a head, a scalp) come back as [`TriMesh`]es.
 //!
-//! A small reader of its own on `serde_json`: every offset, stride and count is checked against the
-//! buffers before anything is sliced or allocated, so a malformed file gives an error naming the JSON
-//! field, never a panic. Node transforms of the default scene are applied. Sparse accessors, accessors
+//! The `gltf` crate parses the GLB container and the JSON into its typed document (and serialises the
+//! writer's). Its validator and accessor readers are not used: the validator indexes `accessors[…]` unchecked
+//! (a POSITION index out of range panics) and rejects POSITION accessors without `min`/`max`, which hair tools
+//! omit, and the readers truncate an accessor that overruns its view instead of failing. So every index, offset,
+//! stride and count is checked here against the buffers before anything is sliced or allocated, and a
+//! malformed file gives an error naming the JSON field, never a panic. Node transforms of the default scene
+//! are applied. Sparse accessors, accessors
 //! without a buffer view and primitive modes other than LINE_STRIP (3) and TRIANGLES (4) are rejected.
 //! The writer embeds one base64 buffer. Primitive-restart indices are what some hair tools write, but the
 //! glTF 2.0 spec forbids them, so [`StripLayout::PrimitivePerStrand`] is the spec-valid layout.
 
-use std::collections::BTreeMap;
-
 use data_encoding::BASE64;
 use glam::{Mat3, Mat4, Quat, Vec3};
-use serde::{Deserialize, Serialize};
+use gltf::json::accessor::{ComponentType, Type};
+use gltf::json::mesh::{Mode, Semantic};
+use gltf::json::validation::Checked;
+use gltf::json::{Accessor, Root};
 use thiserror::Error;
 
 use super::{Strands, StrandsError};
@@ -23,11 +28,6 @@ pub use write::{StripLayout, write};
 
 /// Radius given to strands without a `_WIDTH` attribute, scene units (40 µm, a human hair).
 pub const DEFAULT_RADIUS: f32 = 4e-5;
-/// glTF primitive mode of a line strip.
-pub const MODE_LINE_STRIP: u32 = 3;
-/// glTF primitive mode of a triangle list (the default).
-pub const MODE_TRIANGLES: u32 = 4;
-const FLOAT: u32 = 5126;
 
 /// What is wrong with a glTF file, naming the JSON field (e.g. `accessors[2].count`).
 #[derive(Debug, Error)]
@@ -35,7 +35,7 @@ pub enum GltfError {
     /// The JSON does not parse or lacks a required field (with line and column).
     #[error("glTF JSON: {0}")]
     Json(#[from] serde_json::Error),
-    /// The GLB container is malformed.
+    /// The GLB header is too short or declares a length under its own 12 bytes.
     #[error("GLB at byte offset {offset}: {expected}")]
     Glb {
         /// Where, bytes.
@@ -43,6 +43,9 @@ pub enum GltfError {
         /// What was expected there.
         expected: &'static str,
     },
+    /// The GLB chunks are malformed (as the `gltf` crate's container reader reports it).
+    #[error("GLB: {0}")]
+    Container(#[from] gltf::Error),
     /// A field is out of range or unsupported.
     #[error("glTF `{field}`: {expected}")]
     Field {
@@ -64,107 +67,6 @@ fn field_err(field: impl Into<String>, expected: impl Into<String>) -> GltfError
         field: field.into(),
         expected: expected.into(),
     }
-}
-
-#[derive(Debug, Default, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-struct Root {
-    asset: AssetInfo,
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    buffers: Vec<Buffer>,
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    buffer_views: Vec<BufferView>,
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    accessors: Vec<Accessor>,
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    meshes: Vec<MeshDef>,
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    nodes: Vec<Node>,
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    scenes: Vec<SceneDef>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    scene: Option<usize>,
-}
-
-#[derive(Debug, Default, Serialize, Deserialize)]
-struct AssetInfo {
-    version: String,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    generator: Option<String>,
-}
-
-#[derive(Debug, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-struct Buffer {
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    uri: Option<String>,
-    byte_length: u64,
-}
-
-#[derive(Debug, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-struct BufferView {
-    buffer: usize,
-    #[serde(default)]
-    byte_offset: u64,
-    byte_length: u64,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    byte_stride: Option<u64>,
-}
-
-#[derive(Debug, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-struct Accessor {
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    buffer_view: Option<usize>,
-    #[serde(default)]
-    byte_offset: u64,
-    component_type: u32,
-    count: u64,
-    #[serde(rename = "type")]
-    kind: String,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    min: Option<Vec<f32>>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    max: Option<Vec<f32>>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    sparse: Option<serde_json::Value>,
-}
-
-#[derive(Debug, Serialize, Deserialize)]
-struct MeshDef {
-    primitives: Vec<Primitive>,
-}
-
-#[derive(Debug, Serialize, Deserialize)]
-struct Primitive {
-    attributes: BTreeMap<String, usize>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    indices: Option<usize>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    mode: Option<u32>,
-}
-
-#[derive(Debug, Default, Serialize, Deserialize)]
-struct Node {
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    mesh: Option<usize>,
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    children: Vec<usize>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    matrix: Option<[f32; 16]>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    translation: Option<[f32; 3]>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    rotation: Option<[f32; 4]>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    scale: Option<[f32; 3]>,
-}
-
-#[derive(Debug, Default, Serialize, Deserialize)]
-struct SceneDef {
-    #[serde(default)]
-    nodes: Vec<usize>,
 }
 
 /// A triangle mesh from the same file (head, scalp), in scene units, node transform applied.
@@ -255,42 +157,21 @@ impl GltfDocument {
     pub fn parse(bytes: &[u8]) -> Result<Self, GltfError> {
         if !bytes.starts_with(b"glTF") {
             return Ok(Self {
-                root: serde_json::from_slice(bytes)?,
+                root: Root::from_slice(bytes)?,
                 bin: None,
             });
         }
-        if glb_u32(bytes, 4)? != 2 {
+        // The crate subtracts the 12-byte header from the declared length unchecked: check it first.
+        if glb_u32(bytes, 8)? < 12 {
             return Err(GltfError::Glb {
-                offset: 4,
-                expected: "container version 2",
+                offset: 8,
+                expected: "a total length of at least the 12-byte header",
             });
         }
-        let total = (glb_u32(bytes, 8)? as usize).min(bytes.len());
-        let (mut json, mut bin, mut at) = (None, None, 12usize);
-        while at + 8 <= total {
-            let len = glb_u32(bytes, at)? as usize;
-            let kind = glb_u32(bytes, at + 4)?;
-            let data = at
-                .checked_add(8 + len)
-                .and_then(|end| bytes.get(at + 8..end.min(total).max(at + 8)));
-            let data = data.filter(|d| d.len() == len).ok_or(GltfError::Glb {
-                offset: at,
-                expected: "a chunk within the file",
-            })?;
-            match kind {
-                0x4E4F_534A if json.is_none() => json = Some(data),
-                0x004E_4942 if bin.is_none() => bin = Some(data.to_vec()),
-                _ => {}
-            }
-            at += 8 + len;
-        }
-        let json = json.ok_or(GltfError::Glb {
-            offset: 12,
-            expected: "a JSON chunk",
-        })?;
+        let glb = gltf::Glb::from_slice(bytes)?;
         Ok(Self {
-            root: serde_json::from_slice(json)?,
-            bin,
+            root: Root::from_slice(&glb.json)?,
+            bin: glb.bin.map(|b| b.into_owned()),
         })
     }
 
@@ -328,10 +209,10 @@ impl GltfDocument {
                         .next()
                         .ok_or_else(|| field_err(format!("{f}.uri"), "external buffer not supplied"))?,
                 };
-                if (data.len() as u64) < b.byte_length {
+                if (data.len() as u64) < b.byte_length.0 {
                     return Err(field_err(
                         format!("{f}.byteLength"),
-                        format!("{} bytes declared, {} present", b.byte_length, data.len()),
+                        format!("{} bytes declared, {} present", b.byte_length.0, data.len()),
                     ));
                 }
                 Ok(data)
@@ -364,22 +245,12 @@ impl Elements<'_> {
     }
 }
 
-fn components(kind: &str) -> Option<usize> {
-    Some(match kind {
-        "SCALAR" => 1,
-        "VEC2" => 2,
-        "VEC3" => 3,
-        "VEC4" => 4,
-        _ => return None,
-    })
-}
-
 impl Reader<'_> {
     fn accessor(
         &self,
         index: usize,
-        component_types: &[u32],
-        kinds: &[&str],
+        component_types: &[ComponentType],
+        kinds: &[Type],
     ) -> Result<(Elements<'_>, &Accessor), GltfError> {
         let f = format!("accessors[{index}]");
         let a = self
@@ -390,22 +261,22 @@ impl Reader<'_> {
         if a.sparse.is_some() {
             return Err(field_err(format!("{f}.sparse"), "sparse accessors are not supported"));
         }
-        if !component_types.contains(&a.component_type) {
-            return Err(field_err(
-                format!("{f}.componentType"),
-                format!("must be one of {component_types:?}"),
-            ));
-        }
-        if !kinds.contains(&a.kind.as_str()) {
-            return Err(field_err(format!("{f}.type"), format!("must be one of {kinds:?}")));
-        }
-        let comp = match a.component_type {
-            5120 | 5121 => 1,
-            5122 | 5123 => 2,
-            _ => 4,
+        let component = match a.component_type {
+            Checked::Valid(c) if component_types.contains(&c.0) => c.0,
+            _ => {
+                let allowed: Vec<u32> = component_types.iter().map(|c| c.as_gl_enum()).collect();
+                return Err(field_err(
+                    format!("{f}.componentType"),
+                    format!("must be one of {allowed:?}"),
+                ));
+            }
         };
-        let size = comp * components(&a.kind).unwrap_or(1);
-        let vi = a.buffer_view.ok_or_else(|| {
+        let kind = match a.type_ {
+            Checked::Valid(k) if kinds.contains(&k) => k,
+            _ => return Err(field_err(format!("{f}.type"), format!("must be one of {kinds:?}"))),
+        };
+        let size = component.size() * kind.multiplicity();
+        let vi = a.buffer_view.map(|v| v.value()).ok_or_else(|| {
             field_err(
                 format!("{f}.bufferView"),
                 "accessors without a buffer view are not supported",
@@ -418,11 +289,11 @@ impl Reader<'_> {
             .ok_or_else(|| field_err(format!("{f}.bufferView"), "no such buffer view"))?;
         let buf = self
             .buffers
-            .get(v.buffer)
+            .get(v.buffer.value())
             .ok_or_else(|| field_err(format!("bufferViews[{vi}].buffer"), "no such buffer"))?;
-        let view_end = v
-            .byte_offset
-            .checked_add(v.byte_length)
+        let view_start = v.byte_offset.map_or(0, |o| o.0);
+        let view_end = view_start
+            .checked_add(v.byte_length.0)
             .filter(|e| *e <= buf.len() as u64);
         let view_end = view_end.ok_or_else(|| {
             field_err(
@@ -430,45 +301,43 @@ impl Reader<'_> {
                 "byteOffset + byteLength exceeds the buffer",
             )
         })?;
-        let view = &buf[v.byte_offset as usize..view_end as usize];
-        let stride = v.byte_stride.unwrap_or(size as u64);
+        let view = &buf[view_start as usize..view_end as usize];
+        let stride = v.byte_stride.map_or(size as u64, |s| s.0 as u64);
         if stride < size as u64 {
             return Err(field_err(
                 format!("bufferViews[{vi}].byteStride"),
                 format!("must be ≥ the element size {size}"),
             ));
         }
-        let needed = match a.count {
+        let (count, offset) = (a.count.0, a.byte_offset.map_or(0, |o| o.0));
+        let needed = match count {
             0 => Some(0),
             n => (n - 1)
                 .checked_mul(stride)
                 .and_then(|x| x.checked_add(size as u64))
-                .and_then(|x| x.checked_add(a.byte_offset)),
+                .and_then(|x| x.checked_add(offset)),
         };
         if needed.is_none_or(|n| n > view.len() as u64) {
             return Err(field_err(
                 format!("{f}.count"),
-                format!(
-                    "{} elements from byteOffset {} exceed buffer view {vi}",
-                    a.count, a.byte_offset
-                ),
+                format!("{count} elements from byteOffset {offset} exceed buffer view {vi}"),
             ));
         }
-        let data = view.get(a.byte_offset as usize..).unwrap_or_default();
+        let data = view.get(offset as usize..).unwrap_or_default();
         Ok((
             Elements {
                 data,
                 stride: stride as usize,
                 size,
-                count: a.count as usize,
+                count: count as usize,
             },
             a,
         ))
     }
 
     /// Float vectors of an attribute; the first `n` components of each element.
-    fn floats(&self, index: usize, kinds: &[&str], n: usize) -> Result<Vec<[f32; 4]>, GltfError> {
-        let (e, _) = self.accessor(index, &[FLOAT], kinds)?;
+    fn floats(&self, index: usize, kinds: &[Type], n: usize) -> Result<Vec<[f32; 4]>, GltfError> {
+        let (e, _) = self.accessor(index, &[ComponentType::F32], kinds)?;
         Ok((0..e.count)
             .map(|i| {
                 let b = e.get(i);
@@ -483,10 +352,14 @@ impl Reader<'_> {
 
     /// Indices and the restart value of their component type, each checked to be < `vertices` (or restart).
     fn indices(&self, index: usize, vertices: usize) -> Result<(Vec<u32>, u32), GltfError> {
-        let (e, a) = self.accessor(index, &[5121, 5123, 5125], &["SCALAR"])?;
+        let (e, a) = self.accessor(
+            index,
+            &[ComponentType::U8, ComponentType::U16, ComponentType::U32],
+            &[Type::Scalar],
+        )?;
         let restart = match a.component_type {
-            5121 => 0xff,
-            5123 => 0xffff,
+            Checked::Valid(c) if c.0 == ComponentType::U8 => 0xff,
+            Checked::Valid(c) if c.0 == ComponentType::U16 => 0xffff,
             _ => u32::MAX,
         };
         let out: Vec<u32> = (0..e.count)
@@ -507,10 +380,11 @@ impl Reader<'_> {
         if r.nodes.is_empty() {
             return Ok((0..r.meshes.len()).map(|m| (m, Mat4::IDENTITY)).collect());
         }
-        let roots: Vec<usize> = match r.scenes.get(r.scene.unwrap_or(0)) {
-            Some(s) => s.nodes.clone(),
+        let children = |n: &gltf::json::Node| n.children.iter().flatten().map(|c| c.value()).collect::<Vec<_>>();
+        let roots: Vec<usize> = match r.scenes.get(r.scene.map_or(0, |s| s.value())) {
+            Some(s) => s.nodes.iter().map(|n| n.value()).collect(),
             None => (0..r.nodes.len())
-                .filter(|i| !r.nodes.iter().any(|n| n.children.contains(i)))
+                .filter(|i| !r.nodes.iter().any(|n| children(n).contains(i)))
                 .collect(),
         };
         let mut seen = vec![false; r.nodes.len()];
@@ -527,15 +401,15 @@ impl Reader<'_> {
                 None => Mat4::from_scale_rotation_translation(
                     node.scale.map_or(Vec3::ONE, Vec3::from),
                     node.rotation
-                        .map_or(Quat::IDENTITY, |q| Quat::from_array(q).normalize()),
+                        .map_or(Quat::IDENTITY, |q| Quat::from_array(q.0).normalize()),
                     node.translation.map_or(Vec3::ZERO, Vec3::from),
                 ),
             };
             let world = parent * local;
             if let Some(m) = node.mesh {
-                out.push((m, world));
+                out.push((m.value(), world));
             }
-            stack.extend(node.children.iter().map(|&c| (c, world)));
+            stack.extend(children(node).into_iter().map(|c| (c, world)));
         }
         Ok(out)
     }
@@ -555,30 +429,31 @@ impl Reader<'_> {
                 .ok_or_else(|| field_err(format!("meshes[{m}]"), "no such mesh"))?;
             for (p, prim) in mesh.primitives.iter().enumerate() {
                 let f = format!("meshes[{m}].primitives[{p}]");
-                let pos = *prim
-                    .attributes
-                    .get("POSITION")
+                let attribute = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|a| a.value());
+                let pos = attribute(Semantic::Positions)
                     .ok_or_else(|| field_err(format!("{f}.attributes"), "POSITION is required"))?;
                 let positions: Vec<Vec3> = self
-                    .floats(pos, &["VEC3"], 3)?
+                    .floats(pos, &[Type::Vec3], 3)?
                     .iter()
                     .map(|v| world.transform_point3(Vec3::new(v[0], v[1], v[2])))
                     .collect();
-                let indices = prim.indices.map(|i| self.indices(i, positions.len())).transpose()?;
-                match prim.mode.unwrap_or(MODE_TRIANGLES) {
-                    MODE_LINE_STRIP => {
+                let indices = (prim.indices)
+                    .map(|i| self.indices(i.value(), positions.len()))
+                    .transpose()?;
+                match prim.mode {
+                    Checked::Valid(Mode::LineStrip) => {
                         let scale = world.determinant().abs().cbrt();
-                        let radius = match prim.attributes.get("_WIDTH") {
-                            Some(&w) => self
-                                .floats(w, &["SCALAR"], 1)?
+                        let radius = match attribute(Semantic::Extras("WIDTH".into())) {
+                            Some(w) => self
+                                .floats(w, &[Type::Scalar], 1)?
                                 .iter()
                                 .map(|w| w[0] * 0.5 * scale)
                                 .collect(),
                             None => vec![DEFAULT_RADIUS; positions.len()],
                         };
-                        let color = match prim.attributes.get("COLOR_0") {
-                            Some(&c) => Some(
-                                self.floats(c, &["VEC3", "VEC4"], 3)?
+                        let color = match attribute(Semantic::Colors(0)) {
+                            Some(c) => Some(
+                                self.floats(c, &[Type::Vec3, Type::Vec4], 3)?
                                     .iter()
                                     .map(|c| Vec3::new(c[0], c[1], c[2]))
                                     .collect::<Vec<_>>(),
@@ -612,11 +487,11 @@ impl Reader<'_> {
                             strands.offsets.push(end);
                         }
                     }
-                    MODE_TRIANGLES => {
+                    Checked::Valid(Mode::Triangles) => {
                         let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
-                        let normals = match prim.attributes.get("NORMAL") {
-                            Some(&n) => Some(
-                                self.floats(n, &["VEC3"], 3)?
+                        let normals = match attribute(Semantic::Normals) {
+                            Some(n) => Some(
+                                self.floats(n, &[Type::Vec3], 3)?
                                     .iter()
                                     .map(|v| (normal_matrix * Vec3::new(v[0], v[1], v[2])).normalize_or_zero())
                                     .collect(),
@@ -630,9 +505,13 @@ impl Reader<'_> {
                         });
                     }
                     other => {
+                        let mode = match other {
+                            Checked::Valid(m) => m.as_gl_enum().to_string(),
+                            Checked::Invalid => "an unknown mode".into(),
+                        };
                         return Err(field_err(
                             format!("{f}.mode"),
-                            format!("{other} is unsupported: use 3 (LINE_STRIP) or 4 (TRIANGLES)"),
+                            format!("{mode} is unsupported: use 3 (LINE_STRIP) or 4 (TRIANGLES)"),
                         ));
                     }
                 }

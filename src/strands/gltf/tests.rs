@@ -140,6 +140,24 @@ fn bad_files_name_the_field() {
         GltfDocument::parse(b"glTF\x02\0\0\0"),
         Err(GltfError::Glb { offset: 8, .. })
     ));
+    // Cases the `gltf` crate's own checks would panic on: a declared length under the header's 12 bytes, and
+    // an attribute naming an accessor that does not exist (its validator indexes the list unchecked).
+    let mut short = glb(GLB_JSON, &bin);
+    short[8..12].copy_from_slice(&4u32.to_le_bytes());
+    assert!(matches!(
+        GltfDocument::parse(&short),
+        Err(GltfError::Glb { offset: 8, .. })
+    ));
+    let e = read_str(
+        &base
+            .replace(r#""POSITION":0"#, r#""POSITION":7"#)
+            .replace("COUNT", "4")
+            .replace("MODE", "3"),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("accessors[7]"), "{e}");
+    let bad_chunk = GltfDocument::parse(&glb(GLB_JSON, &bin)[..30]).unwrap_err();
+    assert!(bad_chunk.to_string().starts_with("GLB"), "{bad_chunk}");
 }
 
 /// Corrupted JSON text and GLB bytes: every case is an error or valid strands, never a panic.

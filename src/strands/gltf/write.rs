@@ -1,14 +1,16 @@
-//! The glTF strand writer: one embedded base64 buffer, LINE_STRIP primitives, `_WIDTH` = 2 × radius.
+//! The glTF strand writer: one embedded base64 buffer, LINE_STRIP primitives, `_WIDTH` = 2 × radius, built as
+//! the `gltf` crate's JSON document and serialised by it.
 
 use std::collections::BTreeMap;
 
 use data_encoding::BASE64;
 use glam::Vec3;
+use gltf::json::accessor::{ComponentType, GenericComponentType, Type};
+use gltf::json::mesh::{Mode, Primitive, Semantic};
+use gltf::json::validation::{Checked, USize64};
+use gltf::json::{Accessor, Asset, Buffer, Index, Mesh, Node, Root, Scene, buffer::View};
 
-use super::{
-    Accessor, AssetInfo, Buffer, BufferView, FLOAT, GltfError, MODE_LINE_STRIP, MeshDef, Node, Primitive, Root,
-    SceneDef,
-};
+use super::GltfError;
 use crate::strands::Strands;
 
 /// How the writer lays out strands.
@@ -20,94 +22,106 @@ pub enum StripLayout {
     PrimitiveRestart,
 }
 
+/// Appends `values` to the buffer as a new buffer view; returns its index.
+fn push_view(root: &mut Root, bin: &mut Vec<u8>, values: impl Iterator<Item = [u8; 4]>) -> Index<View> {
+    let start = bin.len();
+    values.for_each(|v| bin.extend_from_slice(&v));
+    root.push(View {
+        buffer: Index::new(0),
+        byte_length: USize64::from(bin.len() - start),
+        byte_offset: Some(USize64::from(start)),
+        byte_stride: None,
+        target: None,
+        extensions: None,
+        extras: Default::default(),
+    })
+}
+
+/// An accessor of `count` elements of `kind` from element `start` of a view of 4-byte components.
+fn push_accessor(
+    root: &mut Root,
+    view: Index<View>,
+    (start, count): (usize, usize),
+    (kind, component): (Type, ComponentType),
+    bounds: Option<(Vec3, Vec3)>,
+) -> Index<Accessor> {
+    let value = |v: Vec3| gltf::json::Value::from(v.to_array().to_vec());
+    root.push(Accessor {
+        buffer_view: Some(view),
+        byte_offset: Some(USize64::from(start * 4 * kind.multiplicity())),
+        count: USize64::from(count),
+        component_type: Checked::Valid(GenericComponentType(component)),
+        type_: Checked::Valid(kind),
+        min: bounds.map(|b| value(b.0)),
+        max: bounds.map(|b| value(b.1)),
+        normalized: false,
+        sparse: None,
+        extensions: None,
+        extras: Default::default(),
+    })
+}
+
 /// Writes validated strands as a `.gltf` JSON document with one embedded base64 buffer
-/// (POSITION, `_WIDTH` = 2 × radius, COLOR_0 when present, indices for the restart layout).
+/// (POSITION with its bounds, `_WIDTH` = 2 × radius, COLOR_0 when present, indices for the restart layout).
 pub fn write(strands: &Strands, layout: StripLayout) -> Result<String, GltfError> {
     strands.validate()?;
-    let n = strands.point_count() as u64;
     let mut bin: Vec<u8> = Vec::new();
     let mut root = Root {
-        asset: AssetInfo {
-            version: "2.0".into(),
+        asset: Asset {
             generator: Some("hair-lookdev".into()),
+            ..Asset::default()
         },
         ..Root::default()
     };
-    let view = |root: &mut Root, bin: &mut Vec<u8>, values: &mut dyn Iterator<Item = [u8; 4]>| {
-        let start = bin.len() as u64;
-        values.for_each(|v| bin.extend_from_slice(&v));
-        root.buffer_views.push(BufferView {
-            buffer: 0,
-            byte_offset: start,
-            byte_length: bin.len() as u64 - start,
-            byte_stride: None,
+    let floats = |v: &[Vec3]| {
+        v.iter()
+            .flat_map(|p| p.to_array())
+            .map(f32::to_le_bytes)
+            .collect::<Vec<_>>()
+    };
+    let pos_view = push_view(&mut root, &mut bin, floats(&strands.points).into_iter());
+    let width_view = push_view(
+        &mut root,
+        &mut bin,
+        strands.radius.iter().map(|r| (r * 2.0).to_le_bytes()),
+    );
+    let color_view = (strands.color.as_ref()).map(|c| push_view(&mut root, &mut bin, floats(c).into_iter()));
+    let primitive = |root: &mut Root, start: usize, count: usize, indices: Option<Index<Accessor>>| {
+        let pts = &strands.points[start..start + count];
+        let bounds = pts.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(*p), hi.max(*p))
         });
-        root.buffer_views.len() - 1
-    };
-    let pos_view = view(
-        &mut root,
-        &mut bin,
-        &mut strands.points.iter().flat_map(|p| p.to_array()).map(f32::to_le_bytes),
-    );
-    let width_view = view(
-        &mut root,
-        &mut bin,
-        &mut strands.radius.iter().map(|r| (r * 2.0).to_le_bytes()),
-    );
-    let color_view = strands.color.as_ref().map(|c| {
-        view(
-            &mut root,
-            &mut bin,
-            &mut c.iter().flat_map(|c| c.to_array()).map(f32::to_le_bytes),
-        )
-    });
-    let accessor = |root: &mut Root, view: usize, start: u64, count: u64, kind: &str, component_type: u32| {
-        let (min, max) = if view == pos_view {
-            let pts = &strands.points[start as usize..(start + count) as usize];
-            let (lo, hi) = pts.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
-                (lo.min(*p), hi.max(*p))
-            });
-            (Some(lo.to_array().to_vec()), Some(hi.to_array().to_vec()))
-        } else {
-            (None, None)
-        };
-        let elem = if kind == "VEC3" { 12 } else { 4 };
-        let a = Accessor {
-            buffer_view: Some(view),
-            byte_offset: start * elem,
-            component_type,
-            count,
-            kind: kind.into(),
-            min,
-            max,
-            sparse: None,
-        };
-        root.accessors.push(a);
-        root.accessors.len() - 1
-    };
-    let primitive = |root: &mut Root, start: u64, count: u64, indices: Option<usize>| {
+        let float = |kind| (kind, ComponentType::F32);
         let mut attributes = BTreeMap::new();
+        let range = (start, count);
         attributes.insert(
-            "POSITION".to_string(),
-            accessor(root, pos_view, start, count, "VEC3", FLOAT),
+            Checked::Valid(Semantic::Positions),
+            push_accessor(root, pos_view, range, float(Type::Vec3), Some(bounds)),
         );
         attributes.insert(
-            "_WIDTH".to_string(),
-            accessor(root, width_view, start, count, "SCALAR", FLOAT),
+            Checked::Valid(Semantic::Extras("WIDTH".into())),
+            push_accessor(root, width_view, range, float(Type::Scalar), None),
         );
         if let Some(cv) = color_view {
-            attributes.insert("COLOR_0".to_string(), accessor(root, cv, start, count, "VEC3", FLOAT));
+            attributes.insert(
+                Checked::Valid(Semantic::Colors(0)),
+                push_accessor(root, cv, range, float(Type::Vec3), None),
+            );
         }
         Primitive {
             attributes,
             indices,
-            mode: Some(MODE_LINE_STRIP),
+            mode: Checked::Valid(Mode::LineStrip),
+            material: None,
+            targets: None,
+            extensions: None,
+            extras: Default::default(),
         }
     };
     let primitives = match layout {
         StripLayout::PrimitivePerStrand => strands
             .ranges()
-            .map(|r| primitive(&mut root, r.start as u64, r.len() as u64, None))
+            .map(|r| primitive(&mut root, r.start, r.len(), None))
             .collect(),
         StripLayout::PrimitiveRestart => {
             let idx: Vec<u32> = strands
@@ -120,21 +134,32 @@ pub fn write(strands: &Strands, layout: StripLayout) -> Result<String, GltfError
                         .chain(r.start as u32..r.end as u32)
                 })
                 .collect();
-            let iv = view(&mut root, &mut bin, &mut idx.iter().map(|i| i.to_le_bytes()));
-            let ia = accessor(&mut root, iv, 0, idx.len() as u64, "SCALAR", 5125);
-            vec![primitive(&mut root, 0, n, Some(ia))]
+            let iv = push_view(&mut root, &mut bin, idx.iter().map(|i| i.to_le_bytes()));
+            let ia = push_accessor(&mut root, iv, (0, idx.len()), (Type::Scalar, ComponentType::U32), None);
+            vec![primitive(&mut root, 0, strands.point_count(), Some(ia))]
         }
     };
-    root.buffers.push(Buffer {
+    root.push(Buffer {
+        byte_length: USize64::from(bin.len()),
         uri: Some(format!("data:application/octet-stream;base64,{}", BASE64.encode(&bin))),
-        byte_length: bin.len() as u64,
+        extensions: None,
+        extras: Default::default(),
     });
-    root.meshes.push(MeshDef { primitives });
-    root.nodes.push(Node {
-        mesh: Some(0),
+    let mesh = root.push(Mesh {
+        primitives,
+        weights: None,
+        extensions: None,
+        extras: Default::default(),
+    });
+    let node = root.push(Node {
+        mesh: Some(mesh),
         ..Node::default()
     });
-    root.scenes.push(SceneDef { nodes: vec![0] });
-    root.scene = Some(0);
-    Ok(serde_json::to_string(&root)?)
+    let scene = root.push(Scene {
+        nodes: vec![node],
+        extensions: None,
+        extras: Default::default(),
+    });
+    root.scene = Some(scene);
+    Ok(root.to_string()?)
 }
