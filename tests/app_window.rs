@@ -105,3 +105,17 @@ fn window_opens_shows_panel_and_hair_and_a_slider_change_alters_the_image() {
         "the β change alters the image: {changed} pixels changed"
     );
 }
+
+/// `gui --scene` with a missing file fails before any window opens: non-zero exit, the path named on stderr.
+#[test]
+fn gui_with_a_missing_scene_fails_naming_it() {
+    let missing = std::env::temp_dir().join("hair-lookdev-no-such-dir/nowhere.scene.ron");
+    let out = Command::new(env!("CARGO_BIN_EXE_hair-lookdev"))
+        .args(["gui", "--scene"])
+        .arg(&missing)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "exit {:?}", out.status);
+    assert!(stderr.contains("nowhere.scene.ron"), "{stderr}");
+}

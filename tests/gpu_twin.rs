@@ -1,6 +1,8 @@
 //! GPU vs CPU twin: the hair material on a real adapter (lavapipe in CI) against `dual::shade` on the same
 //! inputs. One render outputs the shading inputs per pixel (θ_i, θ_o, φ, n from the deep opacity maps), one
-//! the radiance; the CPU shades the inputs and the two must agree on hair pixels.
+//! the radiance; the CPU shades the inputs and the two must agree on hair pixels. The deep-opacity lookup and
+//! the compute accumulation are not twinned per pixel here (n comes from the GPU); their Rust twins
+//! (`layered_count`, `segment_samples`) have unit tests of their own.
 
 use glam::Vec3;
 use hair_lookdev::dual::{ShadowPath, TableDims, Terms, bake_tables, shade};
@@ -31,7 +33,7 @@ fn have_adapter(test: &str) -> bool {
     false
 }
 
-fn request(fiber: FiberParams, debug_inputs: bool) -> RenderRequest {
+fn request(fiber: FiberParams, terms: Terms, debug_inputs: bool) -> RenderRequest {
     // Thick, dense strands so that the deep opacity maps count several fibres in front of most pixels.
     let recipe = GroomRecipe {
         strands: 4000,
@@ -44,7 +46,7 @@ fn request(fiber: FiberParams, debug_inputs: bool) -> RenderRequest {
         strands: recipe.generate().unwrap(),
         look: HairLook {
             fiber,
-            terms: Terms::DUAL,
+            terms,
             dims: TableDims::default(),
         },
         lights: vec![HairLight {
@@ -70,7 +72,13 @@ fn request(fiber: FiberParams, debug_inputs: bool) -> RenderRequest {
 }
 
 /// Mean relative error of the GPU radiance against the CPU twin on hair pixels, and the hair-pixel count.
-fn compare(fiber: &FiberParams, inputs: &Capture, radiance: &Capture, light: &HairLight) -> (f32, usize, f32) {
+fn compare(
+    fiber: &FiberParams,
+    terms: Terms,
+    inputs: &Capture,
+    radiance: &Capture,
+    light: &HairLight,
+) -> (f32, usize, f32) {
     let tables = bake_tables(fiber, TableDims::default());
     let (mut num, mut den, mut hair, mut max_n) = (0.0f64, 0.0f64, 0, 0.0f32);
     for (i, r) in inputs.pixels.iter().zip(&radiance.pixels) {
@@ -84,7 +92,7 @@ fn compare(fiber: &FiberParams, inputs: &Capture, radiance: &Capture, light: &Ha
             theta_o: i[1],
             phi: i[2],
         };
-        let cpu = shade(&tables, a, ShadowPath::Count { n: i[3] }, Terms::DUAL) * a.theta_i.cos() * light.irradiance;
+        let cpu = shade(&tables, a, ShadowPath::Count { n: i[3] }, terms) * a.theta_i.cos() * light.irradiance;
         let gpu = Vec3::new(r[0], r[1], r[2]);
         num += (gpu - cpu).abs().element_sum() as f64;
         den += cpu.element_sum() as f64;
@@ -92,28 +100,40 @@ fn compare(fiber: &FiberParams, inputs: &Capture, radiance: &Capture, light: &Ha
     ((num / den.max(1e-30)) as f32, hair, max_n)
 }
 
+/// Every combination of the three term switches (each a shader def of the material) on a Chiang fibre, and the
+/// default Marschner fibre with all terms. The inputs (θ_i, θ_o, φ, n) do not depend on the terms, so one debug
+/// render per fibre serves all its combinations.
 #[test]
 fn gpu_shading_matches_the_cpu_twin() {
     if !have_adapter("gpu_shading_matches_the_cpu_twin") {
         return;
     }
-    for fiber in [
-        FiberParams::default(),
-        FiberParams {
-            model: FiberModel::Chiang(ChiangLobes::default()),
-            ..FiberParams::default()
-        },
+    let switches = |k: u32| Terms {
+        local_backscatter: k & 1 != 0,
+        global_forward: k & 2 != 0,
+        all_orders: k & 4 != 0,
+    };
+    let chiang = FiberParams {
+        model: FiberModel::Chiang(ChiangLobes::default()),
+        ..FiberParams::default()
+    };
+    for (fiber, combos) in [
+        (chiang, (0..8).map(switches).collect::<Vec<_>>()),
+        (FiberParams::default(), vec![Terms::DUAL]),
     ] {
-        let inputs = render(request(fiber.clone(), true)).expect("debug render");
-        let radiance = render(request(fiber.clone(), false)).expect("radiance render");
-        let light = request(fiber.clone(), false).lights[0].clone();
-        let (err, hair, max_n) = compare(&fiber, &inputs, &radiance, &light);
-        eprintln!(
-            "{:?}: {hair} hair pixels, max n {max_n:.1}, mean relative error {err:.5}",
-            fiber.model
-        );
-        assert!(hair > 500, "the hair must cover the image: {hair} pixels");
-        assert!(max_n > 1.0, "deep opacity maps must shadow some pixels: max n {max_n}");
-        assert!(err < 0.02, "GPU vs CPU mean relative error {err}");
+        let inputs = render(request(fiber.clone(), Terms::DUAL, true)).expect("debug render");
+        for terms in combos {
+            let radiance = render(request(fiber.clone(), terms, false)).expect("radiance render");
+            let light = request(fiber.clone(), terms, false).lights[0].clone();
+            let (err, hair, max_n) = compare(&fiber, terms, &inputs, &radiance, &light);
+            eprintln!(
+                "{:?} {terms:?}: {hair} hair pixels, max n {max_n:.1}, mean relative error {err:.5}",
+                fiber.model
+            );
+            assert!(hair > 500, "the hair must cover the image: {hair} pixels");
+            assert!(max_n > 1.0, "deep opacity maps must shadow some pixels: max n {max_n}");
+            // Measured 0.14–0.16 % for every combination.
+            assert!(err < 0.005, "{terms:?}: GPU vs CPU mean relative error {err}");
+        }
     }
 }

@@ -99,10 +99,20 @@ fn one_bake_per_edit_and_the_tables_reach_the_material() {
     );
 }
 
+/// A drag of 60 slider steps during a slow bake (tables 4× finer on every axis): at most one bake is ever in
+/// flight, the edits coalesce into a handful of bakes, and the last edit's tables are the ones that land.
+/// Without the in-flight check every step would start a bake; without coalescing, 60 would run.
 #[test]
-fn a_drag_of_sixty_steps_bakes_at_most_sixty_times() {
+fn a_drag_during_a_slow_bake_coalesces_and_the_last_edit_lands() {
     let mut app = app();
     update_until(&mut app, |w| w.resource::<TableBakes>().finished == 1);
+    let d = hair_lookdev::dual::TableDims::default();
+    let fine = hair_lookdev::dual::TableDims {
+        theta: 4 * d.theta,
+        phi: 4 * d.phi,
+        h: 4 * d.h,
+    };
+    app.world_mut().resource_mut::<HairLook>().dims = fine;
     let mut editor = LookEditor::new(&app.world().resource::<HairLook>().fiber);
     for step in 0..60 {
         if let FiberModel::Marschner(m) = &mut editor.draft.model {
@@ -112,20 +122,36 @@ fn a_drag_of_sixty_steps_bakes_at_most_sixty_times() {
         editor.commit(&mut look);
         app.world_mut().insert_resource(look);
         app.update();
+        let b = bakes(&app);
+        assert!(
+            b.started - b.finished <= 1,
+            "step {step}: more than one bake in flight: {b:?}"
+        );
     }
     let last = app.world().resource::<HairLook>().fiber.clone();
-    update_until(&mut app, |w| {
-        w.resource::<TableBakes>().started == w.resource::<TableBakes>().finished
-    });
-    for _ in 0..10 {
+    let settled = |w: &World| {
+        let b = w.resource::<TableBakes>();
+        b.started == b.finished && w.resource::<hair_lookdev::render::luts::CurrentTables>().0.dims == fine
+    };
+    // The bake queued behind the slow one starts only when that one finishes: wait for both.
+    let start = Instant::now();
+    while !(settled(app.world()) && {
         app.update();
+        settled(app.world())
+    }) {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "timed out: {:?}",
+            bakes(&app)
+        );
+        app.update();
+        std::thread::sleep(Duration::from_millis(2));
     }
-    update_until(&mut app, |w| {
-        w.resource::<TableBakes>().started == w.resource::<TableBakes>().finished
-    });
     let b = bakes(&app);
-    assert!(b.started <= 61 && b.started >= 2, "bakes {b:?}");
-    // The last edit always lands: the final tables are for the final slider position.
+    assert!(
+        (2..=6).contains(&b.started),
+        "60 edits during a slow bake started {b:?}"
+    );
     let tables = app
         .world()
         .resource::<hair_lookdev::render::luts::CurrentTables>()
@@ -133,8 +159,10 @@ fn a_drag_of_sixty_steps_bakes_at_most_sixty_times() {
         .clone();
     assert_eq!(
         tables.fiber.lobe_shapes(),
-        hair_lookdev::fiber::Fiber::new(&last).lobe_shapes()
+        hair_lookdev::fiber::Fiber::new(&last).lobe_shapes(),
+        "the final tables are for the final slider position"
     );
+    println!("bakes {b:?}");
 }
 
 #[test]
@@ -187,4 +215,65 @@ fn presets_load_into_the_look_and_bad_ones_change_nothing() {
     assert_eq!(editor.draft, before);
     app.update();
     assert_eq!(app.world().resource::<HairLook>().fiber, look.fiber);
+}
+
+/// The panel's Load and Save as (the same `LookEditor` methods its buttons call): a missing file, a preset with
+/// a NaN and an unwritable target each give a message naming the file, leave the draft and the committed look
+/// as they were, and leave a file already at the target untouched; a good load and save round-trip.
+#[test]
+fn panel_load_and_save_report_failures_and_change_nothing() {
+    let dir = std::env::temp_dir().join(format!("hair-lookdev-panel-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut app = app();
+    app.update();
+    let look_before = app.world().resource::<HairLook>().clone();
+    let mut editor = LookEditor::new(&look_before.fiber);
+    let draft_before = editor.draft.clone();
+    let commit = |editor: &mut LookEditor, app: &mut App| {
+        let mut look = app.world().resource::<HairLook>().clone();
+        editor.commit(&mut look);
+        app.world_mut().insert_resource(look);
+        app.update();
+    };
+
+    editor.load_path = dir.join("missing.fiber.ron").display().to_string();
+    assert!(!editor.load());
+    let m = editor.message.clone().unwrap();
+    assert!(m.contains("missing.fiber.ron"), "{m}");
+    let nan = dir.join("nan.fiber.ron");
+    std::fs::write(
+        &nan,
+        "(model: Chiang((beta_m: NaN)), absorption: SigmaA((0.1, 0.1, 0.1)))",
+    )
+    .unwrap();
+    editor.load_path = nan.display().to_string();
+    assert!(!editor.load());
+    let m = editor.message.clone().unwrap();
+    assert!(m.contains("nan.fiber.ron") && m.contains("beta_m"), "{m}");
+    assert_eq!(editor.draft, draft_before, "a failed load leaves the draft");
+    commit(&mut editor, &mut app);
+    assert_eq!(
+        app.world().resource::<HairLook>().fiber,
+        look_before.fiber,
+        "and the look"
+    );
+
+    // Save as onto a directory fails, naming it; a good file already there is kept byte for byte.
+    let target = dir.join("kept.fiber.ron");
+    presets::save(&target, &presets::shipped("brown").unwrap()).unwrap();
+    let kept = std::fs::read(&target).unwrap();
+    editor.save_path = dir.display().to_string();
+    editor.save();
+    let m = editor.message.clone().unwrap();
+    assert!(m.contains(&dir.display().to_string()) && !m.starts_with("saved"), "{m}");
+    assert_eq!(std::fs::read(&target).unwrap(), kept);
+
+    // The good path: save, then load it back into another editor.
+    editor.save_path = dir.join("mine.fiber.ron").display().to_string();
+    editor.save();
+    assert!(editor.message.as_deref().unwrap().starts_with("saved"));
+    let mut other = LookEditor::new(&presets::shipped("brown").unwrap());
+    other.load_path = editor.save_path.clone();
+    assert!(other.load() && other.message.is_none());
+    assert_eq!(other.draft, editor.draft);
 }

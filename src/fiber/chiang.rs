@@ -67,13 +67,16 @@ fn log_bessel_i0(x: f32) -> f32 {
 /// d'Eon's lobe M = csch(1/v)/(2v) · exp(−sinθ_i sinθ_o / v) · I0(cosθ_i cosθ_o / v), normalised so that
 /// ∫ M cos θ_i dθ_i = 1; the log-I0 form for v ≤ 0.1 keeps it finite for tiny roughness.
 pub fn deon_lobe(sin_i: f32, cos_i: f32, sin_o: f32, cos_o: f32, v: f32) -> f32 {
+    debug_assert!(v > 0.0, "d'Eon lobe needs v > 0, got {v}");
     let a = cos_i * cos_o / v;
     let b = sin_i * sin_o / v;
-    if v <= 0.1 {
+    let m = if v <= 0.1 {
         (log_bessel_i0(a) - b - 1.0 / v + std::f32::consts::LN_2 + (1.0 / (2.0 * v)).ln()).exp()
     } else {
         (-b).exp() * bessel_i0(a) / ((1.0 / v).sinh() * 2.0 * v)
-    }
+    };
+    debug_assert!(m.is_finite() && m >= 0.0, "d'Eon lobe {m} at v {v}");
+    m
 }
 
 impl Chiang {
@@ -130,6 +133,7 @@ impl Chiang {
 
     /// The fibre seen from ω_o at offset h: what every ω_i shares at one path vertex (computed once there).
     pub fn at(&self, h: f32, wo: FiberDir) -> ChiangAt<'_> {
+        debug_assert!((-1.0..=1.0).contains(&h), "fibre offset h = {h} outside [−1, 1]");
         let cs = CrossSection::new(wo.theta, h, self.eta, self.sigma_a);
         let a: [f32; N_LOBES] = std::array::from_fn(|p| cs.attenuation[p].element_sum() / 3.0);
         let sum: f32 = a.iter().sum();

@@ -47,6 +47,32 @@ impl LookEditor {
         }
     }
 
+    /// "Load": reads the preset at `load_path` into the draft; on any error the draft stays as it was and the
+    /// message names the file and what is wrong. Returns whether the draft changed.
+    pub fn load(&mut self) -> bool {
+        let mut draft = self.draft.clone();
+        match presets::load_into(&PathBuf::from(&self.load_path), &mut draft) {
+            Ok(()) => {
+                self.draft = draft;
+                self.message = None;
+                true
+            }
+            Err(e) => {
+                self.message = Some(e.to_string());
+                false
+            }
+        }
+    }
+
+    /// "Save as": writes the draft to `save_path` (atomically; a failure leaves any file there as it was) and
+    /// says so, or why not, in the message.
+    pub fn save(&mut self) {
+        self.message = Some(match presets::save(&PathBuf::from(&self.save_path), &self.draft) {
+            Ok(()) => format!("saved {}", self.save_path),
+            Err(e) => e.to_string(),
+        });
+    }
+
     /// Commits the draft to the look if it is valid and differs; an invalid draft is reported, not applied.
     pub fn commit(&mut self, look: &mut HairLook) {
         match self.draft.validate() {
@@ -177,24 +203,13 @@ fn preset_controls(ui: &mut egui::Ui, editor: &mut LookEditor) -> bool {
     ui.horizontal(|ui| {
         ui.text_edit_singleline(&mut editor.load_path);
         if ui.button("Load").clicked() {
-            let mut draft = editor.draft.clone();
-            match presets::load_into(&PathBuf::from(&editor.load_path), &mut draft) {
-                Ok(()) => {
-                    editor.draft = draft;
-                    editor.message = None;
-                    changed = true;
-                }
-                Err(e) => editor.message = Some(e.to_string()),
-            }
+            changed |= editor.load();
         }
     });
     ui.horizontal(|ui| {
         ui.text_edit_singleline(&mut editor.save_path);
         if ui.button("Save as").clicked() {
-            editor.message = presets::save(&PathBuf::from(&editor.save_path), &editor.draft)
-                .err()
-                .map(|e| e.to_string())
-                .or_else(|| Some(format!("saved {}", editor.save_path)));
+            editor.save();
         }
     });
     changed
