@@ -505,3 +505,99 @@ fn front_and_back_attenuation_are_the_fibre_integrated_over_each_half() {
         }
     }
 }
+
+/// SplitMix64 for the property test.
+fn next_unit(state: &mut u64) -> f32 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+}
+
+/// Property test: 10,000 random looks drawn over the whole range `FiberParams::validate` accepts (both models,
+/// every lobe width and shift, σ_a from 0 to 50, melanin or colour, η in (1, 4), any density factors) bake
+/// tables with no NaN, Inf or negative entry, and shade finite and non-negative at random directions, in and
+/// out of shadow, with every term switch.
+#[test]
+fn ten_thousand_random_valid_looks_stay_finite() {
+    let mut g = 0x5eed_u64;
+    let dims = TableDims { theta: 8, phi: 8, h: 4 };
+    for look in 0..10_000 {
+        let mut u = || next_unit(&mut g);
+        let width = |u: f32| 0.01 + 89.99 * u * u; // (0°, 90°], dense near narrow lobes
+        let model = if u() < 0.5 {
+            FiberModel::Chiang(ChiangLobes {
+                beta_m: 1e-3 + (1.0 - 1e-3) * u(),
+                beta_n: 1e-3 + (1.0 - 1e-3) * u(),
+                alpha_deg: 90.0 * u() - 45.0,
+            })
+        } else {
+            let free = |u: f32, v: f32| (u < 0.3).then_some(v);
+            FiberModel::Marschner(MarschnerLobes {
+                alpha_r_deg: 90.0 * u() - 45.0,
+                alpha_tt_deg: free(u(), 90.0 * u() - 45.0),
+                alpha_trt_deg: free(u(), 90.0 * u() - 45.0),
+                beta_r_deg: width(u()),
+                beta_tt_deg: free(u(), width(u())),
+                beta_trt_deg: free(u(), width(u())),
+                azimuthal_width_deg: width(u()),
+            })
+        };
+        let absorption = match (u() * 3.0) as u32 {
+            0 => Absorption::SigmaA(Vec3::new(50.0 * u().powi(3), 50.0 * u().powi(3), 50.0 * u().powi(3))),
+            1 => Absorption::Melanin {
+                eumelanin: 10.0 * u().powi(2),
+                pheomelanin: 3.0 * u().powi(2),
+            },
+            _ => Absorption::Color(Vec3::new(u(), u(), u())),
+        };
+        let params = FiberParams {
+            model,
+            absorption,
+            eta: 1.0 + 3.0 * (0.001 + 0.998 * u()),
+            d_f: u(),
+            d_b: u(),
+        };
+        if params.validate().is_err() {
+            continue; // the draws sit inside the documented ranges; a rounding edge is not a look
+        }
+        let t = bake_tables(&params, dims);
+        let finite = |v: &[Vec3]| v.iter().all(|x| x.is_finite() && x.min_element() >= 0.0);
+        assert!(
+            finite(&t.a_f) && finite(&t.a_b) && finite(&t.a_b_paper) && finite(&t.a_b_all_orders),
+            "look {look}: {params:?}"
+        );
+        assert!(
+            finite(&t.sigma_b2) && t.delta_b.iter().all(|x| x.is_finite()),
+            "look {look}: {params:?}"
+        );
+        for _ in 0..8 {
+            let a = FiberAngles {
+                theta_i: PI * (u() - 0.5),
+                theta_o: PI * (u() - 0.5),
+                phi: 2.0 * PI * (u() - 0.5),
+            };
+            let path = if u() < 0.5 {
+                ShadowPath::Count { n: 10.0 * u() }
+            } else {
+                ShadowPath::Accumulated {
+                    n: 10.0 * u(),
+                    neg_ln_af: Vec3::splat(5.0 * u()),
+                    sigma_f2: u(),
+                }
+            };
+            let k = (u() * 8.0) as u32;
+            let terms = Terms {
+                local_backscatter: k & 1 != 0,
+                global_forward: k & 2 != 0,
+                all_orders: k & 4 != 0,
+            };
+            let f = shade(&t, a, path, terms);
+            assert!(
+                f.is_finite() && f.min_element() >= 0.0,
+                "look {look}: {params:?} {a:?} {path:?} → {f}"
+            );
+        }
+    }
+}

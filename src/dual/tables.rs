@@ -43,7 +43,7 @@ pub struct TableDims {
 
 impl Default for TableDims {
     /// 64 × 64 with 32 h nodes. Against a 4× finer bake (`tests/dual_tables.rs`): table entries within 0.5 %
-    /// (Chiang) and 2 % (Marschner) for |θ| ≤ 80°, 11 % in the grazing band beyond; shading within 0.2 %.
+    /// (Chiang) and 2 % (Marschner) for |θ| ≤ 80°, up to 13 % in the grazing band beyond; shading within 0.2 %.
     fn default() -> Self {
         Self {
             theta: 64,
