@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use bevy::asset::AssetPlugin;
 use bevy::prelude::*;
-use hair_lookdev::fiber::{FiberModel, FiberParams};
+use hair_lookdev::fiber::FiberModel;
 use hair_lookdev::presets;
 use hair_lookdev::render::LookPlugin;
 use hair_lookdev::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySettings, HairLight};
@@ -188,38 +188,10 @@ fn moving_a_light_rebuilds_its_maps_exactly_once() {
     assert_eq!(rebuilds(&app), initial + 3, "a settings change rebuilds every light");
 }
 
-#[test]
-fn presets_load_into_the_look_and_bad_ones_change_nothing() {
-    let dir = std::env::temp_dir().join(format!("hair-lookdev-ecs-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut app = app();
-    app.update();
-    // Good preset → the editor's draft → the look.
-    let good = dir.join("brown.fiber.ron");
-    presets::save(&good, &presets::shipped("brown").unwrap()).unwrap();
-    let mut editor = LookEditor::new(&app.world().resource::<HairLook>().fiber);
-    presets::load_into(&good, &mut editor.draft).unwrap();
-    let mut look = app.world().resource::<HairLook>().clone();
-    editor.commit(&mut look);
-    assert_eq!(look.fiber, presets::shipped("brown").unwrap());
-    app.world_mut().insert_resource(look.clone());
-    // Bad preset: error, and neither the draft nor the look moves.
-    let bad = dir.join("bad.fiber.ron");
-    std::fs::write(
-        &bad,
-        "(model: Chiang((beta_m: -1.0)), absorption: SigmaA((0.1, 0.1, 0.1)))",
-    )
-    .unwrap();
-    let before: FiberParams = editor.draft.clone();
-    assert!(presets::load_into(&bad, &mut editor.draft).is_err());
-    assert_eq!(editor.draft, before);
-    app.update();
-    assert_eq!(app.world().resource::<HairLook>().fiber, look.fiber);
-}
-
 /// The panel's Load and Save as (the same `LookEditor` methods its buttons call): a missing file, a preset with
 /// a NaN and an unwritable target each give a message naming the file, leave the draft and the committed look
-/// as they were, and leave a file already at the target untouched; a good load and save round-trip.
+/// as they were, and leave a file already at the target untouched; a good save and load round-trip, and a good
+/// load reaches the look when committed.
 #[test]
 fn panel_load_and_save_report_failures_and_change_nothing() {
     let dir = std::env::temp_dir().join(format!("hair-lookdev-panel-{}", std::process::id()));
@@ -276,4 +248,13 @@ fn panel_load_and_save_report_failures_and_change_nothing() {
     other.load_path = editor.save_path.clone();
     assert!(other.load() && other.message.is_none());
     assert_eq!(other.draft, editor.draft);
+
+    // A good load reaches the look once committed.
+    editor.load_path = target.display().to_string();
+    assert!(editor.load());
+    commit(&mut editor, &mut app);
+    assert_eq!(
+        app.world().resource::<HairLook>().fiber,
+        presets::shipped("brown").unwrap()
+    );
 }
