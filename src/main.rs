@@ -38,6 +38,8 @@ enum Command {
     Chart(cli::chart::ChartArgs),
     /// The accuracy suite: every scene with every CPU method against a converged path trace (tables, heat map).
     Suite(cli::suite::SuiteArgs),
+    /// Where each CPU method breaks: sweeps of absorption, lobe width, light inclination and density.
+    Stability(cli::stability::StabilityArgs),
     /// Error of one render against a reference over hair pixels.
     Compare(cli::compare::CompareArgs),
     /// Export a scene for another renderer (Mitsuba 3).
@@ -61,6 +63,7 @@ fn main() -> std::process::ExitCode {
         Command::Reference(args) => cli::reference::run(&args).map_err(|e| e.to_string()),
         Command::Chart(args) => cli::chart::run(&args).map_err(|e| e.to_string()),
         Command::Suite(args) => cli::suite::run(&args).map_err(|e| e.to_string()),
+        Command::Stability(args) => cli::stability::run(&args).map_err(|e| e.to_string()),
         Command::Compare(args) => cli::compare::run(&args).map_err(|e| e.to_string()),
         Command::Export(args) => cli::export::run(&args).map_err(|e| e.to_string()),
     };

@@ -403,3 +403,44 @@ fn suite_writes_its_tables_and_reuses_cached_references() {
         "same reference, same errors"
     );
 }
+
+/// `stability`: every sweep point is a valid scene whose swept value really differs, and a tiny run of one
+/// sweep writes a finite row per point and method into `stability.csv`.
+#[test]
+fn stability_sweeps_are_valid_scenes_and_write_finite_rows() {
+    use hair_lookdev::cli::stability::{StabilityArgs, run_to, sweep_points};
+    use hair_lookdev::cli::suite::SuiteMethod;
+    let points = sweep_points();
+    for sweep in ["absorption", "width", "inclination", "density"] {
+        let texts: Vec<&String> = points.iter().filter(|p| p.0 == sweep).map(|p| &p.2).collect();
+        assert!(texts.len() >= 5, "{sweep}: {} points", texts.len());
+        for (i, t) in texts.iter().enumerate() {
+            hair_lookdev::scene::Scene::from_ron(t.as_bytes(), Path::new("sweep.scene.ron"))
+                .unwrap_or_else(|e| panic!("{sweep} point {i}: {e}"));
+            assert!(
+                texts[..i].iter().all(|u| u != t),
+                "{sweep} point {i} repeats an earlier one"
+            );
+        }
+    }
+    let dir = scratch("stability");
+    let _ = std::fs::remove_dir_all(&dir);
+    let args = StabilityArgs {
+        methods: vec![SuiteMethod::Single, SuiteMethod::Dual],
+        spp: 1,
+        reference_spp: 4,
+        width: 8,
+        sweeps: vec!["inclination".into()],
+        out: dir.clone(),
+        cache: None,
+    };
+    run_to(&args, &mut Vec::new()).unwrap();
+    let csv = std::fs::read_to_string(dir.join("stability.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2 * 5, "{csv}");
+    assert!(
+        rows.iter()
+            .all(|r| r.starts_with("inclination,") && r.ends_with(",true")),
+        "{csv}"
+    );
+}

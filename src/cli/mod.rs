@@ -7,5 +7,6 @@ pub mod export;
 pub mod groom;
 pub mod reference;
 pub mod render;
+pub mod stability;
 pub mod suite;
 pub mod tables;
