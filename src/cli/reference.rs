@@ -74,7 +74,8 @@ pub struct ReferenceArgs {
     #[arg(long, default_value_t = PAPER_CELL)]
     pub cell: f32,
     /// Also write the radiance split by dual-model term (and, for `path`, by event count) as EXRs in this
-    /// folder: `direct`, `lit_multiple`, `shadowed_forward`, `shadowed_back`, `events_1` … `events_4plus`.
+    /// folder: `direct`, `lit_multiple`, `shadowed_forward`, `shadowed_back`, `events_1` … `events_4plus`,
+    /// `lit_multiple_light_side`.
     #[arg(long)]
     pub aov: Option<PathBuf>,
 }

@@ -106,6 +106,8 @@ pub struct SuiteRow {
     pub terms: [(f32, f32); 4],
     /// Share of the path-traced hair radiance by fibre events: 1, 2, 3, ≥ 4.
     pub events: [f32; 4],
+    /// Share of the path-traced hair radiance in `lit_multiple` arriving from the light's side.
+    pub lit_light_side: f32,
 }
 
 /// A scene's path-traced reference: image, coverage, AOVs and own block noise.
@@ -123,7 +125,7 @@ fn fnv1a(bytes: &[u8], mut h: u64) -> u64 {
 }
 
 /// Bump when the path tracer's output changes, so cached references are not reused.
-const REFERENCE_VERSION: u32 = 1;
+const REFERENCE_VERSION: u32 = 2;
 
 fn write_err(path: &Path) -> impl FnOnce(std::io::Error) -> ReferenceCliError + '_ {
     move |source| ReferenceCliError::Write {
@@ -232,7 +234,7 @@ fn reference(
             .map(|p| p.x)
             .collect();
         let mut aovs = Aovs::new(w, h);
-        for k in 0..8 {
+        for k in 0..crate::reference::attribution::CHANNELS {
             let name = crate::reference::attribution::channel_name(k);
             for (s, p) in aovs
                 .pixels
@@ -339,6 +341,7 @@ fn run_scene(
                 (p / path_total.max(1e-20), test_terms[k].element_sum() / p.max(1e-20))
             }),
             events: std::array::from_fn(|k| path_terms[4 + k].element_sum() / path_total.max(1e-20)),
+            lit_light_side: path_terms[8].element_sum() / path_total.max(1e-20),
         };
         writeln!(
             out,
@@ -396,7 +399,7 @@ pub fn csv(rows: &[SuiteRow]) -> String {
     for e in EVENT_NAMES {
         let _ = write!(s, ",{e}_share");
     }
-    s.push('\n');
+    s.push_str(",lit_multiple_light_side_share\n");
     for r in rows {
         let _ = write!(
             s,
@@ -418,6 +421,7 @@ pub fn csv(rows: &[SuiteRow]) -> String {
         for share in r.events {
             let _ = write!(s, ",{share:.5}");
         }
+        let _ = write!(s, ",{:.5}", r.lit_light_side);
         s.push('\n');
     }
     s
@@ -483,7 +487,7 @@ pub fn markdown(rows: &[SuiteRow], args: &SuiteArgs) -> String {
     for t in TERM_NAMES {
         let _ = write!(md, " {t} |");
     }
-    md.push_str(" path events 1 / 2 / 3 / ≥4 |\n|---|---|---|---|---|---|\n");
+    md.push_str(" path events 1 / 2 / 3 / ≥4 | lit_multiple from the light's side |\n|---|---|---|---|---|---|---|\n");
     for s in &scenes {
         if let Some(r) = cell(s, "dual") {
             let _ = write!(md, "| {s} |");
@@ -491,7 +495,15 @@ pub fn markdown(rows: &[SuiteRow], args: &SuiteArgs) -> String {
                 let _ = write!(md, " {:.0} % · {ratio:.2} |", 100.0 * share);
             }
             let e = r.events.map(|x| (100.0 * x).round());
-            let _ = writeln!(md, " {} / {} / {} / {} % |", e[0], e[1], e[2], e[3]);
+            let _ = writeln!(
+                md,
+                " {} / {} / {} / {} % | {:.0} % |",
+                e[0],
+                e[1],
+                e[2],
+                e[3],
+                100.0 * r.lit_light_side
+            );
         }
     }
     md

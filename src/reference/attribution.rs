@@ -16,7 +16,9 @@
 //! the fibres behind (it arrives from the far side: f_back^sc); a lit point receives the light itself (d = 1)
 //! plus what its neighbourhood sends back (f_back^dir). The split by the light's side is a choice that every
 //! path can make; light arriving sideways at a lit point is counted as `lit_multiple`, where the model has
-//! only backscatter for it. The same contribution is also filed by its event count d (1, 2, 3, ≥ 4).
+//! only backscatter for it. The same contribution is also filed by its event count d (1, 2, 3, ≥ 4), and the
+//! part of `lit_multiple` with ω_1·ω_j > 0 (arriving from the light's side, which dual's f_back does not send:
+//! forward scattering by lit neighbours) is kept apart as `lit_multiple_light_side`.
 //! Offline dual fills the four terms from [`crate::dual::ShadeTerms`]; it has no event counts.
 //! Background light (camera rays that miss, or environment light on the hair) is in no term.
 
@@ -31,9 +33,16 @@ pub const TERM_NAMES: [&str; 4] = ["direct", "lit_multiple", "shadowed_forward",
 /// Names of the event-count bins, in [`Split::events`] order.
 pub const EVENT_NAMES: [&str; 4] = ["events_1", "events_2", "events_3", "events_4plus"];
 
-/// The name of channel `k`: the terms (0..4), then the event bins (4..8).
+/// Channels of a split: the four terms, the four event bins, the light-side part of `lit_multiple`.
+pub const CHANNELS: usize = 9;
+
+/// The name of channel `k`: the terms (0..4), the event bins (4..8), then `lit_multiple_light_side` (8).
 pub fn channel_name(k: usize) -> &'static str {
-    if k < 4 { TERM_NAMES[k] } else { EVENT_NAMES[k - 4] }
+    match k {
+        0..4 => TERM_NAMES[k],
+        4..8 => EVENT_NAMES[k - 4],
+        _ => "lit_multiple_light_side",
+    }
 }
 
 /// One estimate's radiance by term and by event count, RGB, W/(m²·sr).
@@ -43,13 +52,19 @@ pub struct Split {
     pub terms: [Vec3; 4],
     /// 1, 2, 3 and ≥ 4 fibre events (path tracer only).
     pub events: [Vec3; 4],
+    /// The part of `lit_multiple` arriving at x_1 from the light's side (path tracer only).
+    pub lit_light_side: Vec3,
 }
 
 impl Split {
-    /// Adds a path-traced contribution of `events` fibre events to `term`.
-    pub fn add_path(&mut self, term: usize, events: u32, c: Vec3) {
+    /// Adds a path-traced contribution of `events` fibre events to `term`; `from_light_side` as for
+    /// [`Split::path_term`].
+    pub fn add_path(&mut self, term: usize, events: u32, from_light_side: bool, c: Vec3) {
         self.terms[term] += c;
         self.events[(events.max(1) as usize - 1).min(3)] += c;
+        if term == 1 && from_light_side {
+            self.lit_light_side += c;
+        }
     }
 
     /// The term a path tracer contribution belongs to (module doc): `depth` the 0-based index of the hit
@@ -63,12 +78,21 @@ impl Split {
         }
     }
 
-    /// Sets channel `k`: term `k` (0..4) or event bin `k − 4` (4..8).
+    /// Channel `k` ([`channel_name`]).
+    pub fn channel(&self, k: usize) -> Vec3 {
+        match k {
+            0..4 => self.terms[k],
+            4..8 => self.events[k - 4],
+            _ => self.lit_light_side,
+        }
+    }
+
+    /// Sets channel `k` ([`channel_name`]).
     pub fn set_channel(&mut self, k: usize, v: Vec3) {
-        if k < 4 {
-            self.terms[k] = v
-        } else {
-            self.events[k - 4] = v
+        match k {
+            0..4 => self.terms[k] = v,
+            4..8 => self.events[k - 4] = v,
+            _ => self.lit_light_side = v,
         }
     }
 
@@ -78,6 +102,7 @@ impl Split {
             self.terms[i] += o.terms[i] * k;
             self.events[i] += o.events[i] * k;
         }
+        self.lit_light_side += o.lit_light_side * k;
     }
 }
 
@@ -109,13 +134,9 @@ impl Aovs {
         self.pixels[i] = m;
     }
 
-    /// One channel as an image: term `k` (0..4) or event bin `k − 4` (4..8).
+    /// One channel as an image ([`channel_name`]).
     pub fn channel(&self, k: usize) -> Image {
-        let pixels = self
-            .pixels
-            .iter()
-            .map(|s| if k < 4 { s.terms[k] } else { s.events[k - 4] })
-            .collect();
+        let pixels = self.pixels.iter().map(|s| s.channel(k)).collect();
         Image {
             width: self.width,
             height: self.height,
@@ -123,25 +144,25 @@ impl Aovs {
         }
     }
 
-    /// Sum of each of the 8 channels over the pixels where `mask` holds (terms then events).
-    pub fn sums(&self, mask: impl Fn(usize) -> bool) -> [Vec3; 8] {
-        let mut out = [Vec3::ZERO; 8];
+    /// Sum of each channel over the pixels where `mask` holds ([`channel_name`] order).
+    pub fn sums(&self, mask: impl Fn(usize) -> bool) -> [Vec3; CHANNELS] {
+        let mut out = [Vec3::ZERO; CHANNELS];
         for (_, s) in self.pixels.iter().enumerate().filter(|(i, _)| mask(*i)) {
-            for k in 0..4 {
-                out[k] += s.terms[k];
-                out[4 + k] += s.events[k];
+            for (k, o) in out.iter_mut().enumerate() {
+                *o += s.channel(k);
             }
         }
         out
     }
 
-    /// Writes `dir/<name>.exr` for every term, and for every event bin when `events` (path tracer).
+    /// Writes `dir/<name>.exr` for every term, and for the event bins and the light-side part when `events`
+    /// (path tracer).
     pub fn write(&self, dir: &Path, events: bool) -> Result<(), ImageError> {
         std::fs::create_dir_all(dir).map_err(|source| ImageError::Io {
             path: dir.into(),
             source,
         })?;
-        for k in 0..if events { 8 } else { 4 } {
+        for k in 0..if events { CHANNELS } else { 4 } {
             self.channel(k).write(&dir.join(format!("{}.exr", channel_name(k))))?;
         }
         Ok(())
@@ -159,10 +180,16 @@ mod tests {
         assert_eq!(Split::path_term(1, false, true), 2);
         assert_eq!(Split::path_term(1, false, false), 3);
         let mut s = Split::default();
-        s.add_path(2, 2, Vec3::X);
-        s.add_path(3, 9, Vec3::Y);
+        s.add_path(2, 2, true, Vec3::X);
+        s.add_path(3, 9, false, Vec3::Y);
         assert_eq!(s.terms[2] + s.terms[3], Vec3::new(1.0, 1.0, 0.0));
         assert_eq!((s.events[1], s.events[3]), (Vec3::X, Vec3::Y));
+        assert_eq!(s.lit_light_side, Vec3::ZERO, "only lit_multiple has a light-side part");
+        s.add_path(1, 2, true, Vec3::Z);
+        s.add_path(1, 3, false, Vec3::Z);
+        assert_eq!((s.terms[1], s.lit_light_side), (2.0 * Vec3::Z, Vec3::Z));
+        s.add_path(1, 3, false, -Vec3::Z);
+        s.add_path(1, 2, true, -Vec3::Z);
         let mut a = Aovs::new(2, 1);
         a.set_mean(1, &s, 4);
         assert_eq!(a.channel(3).pixels[1], Vec3::new(0.0, 0.25, 0.0));

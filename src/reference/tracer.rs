@@ -103,7 +103,7 @@ impl Integrator for PathTracer {
                     radiance += c;
                     let lit = first_lit & (1 << j.min(63)) != 0;
                     let light_side = depth > 0 && first.1.dot(light_sample(light, first.0).0) > 0.0;
-                    split.add_path(Split::path_term(depth, lit, light_side), depth + 1, c);
+                    split.add_path(Split::path_term(depth, lit, light_side), depth + 1, light_side, c);
                 }
             }
             let s = fiber.sample([rng.f32(), rng.f32(), rng.f32(), rng.f32()]);
