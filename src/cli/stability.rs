@@ -16,7 +16,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use super::reference::ReferenceCliError;
-use super::suite::{self, SuiteArgs, SuiteMethod, SuiteRow};
+use super::suite::{self, SuiteArgs, SuiteMethod, SuiteRow, write_err};
 
 /// Arguments of `stability`.
 #[derive(clap::Args, Clone, Debug, PartialEq)]
@@ -116,10 +116,7 @@ fn file_stem(sweep: &str, value: f32) -> String {
 /// Runs the sweeps; returns the suite's rows.
 pub fn run_to(args: &StabilityArgs, out: &mut dyn std::io::Write) -> Result<Vec<SuiteRow>, ReferenceCliError> {
     let dir = args.out.join("scenes");
-    std::fs::create_dir_all(&dir).map_err(|source| ReferenceCliError::Write {
-        path: dir.clone(),
-        source,
-    })?;
+    std::fs::create_dir_all(&dir).map_err(write_err(&dir))?;
     let points: Vec<_> = sweep_points()
         .into_iter()
         .filter(|(sweep, _, _)| args.sweeps.is_empty() || args.sweeps.iter().any(|s| s == sweep))
@@ -127,10 +124,7 @@ pub fn run_to(args: &StabilityArgs, out: &mut dyn std::io::Write) -> Result<Vec<
     let mut files = Vec::new();
     for (sweep, value, text) in &points {
         let path = dir.join(format!("{}.scene.ron", file_stem(sweep, *value)));
-        crate::presets::write_atomically(&path, text.as_bytes()).map_err(|source| ReferenceCliError::Write {
-            path: path.clone(),
-            source,
-        })?;
+        crate::presets::write_atomically(&path, text.as_bytes()).map_err(write_err(&path))?;
         files.push(path);
     }
     let suite = SuiteArgs {
@@ -152,8 +146,7 @@ pub fn run_to(args: &StabilityArgs, out: &mut dyn std::io::Write) -> Result<Vec<
         }
     }
     let path = args.out.join("stability.csv");
-    crate::presets::write_atomically(&path, csv.as_bytes())
-        .map_err(|source| ReferenceCliError::Write { path, source })?;
+    crate::presets::write_atomically(&path, csv.as_bytes()).map_err(write_err(&path))?;
     Ok(rows)
 }
 

@@ -6,7 +6,7 @@ use glam::{Vec3, Vec4};
 
 const BINS: usize = 16;
 /// Most pieces in a leaf.
-pub(super) const MAX_LEAF: usize = 4;
+const MAX_LEAF: usize = 4;
 const PARALLEL_BELOW: usize = 4096;
 
 /// Binary node of the build: an interior node's left child follows it; `index` is the right child (count 0)

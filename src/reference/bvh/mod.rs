@@ -7,10 +7,10 @@
 //! needs. This is exactly what the rasteriser draws (camera-facing ribbons of width 2r) and the silhouette
 //! of a true cylinder; h is uniform across the projected width, as the far field assumes.
 //!
-//! Build ([`build`]): each segment is cut into pieces at most [`PIECE_RADII`] radii long (a slanted hair segment's
-//! box is mostly empty; shorter pieces have tight boxes), then binned SAH on piece centroids, collapsed into
-//! 4-wide nodes. Traversal: front-to-back with a fixed stack, four child boxes per step. A piece is hit exactly as its part of the
-//! segment; hits report the piece, and `skip` ignores every piece of the segment a ray leaves **and of its two
+//! Build ([`build`]): each segment is cut into pieces at most [`PIECE_RADII`] radii long (a slanted hair
+//! segment's box is mostly empty; shorter pieces have tight boxes), then binned SAH on piece centroids, collapsed
+//! into 4-wide nodes. Traversal: front-to-back with a fixed stack, four child boxes per step. A piece is hit
+//! exactly as its part of the segment; hits report the piece, and `skip` ignores every piece of the segment a ray leaves **and of its two
 //! neighbours on the strand**: consecutive capped segments overlap around their shared point, so a ray leaving
 //! one near a joint would otherwise be shadowed by the next (a self-shadow the continuous fibre has not; it made
 //! blond paths 1 % darker than Mitsuba's curves). A neighbour can also shadow for real, on the inside of a

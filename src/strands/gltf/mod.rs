@@ -15,10 +15,10 @@
 
 use data_encoding::BASE64;
 use glam::{Mat3, Mat4, Quat, Vec3};
+use gltf::json::Root;
 use gltf::json::accessor::{ComponentType, Type};
 use gltf::json::mesh::{Mode, Semantic};
 use gltf::json::validation::Checked;
-use gltf::json::{Accessor, Root};
 use thiserror::Error;
 
 use super::{Strands, StrandsError};
@@ -251,7 +251,7 @@ impl Reader<'_> {
         index: usize,
         component_types: &[ComponentType],
         kinds: &[Type],
-    ) -> Result<(Elements<'_>, &Accessor), GltfError> {
+    ) -> Result<Elements<'_>, GltfError> {
         let f = format!("accessors[{index}]");
         let a = self
             .root
@@ -324,20 +324,17 @@ impl Reader<'_> {
             ));
         }
         let data = view.get(offset as usize..).unwrap_or_default();
-        Ok((
-            Elements {
-                data,
-                stride: stride as usize,
-                size,
-                count: count as usize,
-            },
-            a,
-        ))
+        Ok(Elements {
+            data,
+            stride: stride as usize,
+            size,
+            count: count as usize,
+        })
     }
 
     /// Float vectors of an attribute; the first `n` components of each element.
     fn floats(&self, index: usize, kinds: &[Type], n: usize) -> Result<Vec<[f32; 4]>, GltfError> {
-        let (e, _) = self.accessor(index, &[ComponentType::F32], kinds)?;
+        let e = self.accessor(index, &[ComponentType::F32], kinds)?;
         Ok((0..e.count)
             .map(|i| {
                 let b = e.get(i);
@@ -352,16 +349,13 @@ impl Reader<'_> {
 
     /// Indices and the restart value of their component type, each checked to be < `vertices` (or restart).
     fn indices(&self, index: usize, vertices: usize) -> Result<(Vec<u32>, u32), GltfError> {
-        let (e, a) = self.accessor(
+        let e = self.accessor(
             index,
             &[ComponentType::U8, ComponentType::U16, ComponentType::U32],
             &[Type::Scalar],
         )?;
-        let restart = match a.component_type {
-            Checked::Valid(c) if c.0 == ComponentType::U8 => 0xff,
-            Checked::Valid(c) if c.0 == ComponentType::U16 => 0xffff,
-            _ => u32::MAX,
-        };
+        // The restart value is the all-ones index of the component's width (1, 2 or 4 bytes).
+        let restart = u32::MAX >> (32 - 8 * e.size);
         let out: Vec<u32> = (0..e.count)
             .map(|i| e.get(i).iter().rev().fold(0u32, |acc, b| (acc << 8) | u32::from(*b)))
             .collect();
