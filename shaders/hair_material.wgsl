@@ -1,5 +1,8 @@
 // The dual-scattering hair material: camera-facing ribbons shaded per light with deep-opacity shadows.
-// HAIR_DEBUG_INPUTS outputs (θ_i, θ_o, φ, n) of light 0 instead of radiance, for the GPU-vs-CPU twin test.
+// Debug outputs for the GPU-vs-CPU twin test, instead of radiance: HAIR_DEBUG_INPUTS (θ_i, θ_o, φ, n) of
+// light 0, HAIR_DEBUG_POSITION (world position, n of light 0), HAIR_DEBUG_TANGENT (the tangent). The camera's
+// target holds half floats, so a debug value is written rounded to half, or with HAIR_DEBUG_REMAINDER as what
+// that rounding dropped; the test adds the two renders back into the f32.
 
 #import bevy_pbr::mesh_view_bindings::view
 #import hair::ribbon::{Vertex, RibbonOut, ribbon_vertex}
@@ -10,6 +13,15 @@
 @vertex
 fn vertex(v: Vertex) -> RibbonOut {
     return ribbon_vertex(v);
+}
+
+fn debug_part(v: vec4<f32>) -> vec4<f32> {
+    let rounded = vec4<f32>(unpack2x16float(pack2x16float(v.xy)), unpack2x16float(pack2x16float(v.zw)));
+#ifdef HAIR_DEBUG_REMAINDER
+    return v - rounded;
+#else
+    return rounded;
+#endif
 }
 
 @fragment
@@ -30,7 +42,11 @@ fn fragment(in: RibbonOut) -> @location(0) vec4<f32> {
         }
     }
 #ifdef HAIR_DEBUG_INPUTS
-    return debug;
+    return debug_part(debug);
+#else ifdef HAIR_DEBUG_POSITION
+    return debug_part(vec4<f32>(in.world_position, debug.w));
+#else ifdef HAIR_DEBUG_TANGENT
+    return debug_part(vec4<f32>(in.tangent, 1.0));
 #else
     return vec4<f32>(radiance, 1.0);
 #endif

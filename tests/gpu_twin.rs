@@ -1,16 +1,19 @@
-//! GPU vs CPU twin: the hair material on a real adapter (lavapipe in CI) against `dual::shade` on the same
-//! inputs. One render outputs the shading inputs per pixel (θ_i, θ_o, φ, n from the deep opacity maps), one
-//! the radiance; the CPU shades the inputs and the two must agree on hair pixels. The deep-opacity lookup and
-//! the compute accumulation are not twinned per pixel here (n comes from the GPU); their Rust twins
-//! (`layered_count`, `segment_samples`) have unit tests of their own.
+//! GPU vs CPU twin: the hair material on a real adapter (lavapipe in CI) against its Rust twins, stage by
+//! stage on hair pixels. Debug renders output each pixel's world position and tangent (the rasteriser's
+//! interpolants) and its shading inputs (θ_i, θ_o, φ, n). From the position and tangent alone the CPU recomputes
+//! the angles (`FiberAngles::from_world`, twin of `fiber_angles`) and n (`LightMaps`: pass 1's nearest depth,
+//! pass 2's segment walk and the layered lookup), then shades them (`dual::shade`) and compares the radiance
+//! under every combination of the material's term switches.
 
 use glam::Vec3;
 use hair_lookdev::dual::{ShadowPath, TableDims, Terms, bake_tables, shade};
 use hair_lookdev::fiber::frame::FiberAngles;
 use hair_lookdev::fiber::{ChiangLobes, FiberModel, FiberParams};
 use hair_lookdev::render::deep_opacity::{DeepOpacitySettings, HairLight};
+use hair_lookdev::render::dom_twin::LightMaps;
 use hair_lookdev::render::headless::{Capture, RenderRequest, render};
 use hair_lookdev::render::luts::HairLook;
+use hair_lookdev::render::material::{DebugView, MaterialOutput};
 use hair_lookdev::scene::CameraDesc;
 use hair_lookdev::strands::groom::GroomRecipe;
 
@@ -33,7 +36,7 @@ fn have_adapter(test: &str) -> bool {
     false
 }
 
-fn request(fiber: FiberParams, terms: Terms, debug_inputs: bool) -> RenderRequest {
+fn request(fiber: FiberParams, terms: Terms, output: MaterialOutput) -> RenderRequest {
     // Thick, dense strands so that the deep opacity maps count several fibres in front of most pixels.
     let recipe = GroomRecipe {
         strands: 4000,
@@ -66,43 +69,127 @@ fn request(fiber: FiberParams, terms: Terms, debug_inputs: bool) -> RenderReques
             resolution: 256,
             ..DeepOpacitySettings::default()
         },
-        debug_inputs,
+        output,
         head: None,
     }
 }
 
-/// Mean relative error of the GPU radiance against the CPU twin on hair pixels, and the hair-pixel count.
-fn compare(
+/// What the CPU twins compute for one hair pixel from the GPU's interpolants, beside what the GPU computed.
+struct TwinPixel {
+    /// Index into the image.
+    index: usize,
+    /// The GPU's (θ_i, θ_o, φ) and n.
+    gpu: (FiberAngles, f32),
+    /// The CPU's from the pixel's position and tangent.
+    cpu: (FiberAngles, f32),
+}
+
+/// The hair pixels of one request, with each stage recomputed on the CPU.
+fn twin_pixels(req: &RenderRequest) -> Vec<TwinPixel> {
+    // The rounded value plus the remainder the half-float target dropped: the f32 the shader computed.
+    let debug = |view| {
+        let part = |remainder| {
+            let output = MaterialOutput::Debug { view, remainder };
+            render(RenderRequest { output, ..req.clone() }).expect("debug render")
+        };
+        let (mut value, remainder) = (part(false), part(true));
+        for (v, r) in value.pixels.iter_mut().zip(&remainder.pixels) {
+            *v = std::array::from_fn(|c| v[c] + r[c]);
+        }
+        value
+    };
+    let (inputs, positions, tangents) = (
+        debug(DebugView::ShadingInputs),
+        debug(DebugView::PositionCount),
+        debug(DebugView::Tangent),
+    );
+    let light = &req.lights[0];
+    let maps = LightMaps::build(&req.strands, light.direction, &req.deep_opacity);
+    let xyz = |p: &[f32; 4]| Vec3::new(p[0], p[1], p[2]);
+    inputs
+        .pixels
+        .iter()
+        .zip(&positions.pixels)
+        .zip(&tangents.pixels)
+        .enumerate()
+        .filter(|(_, (_, t))| t[3] > 0.0) // background (no hair) stays 0
+        .map(|(index, ((i, p), t))| {
+            let world = xyz(p);
+            let wo = req.camera.position - world;
+            TwinPixel {
+                index,
+                gpu: (
+                    FiberAngles {
+                        theta_i: i[0],
+                        theta_o: i[1],
+                        phi: i[2],
+                    },
+                    i[3],
+                ),
+                cpu: (
+                    FiberAngles::from_world(xyz(t), light.direction, wo),
+                    maps.hair_count(world),
+                ),
+            }
+        })
+        .collect()
+}
+
+/// Largest angle difference between the GPU's and the CPU's shading angles (φ compared around the circle), radians.
+fn worst_angle_error(pixels: &[TwinPixel]) -> f32 {
+    let wrap = |d: f32| (d + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI;
+    pixels
+        .iter()
+        .map(|p| {
+            let (g, c) = (p.gpu.0, p.cpu.0);
+            (g.theta_i - c.theta_i)
+                .abs()
+                .max((g.theta_o - c.theta_o).abs())
+                .max(wrap(g.phi - c.phi).abs())
+        })
+        .fold(0.0, f32::max)
+}
+
+/// Mean |n_GPU − n_CPU| over mean n, the share of pixels whose n differs by more than 0.05 fibres, and the
+/// largest n.
+fn count_error(pixels: &[TwinPixel]) -> (f32, f32, f32) {
+    let (mut diff, mut sum, mut off, mut max_n) = (0.0f64, 0.0f64, 0, 0.0f32);
+    for p in pixels {
+        let d = (p.gpu.1 - p.cpu.1).abs();
+        diff += d as f64;
+        sum += p.gpu.1 as f64;
+        off += usize::from(d > 0.05);
+        max_n = max_n.max(p.gpu.1);
+    }
+    (
+        (diff / sum.max(1e-30)) as f32,
+        off as f32 / pixels.len().max(1) as f32,
+        max_n,
+    )
+}
+
+/// Mean relative error of the GPU radiance against the CPU shading of the CPU's own angles and n.
+fn radiance_error(
     fiber: &FiberParams,
     terms: Terms,
-    inputs: &Capture,
+    pixels: &[TwinPixel],
     radiance: &Capture,
     light: &HairLight,
-) -> (f32, usize, f32) {
+) -> f32 {
     let tables = bake_tables(fiber, TableDims::default());
-    let (mut num, mut den, mut hair, mut max_n) = (0.0f64, 0.0f64, 0, 0.0f32);
-    for (i, r) in inputs.pixels.iter().zip(&radiance.pixels) {
-        if i == &[0.0; 4] {
-            continue; // background (no hair)
-        }
-        hair += 1;
-        max_n = max_n.max(i[3]);
-        let a = FiberAngles {
-            theta_i: i[0],
-            theta_o: i[1],
-            phi: i[2],
-        };
-        let cpu = shade(&tables, a, ShadowPath::Count { n: i[3] }, terms) * a.theta_i.cos() * light.irradiance;
-        let gpu = Vec3::new(r[0], r[1], r[2]);
-        num += (gpu - cpu).abs().element_sum() as f64;
+    let (mut num, mut den) = (0.0f64, 0.0f64);
+    for p in pixels {
+        let (r, (a, n)) = (radiance.pixels[p.index], p.cpu);
+        let cpu = shade(&tables, a, ShadowPath::Count { n }, terms) * a.theta_i.cos() * light.irradiance;
+        num += (Vec3::new(r[0], r[1], r[2]) - cpu).abs().element_sum() as f64;
         den += cpu.element_sum() as f64;
     }
-    ((num / den.max(1e-30)) as f32, hair, max_n)
+    (num / den.max(1e-30)) as f32
 }
 
 /// Every combination of the three term switches (each a shader def of the material) on a Chiang fibre, and the
-/// default Marschner fibre with all terms. The inputs (θ_i, θ_o, φ, n) do not depend on the terms, so one debug
-/// render per fibre serves all its combinations.
+/// default Marschner fibre with all terms. The angles and n do not depend on the terms, so one set of debug
+/// renders per fibre serves all its combinations.
 #[test]
 fn gpu_shading_matches_the_cpu_twin() {
     if !have_adapter("gpu_shading_matches_the_cpu_twin") {
@@ -121,19 +208,36 @@ fn gpu_shading_matches_the_cpu_twin() {
         (chiang, (0..8).map(switches).collect::<Vec<_>>()),
         (FiberParams::default(), vec![Terms::DUAL]),
     ] {
-        let inputs = render(request(fiber.clone(), Terms::DUAL, true)).expect("debug render");
+        let req = request(fiber.clone(), Terms::DUAL, MaterialOutput::Radiance);
+        let pixels = twin_pixels(&req);
+        assert!(
+            pixels.len() > 500,
+            "the hair must cover the image: {} pixels",
+            pixels.len()
+        );
+        let angle = worst_angle_error(&pixels);
+        let (n_err, n_off, max_n) = count_error(&pixels);
+        eprintln!(
+            "{:?}: {} hair pixels, worst angle error {angle:.2e} rad, n: mean error {n_err:.5}, {:.3} % of \
+             pixels off by > 0.05, max n {max_n:.1}",
+            fiber.model,
+            pixels.len(),
+            100.0 * n_off
+        );
+        assert!(max_n > 1.0, "deep opacity maps must shadow some pixels: max n {max_n}");
+        // Measured: angles 3.9e-4 rad at worst (lavapipe's asin), n 0.021 % mean and 0.43 % of pixels (texels
+        // on ribbon edges, rasterised on either side).
+        assert!(angle < 1e-3, "fiber_angles vs FiberAngles::from_world: {angle} rad");
+        assert!(
+            n_err < 0.001 && n_off < 0.01,
+            "deep-opacity n vs LightMaps: mean {n_err}, off {n_off}"
+        );
         for terms in combos {
-            let radiance = render(request(fiber.clone(), terms, false)).expect("radiance render");
-            let light = request(fiber.clone(), terms, false).lights[0].clone();
-            let (err, hair, max_n) = compare(&fiber, terms, &inputs, &radiance, &light);
-            eprintln!(
-                "{:?} {terms:?}: {hair} hair pixels, max n {max_n:.1}, mean relative error {err:.5}",
-                fiber.model
-            );
-            assert!(hair > 500, "the hair must cover the image: {hair} pixels");
-            assert!(max_n > 1.0, "deep opacity maps must shadow some pixels: max n {max_n}");
-            // Measured 0.14–0.16 % for every combination.
-            assert!(err < 0.005, "{terms:?}: GPU vs CPU mean relative error {err}");
+            let radiance = render(request(fiber.clone(), terms, MaterialOutput::Radiance)).expect("radiance render");
+            let err = radiance_error(&fiber, terms, &pixels, &radiance, &req.lights[0]);
+            eprintln!("{:?} {terms:?}: mean relative error {err:.5}", fiber.model);
+            // Measured 0.07–0.12 % for every combination (the camera target holds radiance at half precision).
+            assert!(err < 0.0025, "{terms:?}: GPU vs CPU mean relative error {err}");
         }
     }
 }

@@ -80,22 +80,6 @@ impl DeepOpacitySettings {
     }
 }
 
-/// Cumulative hair count at `dz` past the first hair: whole layers before it plus a linear share of its own
-/// (the CPU twin of `layered_count` in `shaders/hair/deep_opacity.wgsl`).
-pub fn layered_count(dz: f32, counts: &[f32], ends: &[f32]) -> f32 {
-    let (mut n, mut start) = (0.0, 0.0);
-    for (c, &end) in counts.iter().zip(ends) {
-        if dz >= end {
-            n += c;
-        } else {
-            n += c * (dz - start).max(0.0) / (end - start).max(1e-9);
-            break;
-        }
-        start = end;
-    }
-    n
-}
-
 /// A directional light the hair is shaded with.
 #[derive(Component, Clone, Debug, PartialEq)]
 pub struct HairLight {
@@ -275,30 +259,6 @@ pub fn counts_buffer(resolution: u32) -> ShaderBuffer {
     )
 }
 
-/// Pass 2's walk of one segment, the CPU twin of `accumulate` in `shaders/deep_opacity_accumulate.wgsl`: the
-/// (texel, depth along the light, expected crossings) samples of a segment with ends `a`, `b` at map texel
-/// coordinates (x, y), depths along the light `da`, `db` and widths `wa`, `wb` in texels. The crossings sum to
-/// the mean width × the projected length, as a rasterised ribbon's coverage does.
-pub fn segment_samples(
-    a: Vec2,
-    b: Vec2,
-    (da, db): (f32, f32),
-    (wa, wb): (f32, f32),
-    resolution: u32,
-) -> Vec<(UVec2, f32, f32)> {
-    let span = (b - a).abs();
-    let steps = (span.max_element().ceil() as u32).max(1);
-    let share = (b - a).length() / steps as f32;
-    (0..steps)
-        .filter_map(|s| {
-            let t = (s as f32 + 0.5) / steps as f32;
-            let p = a.lerp(b, t);
-            (p.cmpge(Vec2::ZERO).all() && p.cmplt(Vec2::splat(resolution as f32)).all())
-                .then(|| (p.as_uvec2(), da + t * (db - da), (wa + t * (wb - wa)) * share))
-        })
-        .collect()
-}
-
 /// An Rgba16Float render target that materials can sample.
 pub fn float_target(width: u32, height: u32) -> Image {
     let mut image = Image::new_target_texture(width, height, TextureFormat::Rgba16Float, None);
@@ -462,17 +422,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn layered_count_interpolates_within_a_layer() {
-        let counts = [2.0, 4.0, 8.0];
-        let ends = [1.0, 2.0, 4.0];
-        assert_eq!(layered_count(-1.0, &counts, &ends), 0.0);
-        assert_eq!(layered_count(0.5, &counts, &ends), 1.0);
-        assert_eq!(layered_count(1.5, &counts, &ends), 4.0);
-        assert_eq!(layered_count(3.0, &counts, &ends), 10.0);
-        assert_eq!(layered_count(9.0, &counts, &ends), 14.0);
-    }
-
-    #[test]
     fn layer_ends_stay_increasing() {
         let mut s = DeepOpacitySettings::default();
         s.set_layer_end(1, 0.05);
@@ -482,26 +431,6 @@ mod tests {
         assert!((s.layer_ends[2] - (0.05 + DeepOpacitySettings::MIN_LAYER_GAP)).abs() < 1e-7);
         s.set_layer_end(0, f32::NAN);
         assert_eq!(s.layer_ends[0], DeepOpacitySettings::MIN_LAYER_GAP);
-    }
-
-    #[test]
-    fn segment_walk_adds_width_times_length() {
-        for (a, b) in [
-            (Vec2::new(3.2, 4.9), Vec2::new(11.7, 8.1)),
-            (Vec2::new(5.5, 5.5), Vec2::new(5.6, 5.7)),
-            (Vec2::new(2.0, 9.0), Vec2::new(2.0, 1.0)),
-        ] {
-            let samples = segment_samples(a, b, (0.1, 0.3), (0.08, 0.04), 16);
-            let total: f32 = samples.iter().map(|s| s.2).sum();
-            let expected = 0.06 * (b - a).length();
-            assert!(
-                (total - expected).abs() < 1e-3 * expected.max(1e-3),
-                "{a} → {b}: {total} vs {expected}"
-            );
-            assert!(samples.iter().all(|s| (0.1..=0.3).contains(&s.1)));
-        }
-        let clipped = segment_samples(Vec2::new(-4.0, 2.0), Vec2::new(4.0, 2.0), (0.0, 0.0), (1.0, 1.0), 16);
-        assert_eq!(clipped.len(), 4, "samples outside the map are dropped");
     }
 
     #[test]

@@ -22,7 +22,7 @@ use super::HairRenderPlugin;
 use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight, PipelinesSettled};
 use super::hair::{HairAssets, HairMaterialHandle, spawn_hair, spawn_head};
 use super::luts::{CurrentTables, HairLook};
-use super::material::HairMaterial;
+use super::material::{HairMaterial, MaterialOutput};
 use crate::dual::{TableDims, Terms};
 use crate::scene::{GroomSource, Light, Scene, SceneError};
 use crate::strands::groom::GroomRecipe;
@@ -73,8 +73,8 @@ pub struct RenderRequest {
     pub background: Vec3,
     /// Deep-opacity settings.
     pub deep_opacity: DeepOpacitySettings,
-    /// Output (θ_i, θ_o, φ, n) of light 0 instead of radiance.
-    pub debug_inputs: bool,
+    /// What the hair material outputs (radiance unless a test asks for a debug view).
+    pub output: MaterialOutput,
     /// The head sphere of a procedural groom's scalp (centre, radius), drawn so hair behind it is hidden.
     pub head: Option<(Vec3, f32)>,
 }
@@ -155,7 +155,7 @@ impl RenderRequest {
             camera: scene.camera.clone(),
             background: scene.background,
             deep_opacity,
-            debug_inputs: false,
+            output: MaterialOutput::Radiance,
             head: None,
         }
     }
@@ -244,11 +244,12 @@ fn setup(
     if let Some(head) = r.head {
         spawn_head(&mut commands, &mut assets, &mut standard, head);
     }
-    if r.debug_inputs {
-        commands.queue(|world: &mut World| {
+    if r.output != MaterialOutput::Radiance {
+        let output = r.output;
+        commands.queue(move |world: &mut World| {
             let handle = world.resource::<HairMaterialHandle>().0.clone();
             if let Some(mut m) = world.resource_mut::<Assets<HairMaterial>>().get_mut(&handle) {
-                m.key.debug_inputs = true;
+                m.key.output = output;
             }
         });
     }

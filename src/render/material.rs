@@ -63,15 +63,42 @@ pub struct HairUniform {
 pub struct HairMaterialKey {
     /// The shading terms.
     pub terms: Terms,
-    /// Output (θ_i, θ_o, φ, n) of light 0 instead of radiance.
-    pub debug_inputs: bool,
+    /// What the fragment shader outputs (radiance, or a debug view for the GPU twin test).
+    pub output: MaterialOutput,
+}
+
+/// What the hair material writes per pixel. The debug views let the twin test recompute each stage on the CPU.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum MaterialOutput {
+    /// Radiance, W/(m² sr), RGB.
+    #[default]
+    Radiance,
+    /// A debug view, in two parts because the camera's Rgba16Float target rounds to half precision: the
+    /// value rounded to half (`remainder` false), or what that rounding dropped (true). Their sum is the f32.
+    Debug {
+        /// Which values.
+        view: DebugView,
+        /// The dropped part instead of the rounded value.
+        remainder: bool,
+    },
+}
+
+/// The values a debug render writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DebugView {
+    /// (θ_i, θ_o, φ, n) of light 0, radians and fibres: the shading inputs.
+    ShadingInputs,
+    /// (world position, n of light 0): the deep-opacity lookup's input and output.
+    PositionCount,
+    /// (interpolated tangent, 1): the input of `fiber_angles`.
+    Tangent,
 }
 
 impl Default for HairMaterialKey {
     fn default() -> Self {
         Self {
             terms: Terms::DUAL,
-            debug_inputs: false,
+            output: MaterialOutput::Radiance,
         }
     }
 }
@@ -89,8 +116,15 @@ impl HairMaterialKey {
         if self.terms.all_orders {
             defs.push("DUAL_ALL_ORDERS");
         }
-        if self.debug_inputs {
-            defs.push("HAIR_DEBUG_INPUTS");
+        if let MaterialOutput::Debug { view, remainder } = self.output {
+            defs.push(match view {
+                DebugView::ShadingInputs => "HAIR_DEBUG_INPUTS",
+                DebugView::PositionCount => "HAIR_DEBUG_POSITION",
+                DebugView::Tangent => "HAIR_DEBUG_TANGENT",
+            });
+            if remainder {
+                defs.push("HAIR_DEBUG_REMAINDER");
+            }
         }
         defs
     }

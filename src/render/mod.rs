@@ -5,6 +5,7 @@
 pub mod bench;
 pub mod deep_opacity;
 pub mod dom_accumulate;
+pub mod dom_twin;
 pub mod hair;
 pub mod headless;
 pub mod luts;
