@@ -53,7 +53,7 @@ fn go(scene: &ReferenceScene, m: &dyn Integrator, spp: u32, seed: u64) -> Render
 #[test]
 fn white_furnace_renders_the_background() {
     let scene = load(&scene_ron("(0, 0, 0)", "", "(1, 1, 1)", 32));
-    let r = go(&scene, &PathTracer::new(&scene.fiber).unwrap(), 32, 1);
+    let r = go(&scene, &PathTracer::new(&scene.fiber), 32, 1);
     let hair: Vec<_> = (0..r.coverage.len()).filter(|&i| r.coverage[i] >= 0.5).collect();
     assert!(hair.len() > 100, "hair pixels: {}", hair.len());
     let mean: Vec3 = hair.iter().map(|&i| r.image.pixels[i]).sum::<Vec3>() / hair.len() as f32;
@@ -65,7 +65,7 @@ fn white_furnace_renders_the_background() {
 #[test]
 fn error_falls_as_one_over_sqrt_spp() {
     let scene = blond(16);
-    let tracer = PathTracer::new(&scene.fiber).unwrap();
+    let tracer = PathTracer::new(&scene.fiber);
     let truth = go(&scene, &tracer, 4096, 99);
     let err: Vec<f32> = [16, 256]
         .iter()
@@ -88,7 +88,7 @@ fn error_falls_as_one_over_sqrt_spp() {
 #[test]
 fn renders_are_deterministic_and_independent_of_passes() {
     let scene = blond(16);
-    let tracer = PathTracer::new(&scene.fiber).unwrap();
+    let tracer = PathTracer::new(&scene.fiber);
     let a = go(&scene, &tracer, 6, 5);
     let b = render(&scene, &tracer, 6, 5, 4, |_| {});
     assert_eq!(a.image, b.image);
@@ -100,7 +100,7 @@ fn renders_are_deterministic_and_independent_of_passes() {
 #[test]
 fn single_scattering_is_the_first_bounce() {
     let scene = blond(24);
-    let first = PathTracer::new(&scene.fiber).unwrap().max_depth(1).environment(false);
+    let first = PathTracer::new(&scene.fiber).max_depth(1).environment(false);
     let path = go(&scene, &first, 64, 3);
     let single = go(&scene, &OfflineDual::new(&scene, Terms::SINGLE), 64, 3);
     let m = compare(&single.image, &path.image, &path.coverage).unwrap();
@@ -274,7 +274,7 @@ fn voxel_grid_keeps_traced_duals_mean_on_real_hair() {
 #[test]
 fn attribution_splits_add_up_to_the_radiance() {
     let scene = blond(24);
-    let path = PathTracer::new(&scene.fiber).unwrap().environment(false);
+    let path = PathTracer::new(&scene.fiber).environment(false);
     let r = go(&scene, &path, 8, 2);
     let mut multiple = Vec3::ZERO;
     for (i, s) in r.aovs.pixels.iter().enumerate() {
@@ -315,12 +315,7 @@ fn dual_tracks_the_path_tracer_on_a_suite_scene() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/suite/brown_wavy_back.scene.ron");
     let text = std::fs::read_to_string(&path).unwrap();
     let scene = load_at(&text.replace("resolution: (64, 64)", "resolution: (24, 24)"), &path);
-    let reference = go(
-        &scene,
-        &PathTracer::new(&scene.fiber).unwrap().environment(false),
-        256,
-        5,
-    );
+    let reference = go(&scene, &PathTracer::new(&scene.fiber).environment(false), 256, 5);
     let bias = |m: &dyn Integrator| {
         compare(&go(&scene, m, 16, 1).image, &reference.image, &reference.coverage)
             .unwrap()
@@ -442,5 +437,27 @@ fn stability_sweeps_are_valid_scenes_and_write_finite_rows() {
         rows.iter()
             .all(|r| r.starts_with("inclination,") && r.ends_with(",true")),
         "{csv}"
+    );
+}
+
+/// Marschner fibres have a ground truth too (`reference::traced_fiber`). In a white furnace lossless hair
+/// returns what the model keeps: its directional albedo is 0.98 at θ_o = 17° (the lobes are not exactly
+/// normalised), and many bounces compound that, so the furnace is darker than Chiang's 1.
+#[test]
+fn marschner_hair_is_path_traced_in_a_furnace() {
+    let ron = scene_ron("(0, 0, 0)", "", "(1, 1, 1)", 32).replace(
+        "Chiang((beta_m: 0.3, beta_n: 0.3, alpha_deg: 2.0))",
+        "Marschner((alpha_r_deg: -5.0, beta_r_deg: 7.5))",
+    );
+    let scene = load(&ron);
+    let r = go(&scene, &PathTracer::new(&scene.fiber), 32, 1);
+    let hair: Vec<_> = (0..r.coverage.len()).filter(|&i| r.coverage[i] >= 0.5).collect();
+    assert!(hair.len() > 100, "hair pixels: {}", hair.len());
+    let mean: Vec3 = hair.iter().map(|&i| r.image.pixels[i]).sum::<Vec3>() / hair.len() as f32;
+    eprintln!("Marschner furnace mean {mean}");
+    // Measured 0.92.
+    assert!(
+        mean.is_finite() && mean.min_element() > 0.88 && mean.max_element() < 0.96,
+        "furnace mean {mean}"
     );
 }

@@ -41,27 +41,22 @@ fn gaussian(x: f32, variance: f32) -> f32 {
     return exp(-0.5 * x * x / variance) / sqrt(TAU * variance);
 }
 
-// chiang::bessel_i_zero
+// chiang::bessel_i0 (power series to k = 20)
 fn bessel_i_zero(x: f32) -> f32 {
-    var val = 0.0;
-    var x2i = 1.0;
-    var ifact = 1.0;
-    var four_pow = 1.0;
-    for (var i = 0; i < 10; i++) {
-        if i > 1 {
-            ifact *= f32(i);
-        }
-        val += x2i / (four_pow * ifact * ifact);
-        x2i *= x * x;
-        four_pow *= 4.0;
+    let q = 0.25 * x * x;
+    var val = 1.0;
+    var term = 1.0;
+    for (var k = 1; k <= 20; k++) {
+        term *= q / f32(k * k);
+        val += term;
     }
     return val;
 }
 
-// chiang::log_bessel_i_zero
+// chiang::log_bessel_i0
 fn log_bessel_i_zero(x: f32) -> f32 {
     if x > 12.0 {
-        return x + 0.5 * (-log(TAU) + log(1.0 / x) + 1.0 / (8.0 * x));
+        return x - 0.5 * log(TAU * x) + log(1.0 + 1.0 / (8.0 * x) + 9.0 / (128.0 * x * x));
     }
     return log(bessel_i_zero(x));
 }

@@ -15,7 +15,7 @@ use crate::linear_image::{ImageError, check_linear_path, write_mask_png};
 use crate::reference::mitsuba::ExportError;
 use crate::reference::offline_dual::{BackscatterNorm, OfflineDual};
 use crate::reference::shadow_grid::{GridError, PAPER_CELL};
-use crate::reference::tracer::{PathTracer, UnsupportedFiber};
+use crate::reference::tracer::PathTracer;
 use crate::reference::{Integrator, ReferenceScene, Rendered, render};
 use crate::scene::SceneError;
 
@@ -86,14 +86,6 @@ pub enum ReferenceCliError {
     /// The scene could not be loaded.
     #[error(transparent)]
     Scene(#[from] SceneError),
-    /// The fibre cannot be path traced.
-    #[error("{path}: {source}")]
-    Fiber {
-        /// The scene.
-        path: PathBuf,
-        /// Why.
-        source: UnsupportedFiber,
-    },
     /// An image could not be read or written.
     #[error(transparent)]
     Image(#[from] ImageError),
@@ -146,10 +138,6 @@ pub fn integrator(args: &ReferenceArgs, scene: &ReferenceScene) -> Result<Box<dy
     Ok(match args.method {
         Method::Path => Box::new(
             PathTracer::new(&scene.fiber)
-                .map_err(|source| ReferenceCliError::Fiber {
-                    path: args.scene.clone(),
-                    source,
-                })?
                 .rr_depth(args.rr_depth)
                 .environment(!args.no_environment),
         ),

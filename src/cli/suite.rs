@@ -125,7 +125,7 @@ fn fnv1a(bytes: &[u8], mut h: u64) -> u64 {
 }
 
 /// Bump when the path tracer's output changes, so cached references are not reused.
-const REFERENCE_VERSION: u32 = 2;
+const REFERENCE_VERSION: u32 = 3;
 
 /// Maps a write failure to the error naming `path`.
 pub(super) fn write_err(path: &Path) -> impl FnOnce(std::io::Error) -> ReferenceCliError + '_ {

@@ -41,24 +41,24 @@ pub struct FiberSample {
     pub pdf: f32,
 }
 
-/// I0, the modified Bessel function of the first kind (10-term series, pbrt).
+/// I0, the modified Bessel function of the first kind: its power series Σ_k ((x/2)^k / k!)² to k = 20, exact to
+/// f32 precision for x ≤ 12, where [`log_bessel_i0`] hands over. pbrt's 10-term series is 2 % low at x = 12, which
+/// made lobes of variance v ≈ 0.08–0.2 (the default R lobe) as much too dark at their peak.
 fn bessel_i0(x: f32) -> f32 {
-    let (mut val, mut x2i, mut ifact, mut i4) = (0.0f32, 1.0f32, 1.0f32, 1.0f32);
-    for i in 0..10 {
-        if i > 1 {
-            ifact *= i as f32;
-        }
-        val += x2i / (i4 * ifact * ifact);
-        x2i *= x * x;
-        i4 *= 4.0;
+    let q = 0.25 * x * x;
+    let (mut val, mut term) = (1.0f32, 1.0f32);
+    for k in 1..=20 {
+        term *= q / (k * k) as f32;
+        val += term;
     }
     val
 }
 
-/// ln I0(x), with the asymptotic form above 12 (pbrt `LogI0`).
+/// ln I0(x): the series up to 12, above it the asymptotic x − ½ ln(2πx) + ln(1 + 1/(8x) + 9/(128x²)) (relative
+/// error in I0 under 5·10⁻⁵ at 12, falling as 1/x³).
 fn log_bessel_i0(x: f32) -> f32 {
     if x > 12.0 {
-        x + 0.5 * (-(TAU).ln() + (1.0 / x).ln() + 1.0 / (8.0 * x))
+        x - 0.5 * (TAU * x).ln() + (1.0 + 1.0 / (8.0 * x) + 9.0 / (128.0 * x * x)).ln()
     } else {
         bessel_i0(x).ln()
     }
@@ -208,6 +208,11 @@ impl ChiangAt<'_> {
         self.attenuated(self.lobes(wi))
     }
 
+    /// Solid-angle density of [`Self::sample`] drawing ω_i.
+    pub fn pdf(&self, wi: FiberDir) -> f32 {
+        self.f_cos_and_pdf(wi).1
+    }
+
     /// S(ω_i, ω_o), RGB, 1/sr.
     pub fn eval(&self, wi: FiberDir) -> Vec3 {
         self.f_cos(wi) / wi.theta.cos()
@@ -248,7 +253,8 @@ mod tests {
 
     #[test]
     fn deon_lobe_is_normalised_and_finite_when_narrow() {
-        for &v in &[0.005, 0.05, 0.3, 2.0] {
+        // v from 0.08 to 0.2 puts the lobe's peak in the series' range near x = 12, where a short series is low.
+        for &v in &[0.005, 0.05, 0.085, 0.1, 0.12, 0.3, 2.0] {
             for &to in &[0.0f32, 0.6, -1.3] {
                 let n = 4000;
                 let sum: f32 = (0..n)
@@ -259,10 +265,28 @@ mod tests {
                     .sum::<f32>()
                     * PI
                     / n as f32;
-                assert!((sum - 1.0).abs() < 1e-2, "v {v} θo {to}: {sum}");
+                assert!((sum - 1.0).abs() < 1e-3, "v {v} θo {to}: {sum}");
             }
         }
         assert!(deon_lobe(0.0, 1.0, 0.0, 1.0, 1e-4).is_finite());
+    }
+
+    /// I0 against reference values (to 1e-6 relative) on both sides of the hand-over at 12.
+    #[test]
+    fn bessel_i0_matches_reference_values() {
+        for (x, i0) in [
+            (0.5f32, 1.063_483_4f64),
+            (5.0, 27.239_872),
+            (10.0, 2_815.716_6),
+            (12.0, 18948.925),
+            (12.001, 18967.075),
+            (20.0, 43_558_282.6),
+            (40.0, 1.489_477_5e16),
+        ] {
+            let got = log_bessel_i0(x) as f64;
+            assert!((got - i0.ln()).abs() < 5e-5, "ln I0({x}) = {got}, expected {}", i0.ln());
+        }
+        assert!((bessel_i0(10.0) / 2_815.716_6 - 1.0).abs() < 1e-6);
     }
 
     #[test]

@@ -14,6 +14,7 @@ pub mod mitsuba;
 pub mod offline_dual;
 pub mod shadow_grid;
 pub mod shadow_path;
+pub mod traced_fiber;
 pub mod tracer;
 
 use std::path::Path;

@@ -1,51 +1,43 @@
 //! The ground truth: a unidirectional path tracer through every fibre.
 //!
-//! At each hit the full near-field Chiang BCSDF at the hit's own offset h (`Chiang::eval_near`, `sample`):
-//! next-event estimation towards every light with a shadow ray (fibres are opaque to it: light reaches a
-//! point through other fibres only by being path-traced through them), then a new direction importance-sampled
-//! from the fibre (throughput × f cos θ / pdf), so that
+//! At each hit the fibre's BCSDF ([`TracedFiber`]: Chiang's near field at the hit's own offset h, or Marschner's
+//! far field): next-event estimation towards every light with a shadow ray (fibres are opaque to it: light
+//! reaches a point through other fibres only by being path-traced through them), then a new direction
+//! importance-sampled from the fibre (throughput × f cos θ / pdf), so that
 //! `L = Σ_bounces β (Σ_lights S cos θ_i E V + [escaped] L_background)`.
 //! Russian roulette starts after `rr_depth` bounces (default 32: light hair loses little per bounce) with
 //! survival q = min(max channel of β, 0.95) and β /= q, which keeps the estimator unbiased; `max_depth`
 //! (default 100 000) is only a guard against a stuck path and is never reached in practice.
-//! Only Chiang fibres are traced: the Marschner lobes are not energy-normalised and have no exact sampling
-//! routine here; [`PathTracer::new`] says so.
+//! Marschner's lobes are not energy-normalised (a lossless fibre seen from θ_o = 17° keeps 0.98 of the light),
+//! so its furnace is a little dark (0.92, `tests/reference.rs`); its sampling is a proposal (`traced_fiber`).
 
 use glam::Vec3;
 
 use super::attribution::Split;
 use super::bvh::{NO_SEGMENT, Ray};
+use super::traced_fiber::TracedFiber;
 use super::{Estimate, Integrator, ReferenceScene, light_sample};
-use crate::fiber::chiang::Chiang;
+use crate::fiber::FiberParams;
 use crate::fiber::frame::FiberDir;
-use crate::fiber::{Fiber, FiberParams};
 use crate::strands::groom::SplitMix64;
 
 /// The path tracer's settings and its fibre (builder style).
 #[derive(Clone, Debug)]
 pub struct PathTracer {
-    fiber: Chiang,
+    fiber: TracedFiber,
     rr_depth: u32,
     max_depth: u32,
     environment: bool,
 }
 
-/// The fibre model has no sampling routine in the tracer.
-#[derive(Debug, thiserror::Error)]
-#[error("the path tracer needs a Chiang fibre (`model: Chiang(..)`); {0} has no importance sampling here")]
-pub struct UnsupportedFiber(&'static str);
-
 impl PathTracer {
     /// A tracer for the given fibre: roulette after 32 bounces, background lighting the hair.
-    pub fn new(params: &FiberParams) -> Result<Self, UnsupportedFiber> {
-        match Fiber::new(params) {
-            Fiber::Chiang(fiber) => Ok(Self {
-                fiber,
-                rr_depth: 32,
-                max_depth: 100_000,
-                environment: true,
-            }),
-            other => Err(UnsupportedFiber(other.model_name())),
+    pub fn new(params: &FiberParams) -> Self {
+        Self {
+            fiber: TracedFiber::new(params),
+            rr_depth: 32,
+            max_depth: 100_000,
+            environment: true,
         }
     }
 
@@ -139,58 +131,74 @@ impl Integrator for PathTracer {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fiber::quadrature::gauss_legendre;
+    use crate::fiber::{Absorption, FiberModel};
+    use std::f32::consts::{FRAC_PI_2, PI, TAU};
 
-    /// The sampled throughput f cos/pdf averages (over h) to the directional albedo ∫ S cos θ_i dω_i, taken by
-    /// quadrature, and to 1 without absorption (the white furnace of one fibre, which the scene-level furnace
-    /// test builds on). 20,000 samples: the mean's own noise is about 0.004.
-    #[test]
-    fn sampling_throughput_is_the_albedo() {
-        use crate::fiber::quadrature::gauss_legendre;
-        use std::f32::consts::{FRAC_PI_2, PI, TAU};
-        for sigma in [0.0, 0.5] {
-            let p = FiberParams {
-                model: crate::fiber::FiberModel::Chiang(Default::default()),
-                absorption: crate::fiber::Absorption::SigmaA(Vec3::splat(sigma)),
-                eta: 1.55,
-                d_f: 0.7,
-                d_b: 0.7,
-            };
-            let t = PathTracer::new(&p).unwrap();
-            let mut g = SplitMix64::new(3);
-            let n = 20_000;
-            let wo = FiberDir::new(0.3, 1.0);
-            let mean: f32 = (0..n)
-                .map(|_| {
-                    let h = 2.0 * g.f32() - 1.0;
-                    let s = t.fiber.sample(h, wo, [g.f32(), g.f32(), g.f32(), g.f32()]);
-                    if s.pdf > 0.0 {
-                        (s.f_cos / s.pdf).element_sum() / 3.0
-                    } else {
-                        0.0
-                    }
-                })
-                .sum::<f32>()
-                / n as f32;
-            let (gl, n_h, n_phi) = (gauss_legendre(96), 16, 120);
-            let mut albedo = 0.0;
-            for k in 0..n_h {
-                let h = -1.0 + 2.0 * (k as f32 + 0.5) / n_h as f32;
-                for node in &gl {
-                    let ti = node.x * FRAC_PI_2;
-                    for j in 0..n_phi {
-                        let wi = FiberDir::new(ti, wo.phi - PI + TAU * (j as f32 + 0.5) / n_phi as f32);
-                        let w = node.w * FRAC_PI_2 * (TAU / n_phi as f32) * ti.cos().powi(2) / n_h as f32;
-                        albedo += t.fiber.eval_near(h, wi, wo).element_sum() / 3.0 * w;
-                    }
+    /// The directional albedo ∫ S cos θ_i dω_i seen from `wo`, averaged over h: sampled (mean f cos/pdf over
+    /// `n` samples) and by quadrature (16 offsets × 96 Gauss–Legendre inclinations × 120 azimuths).
+    fn albedo(fiber: &TracedFiber, wo: FiberDir, n: usize) -> (f32, f32) {
+        let mut g = SplitMix64::new(3);
+        let sampled = (0..n)
+            .map(|_| {
+                let h = 2.0 * g.f32() - 1.0;
+                let s = fiber.at(h, wo).sample([g.f32(), g.f32(), g.f32(), g.f32()]);
+                if s.pdf > 0.0 {
+                    (s.f_cos / s.pdf).element_sum() / 3.0
+                } else {
+                    0.0
+                }
+            })
+            .sum::<f32>()
+            / n as f32;
+        let (gl, n_h, n_phi) = (gauss_legendre(96), 16, 120);
+        let mut quadrature = 0.0;
+        for k in 0..n_h {
+            let at = fiber.at(-1.0 + 2.0 * (k as f32 + 0.5) / n_h as f32, wo);
+            for node in &gl {
+                let ti = node.x * FRAC_PI_2;
+                for j in 0..n_phi {
+                    let wi = FiberDir::new(ti, wo.phi - PI + TAU * (j as f32 + 0.5) / n_phi as f32);
+                    let w = node.w * FRAC_PI_2 * (TAU / n_phi as f32) * ti.cos() / n_h as f32;
+                    quadrature += at.f_cos(wi).element_sum() / 3.0 * w;
                 }
             }
+        }
+        (sampled, quadrature)
+    }
+
+    fn params(model: FiberModel, sigma: f32) -> FiberParams {
+        FiberParams {
+            model,
+            absorption: Absorption::SigmaA(Vec3::splat(sigma)),
+            ..FiberParams::default()
+        }
+    }
+
+    /// The sampled throughput f cos/pdf averages (over h) to the directional albedo taken by quadrature, for
+    /// both models: Chiang's exact sampling and Marschner's proposal. Without absorption Chiang's albedo is 1
+    /// (the white furnace of one fibre, which the scene-level furnace test builds on). 20,000 samples: the
+    /// mean's own noise is about 0.004 (Chiang) and 0.002 (Marschner).
+    #[test]
+    fn sampling_throughput_is_the_albedo() {
+        let wo = FiberDir::new(0.3, 1.0);
+        for sigma in [0.0, 0.5] {
+            let chiang = TracedFiber::new(&params(FiberModel::Chiang(Default::default()), sigma));
+            let (sampled, quadrature) = albedo(&chiang, wo, 20_000);
             assert!(
-                (mean - albedo).abs() < 0.015,
-                "σ_a {sigma}: sampled {mean}, quadrature {albedo}"
+                (sampled - quadrature).abs() < 0.015,
+                "Chiang σ_a {sigma}: sampled {sampled}, quadrature {quadrature}"
             );
             if sigma == 0.0 {
-                assert!((albedo - 1.0).abs() < 0.01, "lossless albedo {albedo}");
+                assert!((quadrature - 1.0).abs() < 0.01, "lossless albedo {quadrature}");
             }
+            let marschner = TracedFiber::new(&params(FiberParams::default().model, sigma));
+            let (sampled, quadrature) = albedo(&marschner, wo, 20_000);
+            // Measured within 0.003 (weights stay under 2 with the eight-offset proposal).
+            assert!(
+                (sampled - quadrature).abs() < 0.01,
+                "Marschner σ_a {sigma}: sampled {sampled}, quadrature {quadrature}"
+            );
         }
     }
 }
