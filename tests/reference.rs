@@ -186,6 +186,8 @@ fn cli_renders_compares_and_exports() {
         rr_depth: 32,
         printed_backscatter: false,
         aov: None,
+        layers: None,
+        map_resolution: 512,
         cell: hair_lookdev::reference::shadow_grid::PAPER_CELL,
     };
     let mut text = Vec::new();
@@ -266,6 +268,36 @@ fn voxel_grid_keeps_traced_duals_mean_on_real_hair() {
         "{} px, bias {}",
         m.pixels,
         m.bias_overall
+    );
+}
+
+/// The real-time renderer's shadow model on the CPU (`dual-maps`: deep opacity maps through their twin, Poisson
+/// crossings) against traced shadow rays on back-lit hair: eight layers spanning the hair stay close (+9.5 % at
+/// 24², +7 points at 64² in the suite), fixed 2–20 mm layers read the fibres behind each deep point (−25 % here;
+/// −62 % at 64² with a_f^n as well).
+#[test]
+fn deep_opacity_maps_keep_traced_duals_mean() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/suite/brown_wavy_back.scene.ron");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let scene = load_at(&text.replace("resolution: (64, 64)", "resolution: (24, 24)"), &path);
+    let dual = go(&scene, &OfflineDual::new(&scene, Terms::DUAL), 4, 1);
+    let mean_of = |layers, span_hair| {
+        let settings = hair_lookdev::render::deep_opacity::DeepOpacitySettings {
+            layers,
+            span_hair,
+            ..Default::default()
+        };
+        let maps = OfflineDual::new(&scene, Terms::DUAL).deep_opacity_maps(&scene, &settings);
+        compare(&go(&scene, &maps, 4, 1).image, &dual.image, &dual.coverage)
+            .unwrap()
+            .bias_overall
+    };
+    let (spanning, fixed) = (mean_of(8, true), mean_of(4, false));
+    eprintln!("brown_wavy_back 24²: maps vs traced dual {spanning:+.3} (8 spanning layers), {fixed:+.3} (4 fixed)");
+    assert!(spanning.abs() < 0.12, "8 spanning layers: {spanning}");
+    assert!(
+        fixed < spanning - 0.2,
+        "fixed layers read fibres behind the point: {fixed}"
     );
 }
 
@@ -357,6 +389,8 @@ fn suite_writes_its_tables_and_reuses_cached_references() {
         width: None,
         out: dir.join("out"),
         cache: Some(dir.join("cache")),
+        layers: None,
+        map_resolution: 512,
     };
     let rows = suite(&args, &mut Vec::new()).unwrap();
     assert_eq!(

@@ -87,14 +87,20 @@ fn backscatter(a: Angles, spread: f32) -> vec3<f32> {
     return ab * g * (1.0 + cos(a.phi)) / (4.0 * PI * c * c);
 }
 
-// shading::shade with ShadowPath::Count { n }: F = F_direct + F_scatter, RGB, 1/sr.
+// e^x − 1 without cancellation near 0.
+fn exp_m1(x: vec3<f32>) -> vec3<f32> {
+    return select(exp(x) - 1.0, x * (1.0 + 0.5 * x), abs(x) < vec3<f32>(1e-3));
+}
+
+// shading::shade with ShadowPath::Count { n }: F = F_direct + F_scatter, RGB, 1/sr. The crossings are Poisson
+// with mean n (shading::resolve): s = 1 − e^{−n}, T_f = d_f e^{−n}(e^{n a_f} − 1)/s, σ_f² = n β_f²/s.
 fn shade(a: Angles, n: f32) -> vec3<f32> {
-    let af = max(lerp_theta(ROW_A_F, a.theta_i), vec3<f32>(1e-6));
+    let af = lerp_theta(ROW_A_F, a.theta_i);
     let nn = max(n, 0.0);
-    let neg_ln = -log(af) * nn;
-    let sigma_f_sq = nn * lerp_theta(ROW_BETA_F_SQ, a.theta_i).x;
-    let s = clamp(n, 0.0, 1.0);
-    let tf = hair.d_f * exp(-neg_ln);
+    let s = -exp_m1(vec3<f32>(-nn)).x;
+    let inv_s = select(0.0, 1.0 / s, s > 0.0);
+    let sigma_f_sq = nn * lerp_theta(ROW_BETA_F_SQ, a.theta_i).x * inv_s;
+    let tf = hair.d_f * exp(-nn) * exp_m1(af * nn) * inv_s;
     var local_back = vec3<f32>(0.0);
 #ifdef DUAL_LOCAL_BACKSCATTER
     local_back = hair.d_b * backscatter(a, 0.0);

@@ -63,6 +63,8 @@ pub fn run_to(args: &ChartArgs, out: &mut dyn Write) -> Result<(), ReferenceCliE
         rr_depth: 32,
         printed_backscatter: false,
         aov: None,
+        layers: None,
+        map_resolution: 512,
         cell: PAPER_CELL,
     };
     eprintln!("reference: path, {} spp", args.reference_spp);

@@ -17,6 +17,7 @@ use crate::reference::offline_dual::{BackscatterNorm, OfflineDual};
 use crate::reference::shadow_grid::{GridError, PAPER_CELL};
 use crate::reference::tracer::PathTracer;
 use crate::reference::{Integrator, ReferenceScene, Rendered, render};
+use crate::render::deep_opacity::{DeepOpacitySettings, MAX_LAYERS};
 use crate::scene::SceneError;
 
 /// Which renderer.
@@ -28,6 +29,9 @@ pub enum Method {
     Dual,
     /// The paper's voxel-grid variant: shadowed fraction, T_f and σ_f² averaged on 0.5 cm cells (`--cell`), interpolated.
     DualGrid,
+    /// Offline dual with the real-time renderer's deep opacity maps (their CPU twin) instead of traced shadow
+    /// rays: `--layers`, `--map-resolution`; the error they add is this against `dual`.
+    DualMaps,
     /// Single scattering with hard shadows through the hair.
     Single,
 }
@@ -73,6 +77,12 @@ pub struct ReferenceArgs {
     /// Dual-grid: cell size of the voxel grid, metres.
     #[arg(long, default_value_t = PAPER_CELL)]
     pub cell: f32,
+    /// Dual-maps: deep-opacity layers, 1–8; default the scene's `render.deep_opacity_layers`.
+    #[arg(long)]
+    pub layers: Option<u32>,
+    /// Dual-maps: deep-opacity map resolution, texels per side.
+    #[arg(long, default_value_t = 512)]
+    pub map_resolution: u32,
     /// Also write the radiance split by dual-model term (and, for `path`, by event count) as EXRs in this
     /// folder: `direct`, `lit_multiple`, `shadowed_forward`, `shadowed_back`, `events_1` … `events_4plus`,
     /// `lit_multiple_light_side`.
@@ -147,6 +157,21 @@ pub fn integrator(args: &ReferenceArgs, scene: &ReferenceScene) -> Result<Box<dy
                 .backscatter_norm(norm)
                 .voxel_grid(scene, args.cell)?,
         ),
+        Method::DualMaps => {
+            let maps = DeepOpacitySettings {
+                layers: args
+                    .layers
+                    .unwrap_or(scene.settings.deep_opacity_layers)
+                    .clamp(1, MAX_LAYERS as u32),
+                resolution: args.map_resolution.clamp(1, 8192),
+                ..DeepOpacitySettings::default()
+            };
+            Box::new(
+                OfflineDual::new(scene, Terms::DUAL)
+                    .backscatter_norm(norm)
+                    .deep_opacity_maps(scene, &maps),
+            )
+        }
         Method::Single => Box::new(OfflineDual::new(scene, Terms::SINGLE)),
     })
 }

@@ -135,6 +135,8 @@ pub fn run_to(args: &StabilityArgs, out: &mut dyn std::io::Write) -> Result<Vec<
         width: Some(args.width),
         out: args.out.clone(),
         cache: args.cache.clone(),
+        layers: None,
+        map_resolution: 512,
     };
     let rows = suite::run_to(&suite, out)?;
     let mut csv = String::from("sweep,value,method,bias,block_rmse,finite\n");

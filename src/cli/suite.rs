@@ -34,6 +34,8 @@ pub enum SuiteMethod {
     DualPrinted,
     /// Offline dual scattering with the paper's voxel grid of shadow paths (0.5 cm cells).
     DualGrid,
+    /// Offline dual scattering with the real-time renderer's deep opacity maps (`--layers`, `--map-resolution`).
+    DualMaps,
 }
 
 impl SuiteMethod {
@@ -44,6 +46,7 @@ impl SuiteMethod {
             Self::Dual => (Method::Dual, false),
             Self::DualPrinted => (Method::Dual, true),
             Self::DualGrid => (Method::DualGrid, false),
+            Self::DualMaps => (Method::DualMaps, false),
         }
     }
 
@@ -53,6 +56,7 @@ impl SuiteMethod {
             Self::Dual => "dual",
             Self::DualPrinted => "dual-printed",
             Self::DualGrid => "dual-grid",
+            Self::DualMaps => "dual-maps",
         }
     }
 }
@@ -81,6 +85,12 @@ pub struct SuiteArgs {
     /// Where references are cached (default `<out>/reference-cache`).
     #[arg(long)]
     pub cache: Option<PathBuf>,
+    /// `dual-maps`: deep-opacity layers (default each scene's own).
+    #[arg(long)]
+    pub layers: Option<u32>,
+    /// `dual-maps`: deep-opacity map resolution, texels per side.
+    #[arg(long, default_value_t = 512)]
+    pub map_resolution: u32,
 }
 
 /// One scene's result for one method.
@@ -197,6 +207,8 @@ fn path_args(scene: &Path, out: PathBuf, method: Method, spp: u32, seed: u64, pr
         printed_backscatter: printed,
         cell: PAPER_CELL,
         aov: None,
+        layers: None,
+        map_resolution: 512,
     }
 }
 
@@ -308,14 +320,18 @@ fn run_scene(
     .map_err(ReferenceCliError::Stdout)?;
     for &method in &args.methods {
         let (m, printed) = method.reference_method();
-        let a = path_args(
-            path,
-            dir.join(format!("{}.exr", method.name())),
-            m,
-            args.spp,
-            1,
-            printed,
-        );
+        let a = ReferenceArgs {
+            layers: args.layers,
+            map_resolution: args.map_resolution,
+            ..path_args(
+                path,
+                dir.join(format!("{}.exr", method.name())),
+                m,
+                args.spp,
+                1,
+                printed,
+            )
+        };
         let start = Instant::now();
         let test = render(&scene, integrator(&a, &scene)?.as_ref(), args.spp, 1, 1, |_| {});
         let seconds = start.elapsed().as_secs_f64();

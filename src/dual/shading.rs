@@ -99,19 +99,32 @@ impl Default for Terms {
 }
 
 /// The shadow state resolved at the shaded point: s, T_f (RGB), σ_f².
+///
+/// `Count { n }` (the deep opacity maps): n is the expected number of fibres a shadow ray crosses, and random
+/// hair crosses a Poisson number N of them. So the shadowed share is s = P(N ≥ 1) = 1 − e^{−n} and, given
+/// N ≥ 1, T_f = d_f E[a_f^N | N ≥ 1] = d_f e^{−n}(e^{n a_f} − 1)/s and σ_f² = E[N | N ≥ 1] β_f² = n β_f²/s, each
+/// fibre at the shaded point's θ_i. Raising a_f to the mean count (a_f^n, the paper's use of the maps) is
+/// darker by Jensen's inequality wherever n is large and a_f small: it made the maps' back-lit suite scenes
+/// 20–47 % darker than traced shadow rays, against −2 … +20 % with the Poisson form (8 layers spanning the hair).
 fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32) -> (f32, Vec3, f32) {
-    let (n, neg_ln, sigma_f2) = match path {
+    match path {
         ShadowPath::Count { n } => {
-            let af = lerp_theta(&t.dims, &t.a_f, theta_i).max(Vec3::splat(1e-6));
-            (
-                n,
-                -af.ln() * n.max(0.0),
-                n.max(0.0) * lerp_theta(&t.dims, &t.beta_f2, theta_i).element_sum() / 3.0,
-            )
+            let n = n.max(0.0);
+            let s = -(-n).exp_m1();
+            if s <= 0.0 {
+                return (0.0, Vec3::splat(t.d_f), 0.0);
+            }
+            let af = lerp_theta(&t.dims, &t.a_f, theta_i);
+            let tf = t.d_f * (-n).exp() * Vec3::from_array((af * n).to_array().map(f32::exp_m1)) / s;
+            let beta_f2 = lerp_theta(&t.dims, &t.beta_f2, theta_i).element_sum() / 3.0;
+            (s, tf, n * beta_f2 / s)
         }
-        ShadowPath::Accumulated { n, neg_ln_af, sigma_f2 } => (n, neg_ln_af.max(Vec3::ZERO), sigma_f2.max(0.0)),
-    };
-    (n.clamp(0.0, 1.0), t.d_f * (-neg_ln).exp(), sigma_f2)
+        ShadowPath::Accumulated { n, neg_ln_af, sigma_f2 } => (
+            n.clamp(0.0, 1.0),
+            t.d_f * (-neg_ln_af.max(Vec3::ZERO)).exp(),
+            sigma_f2.max(0.0),
+        ),
+    }
 }
 
 /// The form of the local backscatter f_back.

@@ -91,6 +91,8 @@ pub struct ReferenceScene {
     pub fiber: FiberParams,
     /// The scene's quality settings (default sample count, table size).
     pub settings: crate::scene::RenderSettings,
+    /// The strands the BVH was built from (the deep-opacity twin rasterises them).
+    pub strands: Strands,
 }
 
 impl ReferenceScene {
@@ -111,6 +113,7 @@ impl ReferenceScene {
             background: scene.background,
             fiber,
             settings: scene.render.clone(),
+            strands: strands.clone(),
         }
     }
 }

@@ -9,17 +9,24 @@
 //! is seen by camera rays only (neither method models environment light on the hair).
 //!
 //! With [`OfflineDual::voxel_grid`] the shadow paths come from the paper's precomputed grid instead
-//! ([`super::shadow_grid`]).
+//! ([`super::shadow_grid`]); with [`OfflineDual::deep_opacity_maps`] from the real-time renderer's deep opacity
+//! maps, through their CPU twin ([`crate::render::dom_twin::LightMaps`]): n per directional light, each fibre
+//! at the shaded point's θ_i (`ShadowPath::Count`), as the GPU shades. Set against traced dual, that is the
+//! error the maps add.
 
 use super::attribution::Split;
 use super::bvh::{NO_SEGMENT, Ray};
 use super::shadow_grid::{GridError, RAYS_PER_NODE, ShadowGrid};
 use super::shadow_path::{PathSums, trace_sums};
 use super::{Estimate, Integrator, ReferenceScene, light_sample};
+use crate::dual::ShadowPath;
 pub use crate::dual::shading::BackscatterNorm;
 use crate::dual::shading::shade_terms_with;
 use crate::dual::{DualTables, TableDims, Terms, bake_tables};
 use crate::fiber::frame::FiberAngles;
+use crate::render::deep_opacity::DeepOpacitySettings;
+use crate::render::dom_twin::LightMaps;
+use crate::scene::Light;
 use crate::strands::groom::SplitMix64;
 
 /// Offline dual or single scattering: the baked tables and which terms to shade with.
@@ -29,6 +36,8 @@ pub struct OfflineDual {
     terms: Terms,
     norm: BackscatterNorm,
     grid: Option<ShadowGrid>,
+    /// Per light: its deep opacity maps (directional lights; a point light keeps traced shadow rays).
+    maps: Option<Vec<Option<LightMaps>>>,
 }
 
 impl OfflineDual {
@@ -43,6 +52,7 @@ impl OfflineDual {
             terms,
             norm: BackscatterNorm::Derived,
             grid: None,
+            maps: None,
         }
     }
 
@@ -63,19 +73,37 @@ impl OfflineDual {
         Ok(self)
     }
 
-    /// What lies between `p` (on segment `skip`) and light `light`: traced, or looked up in the grid.
-    fn shadow_path(&self, scene: &ReferenceScene, light: usize, ray: &Ray, dist: f32, skip: u32) -> PathSums {
+    /// Replaces the traced shadow rays of directional lights by deep opacity maps with `settings` (layers,
+    /// resolution), built now on the CPU as the real-time renderer builds them.
+    pub fn deep_opacity_maps(mut self, scene: &ReferenceScene, settings: &DeepOpacitySettings) -> Self {
+        let build = |l: &Light| match l {
+            Light::Directional { direction, .. } => Some(LightMaps::build(&scene.strands, -*direction, settings)),
+            Light::Point { .. } => None,
+        };
+        self.maps = Some(scene.lights.iter().map(build).collect());
+        self
+    }
+
+    /// What lies between `p` (on segment `skip`) and light `light`: traced, or from the grid or the maps.
+    fn shadow_path(&self, scene: &ReferenceScene, light: usize, ray: &Ray, dist: f32, skip: u32) -> ShadowPath {
+        if let Some(Some(maps)) = self.maps.as_ref().map(|m| &m[light]) {
+            return ShadowPath::Count {
+                n: maps.hair_count(ray.origin),
+            };
+        }
         if !self.terms.global_forward {
             let n = scene.bvh.occluded(ray, dist, skip) as u32 as f32;
             return PathSums {
                 n,
                 ..PathSums::default()
-            };
+            }
+            .into();
         }
         match &self.grid {
             Some(grid) => grid.path(light, ray.origin),
             None => trace_sums(&scene.bvh, &self.tables, ray, dist, skip),
         }
+        .into()
     }
 }
 
@@ -95,9 +123,7 @@ impl Integrator for OfflineDual {
         let mut split = Split::default();
         for (i, light) in scene.lights.iter().enumerate() {
             let (wi, dist, irradiance) = light_sample(light, p);
-            let path = self
-                .shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment)
-                .into();
+            let path = self.shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment);
             let a = FiberAngles::from_world(tangent, wi, -ray.dir);
             let terms = shade_terms_with(&self.tables, a, path, self.terms, self.norm);
             for (acc, term) in split.terms.iter_mut().zip(terms.to_array()) {
@@ -108,7 +134,7 @@ impl Integrator for OfflineDual {
             radiance: split.terms.iter().sum(),
             split,
             hit: true,
-            rays: 1 + if self.grid.is_some() {
+            rays: 1 + if self.grid.is_some() || self.maps.is_some() {
                 0
             } else {
                 scene.lights.len() as u64

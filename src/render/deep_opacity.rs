@@ -42,17 +42,25 @@ const SETTLE_FRAMES: u32 = 2;
 pub struct DeepOpacitySettings {
     /// Layers in use, 1–8 (default 4).
     pub layers: u32,
-    /// Cumulative far end of each layer past the first hair, scene units (increasing).
+    /// Whether the layers span the hair: each twice as deep as the one before, the last ending at the depth
+    /// of the light's view box (the hair's bounding-sphere diameter), so no point lies past the last layer;
+    /// otherwise the fixed `layer_ends`. With fixed ends of 2–20 mm, every point deeper than 20 mm read its
+    /// texel's whole column, fibres behind it included: back-lit suite scenes came out 42–69 % darker than
+    /// traced shadow rays, against 1–13 % with the span (`hair-lookdev suite --methods dual dual-maps`).
+    pub span_hair: bool,
+    /// Cumulative far end of each layer past the first hair, scene units (increasing), when not `span_hair`.
     pub layer_ends: [f32; MAX_LAYERS],
     /// Map resolution, texels per side.
     pub resolution: u32,
 }
 
 impl Default for DeepOpacitySettings {
-    /// Four layers ending 2, 5, 10 and 20 mm past the first hair (growing, as the paper's), 512² maps.
+    /// Four layers spanning the hair, 512² maps (the fixed ends, if chosen: 2, 5, 10, 20 mm … past the first
+    /// hair, growing as the paper's).
     fn default() -> Self {
         Self {
             layers: 4,
+            span_hair: true,
             layer_ends: [0.002, 0.005, 0.01, 0.02, 0.03, 0.045, 0.065, 0.09],
             resolution: 512,
         }
@@ -73,9 +81,27 @@ impl DeepOpacitySettings {
         }
     }
 
-    /// Layer ends 1–4 and 5–8 as the shader takes them.
-    pub fn ends(&self) -> (Vec4, Vec4) {
-        let e = self.layer_ends;
+    /// The layer ends in use for maps `depth` deep (scene units): with `span_hair`, end_k = depth (2^(k+1) − 1)
+    /// / (2^L − 1) for the L layers in use (later ones past the last, unused); else the fixed ends.
+    pub fn resolved_ends(&self, depth: f32) -> [f32; MAX_LAYERS] {
+        if !self.span_hair {
+            return self.layer_ends;
+        }
+        let l = self.layers.clamp(1, MAX_LAYERS as u32) as usize;
+        let full = ((1u32 << l) - 1) as f32;
+        let depth = depth.max(MAX_LAYERS as f32 * Self::MIN_LAYER_GAP);
+        std::array::from_fn(|k| {
+            if k < l {
+                depth * ((1u32 << (k + 1)) - 1) as f32 / full
+            } else {
+                depth + (k + 1 - l) as f32 * Self::MIN_LAYER_GAP
+            }
+        })
+    }
+
+    /// The resolved ends 1–4 and 5–8 as the shaders take them.
+    pub fn ends(&self, depth: f32) -> (Vec4, Vec4) {
+        let e = self.resolved_ends(depth);
         (Vec4::new(e[0], e[1], e[2], e[3]), Vec4::new(e[4], e[5], e[6], e[7]))
     }
 }
@@ -271,10 +297,15 @@ pub fn pass_layer(slot: usize) -> RenderLayers {
     RenderLayers::layer(1 + slot)
 }
 
+/// Side and depth of every light view's box, scene units: the bounds' sphere diameter with a 5 % margin.
+pub fn map_depth(bounds: HairBounds) -> f32 {
+    (bounds.max - bounds.min).length().max(2e-3) * 1.05
+}
+
 /// The light's view: looking along −direction at the bounds' centre, an orthographic box around the bounds.
 pub fn light_view(direction: Vec3, bounds: HairBounds) -> (Transform, f32, Mat4) {
     let centre = 0.5 * (bounds.min + bounds.max);
-    let radius = (0.5 * (bounds.max - bounds.min).length()).max(1e-3) * 1.05;
+    let radius = 0.5 * map_depth(bounds);
     let dir = direction.normalize_or(Vec3::Y);
     let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
     let transform = Transform::from_translation(centre + dir * 2.0 * radius).looking_at(centre, up);
@@ -363,7 +394,7 @@ pub fn request_rebuilds(
         let (transform, size, clip_from_world) = light_view(light.direction, *bounds);
         maps.clip_from_world = clip_from_world;
         maps.frames_left = SETTLE_FRAMES;
-        let (lo, hi) = settings.ends();
+        let (lo, hi) = settings.ends(size);
         let pass = DomPass {
             clip_from_world,
             direction: light
@@ -420,6 +451,16 @@ pub fn settle_rebuilds(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn spanning_layers_double_and_end_at_the_depth() {
+        let s = DeepOpacitySettings::default();
+        let e = s.resolved_ends(0.3);
+        assert_eq!(&e[..4], &[0.02, 0.06, 0.14, 0.3]);
+        assert!(e.windows(2).all(|w| w[1] > w[0]), "{e:?}");
+        let fixed = DeepOpacitySettings { span_hair: false, ..s };
+        assert_eq!(fixed.resolved_ends(0.3), fixed.layer_ends);
+    }
 
     #[test]
     fn layer_ends_stay_increasing() {

@@ -62,8 +62,10 @@ pub struct LightMaps {
     pub first_depth: Vec<f32>,
     /// Pass 2: fixed-point crossings per texel and layer (× [`COUNT_SCALE`]).
     pub counts: Vec<[u32; MAX_LAYERS]>,
-    /// Layers in use and their cumulative ends, scene units past the first hair.
-    settings: DeepOpacitySettings,
+    /// Layers in use.
+    layers: usize,
+    /// Cumulative layer ends in use, scene units past the first hair.
+    ends: [f32; MAX_LAYERS],
 }
 
 impl LightMaps {
@@ -79,7 +81,8 @@ impl LightMaps {
             towards_light: dir,
             first_depth: vec![NO_HAIR_DEPTH; (r * r) as usize],
             counts: vec![[0; MAX_LAYERS]; (r * r) as usize],
-            settings: settings.clone(),
+            layers: settings.layers.clamp(1, MAX_LAYERS as u32) as usize,
+            ends: settings.resolved_ends(size),
         };
         maps.draw_nearest_depth(strands, transform.back().into(), size / r as f32);
         maps.accumulate(strands, size / r as f32);
@@ -138,7 +141,7 @@ impl LightMaps {
     /// Pass 2: each segment's walk adds its rounded fixed-point crossings to the layer its depth past the
     /// first hair falls in (past the last layer in use: the last).
     fn accumulate(&mut self, strands: &Strands, texel: f32) {
-        let layers = self.settings.layers.clamp(1, MAX_LAYERS as u32) as usize;
+        let layers = self.layers;
         for (_, i) in strands.segments() {
             let (a, b) = (self.project(strands.points[i]), self.project(strands.points[i + 1]));
             let widths = (2.0 * strands.radius[i] / texel, 2.0 * strands.radius[i + 1] / texel);
@@ -147,7 +150,7 @@ impl LightMaps {
             {
                 let at = (t.y * self.resolution + t.x) as usize;
                 let dz = depth - self.first_depth[at];
-                let past = self.settings.layer_ends.iter().filter(|&&e| dz >= e).count();
+                let past = self.ends.iter().filter(|&&e| dz >= e).count();
                 self.counts[at][past.min(layers - 1)] += (crossings * COUNT_SCALE + 0.5) as u32;
             }
         }
@@ -161,12 +164,11 @@ impl LightMaps {
             return 0.0;
         }
         let at = (p.y as u32 * self.resolution + p.x as u32) as usize;
-        let layers = self.settings.layers.clamp(1, MAX_LAYERS as u32) as usize;
         let counts = self.counts[at].map(|c| c as f32 / COUNT_SCALE);
         layered_count(
             p.z - self.first_depth[at],
-            &counts[..layers],
-            &self.settings.layer_ends[..layers],
+            &counts[..self.layers],
+            &self.ends[..self.layers],
         )
     }
 }

@@ -8,7 +8,7 @@ use bevy::render::storage::ShaderBuffer;
 
 use super::deep_opacity::{
     DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, HairBounds, HairLight, counts_buffer, float_target,
-    segments_buffer, spawn_maps,
+    map_depth, segments_buffer, spawn_maps,
 };
 use super::luts::{CurrentTables, HairLook, LobeConstants, tables_buffer};
 use super::material::{GpuLight, HairMaterial, HairMaterialKey, HairUniform, MAX_LIGHTS};
@@ -110,14 +110,15 @@ pub fn spawn_head(
     ));
 }
 
-/// The material's uniform for the current tables, lights and maps.
+/// The material's uniform for the current tables, lights and maps (`depth`: the maps' depth, [`map_depth`]).
 pub fn hair_uniform(
     tables: &crate::dual::DualTables,
     lights: &[(HairLight, Option<Mat4>)],
     settings: &DeepOpacitySettings,
+    depth: f32,
 ) -> HairUniform {
     let lobes = LobeConstants::of(&tables.fiber);
-    let (lo, hi) = settings.ends();
+    let (lo, hi) = settings.ends(depth);
     let mut gpu = [GpuLight::default(); MAX_LIGHTS];
     for (g, (light, clip)) in gpu.iter_mut().zip(lights) {
         *g = GpuLight {
@@ -155,6 +156,7 @@ pub fn update_material(
     tables: Option<Res<CurrentTables>>,
     look: Res<HairLook>,
     settings: Res<DeepOpacitySettings>,
+    bounds: Option<Res<HairBounds>>,
     lights: Query<(&HairLight, Option<&DeepOpacityMaps>)>,
     mut materials: ResMut<Assets<HairMaterial>>,
     mut buffers: ResMut<Assets<ShaderBuffer>>,
@@ -174,7 +176,8 @@ pub fn update_material(
         .collect();
     slots.sort_by_key(|s| s.0);
     let list: Vec<(HairLight, Option<Mat4>)> = slots.into_iter().map(|(_, l, c)| (l, c)).collect();
-    let uniform = hair_uniform(&tables.0, &list, &settings);
+    let depth = bounds.map_or(1.0, |b| map_depth(*b));
+    let uniform = hair_uniform(&tables.0, &list, &settings, depth);
     let Some(current) = materials.get(&handle.0) else {
         return;
     };

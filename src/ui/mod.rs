@@ -254,11 +254,14 @@ pub fn panel(
             }
             ui.heading("Deep opacity");
             ui.add(egui::Slider::new(&mut layers, 1..=8).text("layers"));
-            ui.label("layer ends past the first hair (mm)");
-            for k in 0..layers as usize {
-                let mut mm = dom.layer_ends[k] * 1e3;
-                if ui.add(egui::DragValue::new(&mut mm).range(0.1..=500.0).speed(0.1).prefix(format!("layer {}: ", k + 1))).changed() {
-                    dom.set_layer_end(k, mm / 1e3);
+            ui.checkbox(&mut dom.span_hair, "layers span the hair (each twice the one before)");
+            if !dom.span_hair {
+                ui.label("layer ends past the first hair (mm)");
+                for k in 0..layers as usize {
+                    let mut mm = dom.layer_ends[k] * 1e3;
+                    if ui.add(egui::DragValue::new(&mut mm).range(0.1..=500.0).speed(0.1).prefix(format!("layer {}: ", k + 1))).changed() {
+                        dom.set_layer_end(k, mm / 1e3);
+                    }
                 }
             }
             ui.heading("Lights");
