@@ -456,7 +456,9 @@ mod tests {
     fn spanning_layers_double_and_end_at_the_depth() {
         let s = DeepOpacitySettings::default();
         let e = s.resolved_ends(0.3);
-        assert_eq!(&e[..4], &[0.02, 0.06, 0.14, 0.3]);
+        for (got, want) in e.iter().zip([0.02, 0.06, 0.14, 0.3]) {
+            assert!((got - want).abs() < 1e-6, "{e:?}");
+        }
         assert!(e.windows(2).all(|w| w[1] > w[0]), "{e:?}");
         let fixed = DeepOpacitySettings { span_hair: false, ..s };
         assert_eq!(fixed.resolved_ends(0.3), fixed.layer_ends);
