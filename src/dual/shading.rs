@@ -104,8 +104,9 @@ impl Default for Terms {
 /// hair crosses a Poisson number N of them. So the shadowed share is s = P(N ≥ 1) = 1 − e^{−n} and, given
 /// N ≥ 1, T_f = d_f E[a_f^N | N ≥ 1] = d_f e^{−n}(e^{n a_f} − 1)/s and σ_f² = E[N | N ≥ 1] β_f² = n β_f²/s, each
 /// fibre at the shaded point's θ_i. Raising a_f to the mean count (a_f^n, the paper's use of the maps) is
-/// darker by Jensen's inequality wherever n is large and a_f small: it made the maps' back-lit suite scenes
-/// 20–47 % darker than traced shadow rays, against −2 … +20 % with the Poisson form (8 layers spanning the hair).
+/// darker by Jensen's inequality wherever n is large and a_f small: with 8 layers spanning the hair, the four
+/// back-lit suite scenes were 17–42 points of bias below traced shadow rays with a_f^n, and −2 … +18 points
+/// off with the Poisson form.
 fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32) -> (f32, Vec3, f32) {
     match path {
         ShadowPath::Count { n } => {
@@ -213,7 +214,7 @@ pub fn shade_terms_with(
 ) -> ShadeTerms {
     let (s, tf, sigma_f2) = resolve(t, path, a.theta_i);
     let fiber = &t.fiber;
-    let direct = fiber.eval_with(a, |p, theta, phi| lerp_theta_phi(&t.dims, &t.azimuthal[p], theta, phi));
+    let direct = t.fiber_eval(a);
     let local = terms.local_backscatter;
     let mut out = ShadeTerms {
         direct: (1.0 - s) * direct,

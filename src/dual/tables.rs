@@ -15,7 +15,7 @@ use std::f32::consts::{FRAC_PI_2, FRAC_PI_6, PI};
 
 use super::series;
 use crate::fiber::cross_section::N_LOBES;
-use crate::fiber::frame::MAX_INCLINATION;
+use crate::fiber::frame::{FiberAngles, MAX_INCLINATION};
 use crate::fiber::quadrature::{Node, gauss_legendre};
 use crate::fiber::{Fiber, FiberParams, LobeShape};
 
@@ -140,6 +140,16 @@ pub fn lerp_theta(dims: &TableDims, values: &[Vec3], theta: f32) -> Vec3 {
     let k = (t.floor() as usize).min(dims.theta - 2);
     let f = t - k as f32;
     values[k] * (1.0 - f) + values[k + 1] * f
+}
+
+impl DualTables {
+    /// The fibre's own S(ω_i, ω_o), RGB, 1/sr, with N_p from the tables: dual's direct term, and the fibre the
+    /// path tracer scatters from for Marschner.
+    pub fn fiber_eval(&self, a: FiberAngles) -> Vec3 {
+        self.fiber.eval_with(a, |p, theta, phi| {
+            lerp_theta_phi(&self.dims, &self.azimuthal[p], theta, phi)
+        })
+    }
 }
 
 /// Bilinear interpolation in a (θ, φ ∈ [0, π]) table; φ is folded by symmetry.

@@ -14,7 +14,6 @@
 use glam::Vec3;
 use std::f32::consts::{PI, TAU};
 
-use crate::dual::tables::lerp_theta_phi;
 use crate::dual::{DualTables, TableDims, bake_tables};
 use crate::fiber::chiang::{Chiang, ChiangAt, FiberSample};
 use crate::fiber::frame::{FiberAngles, FiberDir};
@@ -107,13 +106,7 @@ impl HitFiber<'_> {
     pub fn f_cos(&self, wi: FiberDir) -> Vec3 {
         match self {
             Self::Chiang(c) => c.f_cos(wi),
-            Self::Marschner { tables, wo, .. } => {
-                let a = FiberAngles::from_dirs(wi, *wo);
-                let s = tables.fiber.eval_with(a, |p, theta, phi| {
-                    lerp_theta_phi(&tables.dims, &tables.azimuthal[p], theta, phi)
-                });
-                s * wi.theta.cos()
-            }
+            Self::Marschner { tables, wo, .. } => tables.fiber_eval(FiberAngles::from_dirs(wi, *wo)) * wi.theta.cos(),
         }
     }
 
