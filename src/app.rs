@@ -14,7 +14,8 @@ use bevy_egui::{EguiGlobalSettings, EguiPlugin, EguiPrimaryContextPass, PrimaryE
 use crate::render::HairRenderPlugin;
 use crate::render::deep_opacity::{DeepOpacitySettings, HairLight};
 use crate::render::hair::{HairAssets, spawn_hair, spawn_head};
-use crate::render::headless::{RenderError, RenderRequest};
+use crate::render::headless::{RenderError, RenderRequest, progressive_camera};
+use crate::render::progressive::DEFAULT_SAMPLES;
 use crate::rig::{LightControl, LightRig, ViewRig, from_angles};
 use crate::ui::{self, LookEditor};
 
@@ -122,6 +123,7 @@ fn setup(
         Hdr,
         Msaa::Off,
         DepthPrepass,
+        progressive_camera(DEFAULT_SAMPLES),
         PrimaryEguiContext,
         Transform::default(),
     ));
@@ -180,7 +182,7 @@ fn apply_lights(rig: Res<LightRig>, mut lights: Query<&mut HairLight>) {
     }
 }
 
-/// Screenshot once everything is drawn, then a β change through the panel's own path, screenshot again, exit.
+/// Screenshot once everything is drawn and the image has converged, then a β change through the panel's own path, screenshot again, exit.
 #[allow(clippy::too_many_arguments)]
 fn screenshot_test(
     mut commands: Commands,
@@ -190,9 +192,12 @@ fn screenshot_test(
     bakes: Res<crate::render::luts::TableBakes>,
     settled: Res<crate::render::deep_opacity::PipelinesSettled>,
     maps: Query<&crate::render::deep_opacity::DeepOpacityMaps>,
+    cameras: Query<&crate::render::progressive::Progressive>,
     mut exit: MessageWriter<AppExit>,
 ) {
-    let drawn = settled.0.load(std::sync::atomic::Ordering::Relaxed) && maps.iter().all(|m| m.frames_left == 0);
+    let drawn = settled.0.load(std::sync::atomic::Ordering::Relaxed)
+        && maps.iter().all(|m| m.frames_left == 0)
+        && cameras.iter().all(|p| p.converged());
     test.frame = if drawn || test.phase >= 1 { test.frame + 1 } else { 0 };
     if test.frame < 20 {
         return;

@@ -71,6 +71,8 @@ fn request(fiber: FiberParams, terms: Terms, output: MaterialOutput) -> RenderRe
         },
         output,
         head: None,
+        // One sample at the pixel centres: the twin compares each pixel's own shading inputs.
+        samples: 1,
     }
 }
 

@@ -1,17 +1,20 @@
 //! Headless ECS tests of the lookdev logic (no renderer): bakes happen once per edit and never while idle,
-//! deep opacity maps rebuild once per light move, presets load and save without harming the current look.
+//! deep opacity maps rebuild once per light move, presets load and save without harming the current look, and a
+//! progressive camera converges, idles, and restarts on any change.
 
 use std::time::{Duration, Instant};
 
 use bevy::asset::AssetPlugin;
 use bevy::prelude::*;
+use bevy::render::camera::TemporalJitter;
 use hair_lookdev::fiber::FiberModel;
 use hair_lookdev::presets;
 use hair_lookdev::render::LookPlugin;
 use hair_lookdev::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySettings, HairLight};
-use hair_lookdev::render::hair::{HairAssets, HairMaterialHandle, spawn_hair};
+use hair_lookdev::render::hair::{HairAssets, HairGroom, HairMaterialHandle, spawn_hair};
 use hair_lookdev::render::luts::{HairLook, LobeConstants, TableBakes};
 use hair_lookdev::render::material::HairMaterial;
+use hair_lookdev::render::progressive::Progressive;
 use hair_lookdev::strands::Strands;
 use hair_lookdev::ui::LookEditor;
 
@@ -257,4 +260,124 @@ fn panel_load_and_save_report_failures_and_change_nothing() {
         app.world().resource::<HairLook>().fiber,
         presets::shipped("brown").unwrap()
     );
+}
+
+/// The lookdev app with a progressive camera of `target` samples.
+fn app_with_camera(target: u32) -> App {
+    let mut app = app();
+    app.world_mut().spawn((
+        Progressive::new(target),
+        TemporalJitter::default(),
+        Transform::from_xyz(0.0, -0.1, -0.5).looking_at(Vec3::new(0.0, -0.1, 0.0), Vec3::Y),
+        Projection::default(),
+    ));
+    app
+}
+
+fn camera(app: &mut App) -> (Progressive, Vec2) {
+    let mut q = app.world_mut().query::<(&Progressive, &TemporalJitter)>();
+    let (p, j) = q.single(app.world()).unwrap();
+    (*p, j.offset)
+}
+
+fn hair_shown(app: &mut App) -> bool {
+    let mut q = app.world_mut().query_filtered::<&Visibility, With<HairGroom>>();
+    *q.single(app.world()).unwrap() != Visibility::Hidden
+}
+
+/// Updates until the tables are in and the maps drawn, then until the camera has converged; returns the frames
+/// accumulation took.
+fn converge(app: &mut App) -> u32 {
+    update_until(app, |w| w.resource::<TableBakes>().finished >= 1);
+    let mut frames = 0;
+    while !camera(app).0.converged() {
+        app.update();
+        frames += 1;
+        assert!(frames < 1000, "never converged: {:?}", camera(app).0);
+    }
+    frames
+}
+
+/// Nothing changing, each frame adds one sample at a new sub-pixel offset until the target; then frames add
+/// nothing, the hair is no longer drawn, and no bake or rebuild happens.
+#[test]
+fn accumulation_converges_then_idles() {
+    let mut app = app_with_camera(16);
+    converge(&mut app);
+    // From a fresh restart: exactly `target` frames, each a new offset.
+    app.world_mut()
+        .query::<&mut Transform>()
+        .iter_mut(app.world_mut())
+        .for_each(|mut t| t.translation.x += 0.01);
+    let mut offsets = Vec::new();
+    for k in 1..=16 {
+        app.update();
+        let (p, offset) = camera(&mut app);
+        assert_eq!((p.samples, p.adding), (k, true), "frame {k}");
+        assert!(hair_shown(&mut app), "the hair is drawn while samples are added");
+        offsets.push(offset);
+    }
+    offsets.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    offsets.dedup();
+    assert_eq!(offsets.len(), 16, "every sample at its own offset");
+    let (b, r) = (bakes(&app), rebuilds(&app));
+    for _ in 0..30 {
+        app.update();
+        let (p, _) = camera(&mut app);
+        assert!(p.converged() && !p.adding, "idle frames add nothing: {p:?}");
+        assert!(!hair_shown(&mut app), "idle frames do not draw the hair");
+    }
+    assert_eq!((bakes(&app), rebuilds(&app)), (b, r), "no bake or rebuild while idle");
+}
+
+/// Each kind of change restarts accumulation on the next frame: the camera, a light (its maps are redrawn), the
+/// look (once its tables land) and the deep-opacity settings.
+#[test]
+fn any_change_restarts_accumulation() {
+    let mut app = app_with_camera(8);
+    type Edit = Box<dyn Fn(&mut World)>;
+    let edits: [(&str, Edit); 4] = [
+        (
+            "camera",
+            Box::new(|w| {
+                w.query::<&mut Transform>()
+                    .iter_mut(w)
+                    .for_each(|mut t| t.rotate_y(0.01));
+            }),
+        ),
+        (
+            "light",
+            Box::new(|w| {
+                w.query::<&mut HairLight>().iter_mut(w).next().unwrap().direction = Vec3::new(0.0, 0.6, 0.8);
+            }),
+        ),
+        (
+            "look",
+            Box::new(|w| {
+                let mut look = w.resource_mut::<HairLook>();
+                if let FiberModel::Marschner(m) = &mut look.fiber.model {
+                    m.alpha_r_deg = -8.0;
+                }
+            }),
+        ),
+        (
+            "deep opacity",
+            Box::new(|w| w.resource_mut::<DeepOpacitySettings>().layers = 3),
+        ),
+    ];
+    for (what, edit) in edits {
+        converge(&mut app);
+        edit(app.world_mut());
+        let mut restarted = false;
+        for _ in 0..200 {
+            app.update();
+            if camera(&mut app).0.samples == 1 {
+                restarted = true;
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        assert!(restarted, "{what}: accumulation did not restart");
+        assert!(hair_shown(&mut app), "{what}: the hair is drawn again");
+    }
 }

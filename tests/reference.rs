@@ -391,6 +391,7 @@ fn suite_writes_its_tables_and_reuses_cached_references() {
         cache: Some(dir.join("cache")),
         layers: None,
         map_resolution: 512,
+        realtime_samples: 4,
     };
     let rows = suite(&args, &mut Vec::new()).unwrap();
     assert_eq!(

@@ -76,39 +76,39 @@ fn every_library_and_def_combination_validates() {
 }
 
 #[test]
-fn the_deep_opacity_compute_shader_validates() {
-    let mut composer = Composer::default();
-    let (path, types) = LIBRARY.iter().find(|(p, _)| p.ends_with("types.wgsl")).unwrap();
-    composer
-        .add_composable_module(ComposableModuleDescriptor {
-            source: types,
-            file_path: path,
-            ..Default::default()
-        })
-        .unwrap();
-    let (_, path, source) = ENTRIES
-        .iter()
-        .find(|(_, p, _)| p.ends_with("deep_opacity_accumulate.wgsl"))
-        .unwrap();
-    let module = composer
-        .make_naga_module(NagaModuleDescriptor {
-            source,
-            file_path: path,
-            ..Default::default()
-        })
-        .unwrap_or_else(|e| panic!("{path}: {}", e.emit_to_string(&composer)));
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::default(),
-    )
-    .validate(&module)
-    .unwrap_or_else(|e| panic!("{path}: {e:?}"));
-    assert!(
-        module
-            .entry_points
-            .iter()
-            .any(|e| e.name == "accumulate" && e.stage == naga::ShaderStage::Compute)
-    );
+fn the_compute_shaders_validate() {
+    for file in ["deep_opacity_accumulate.wgsl", "progressive_accumulate.wgsl"] {
+        let mut composer = Composer::default();
+        let (path, types) = LIBRARY.iter().find(|(p, _)| p.ends_with("types.wgsl")).unwrap();
+        composer
+            .add_composable_module(ComposableModuleDescriptor {
+                source: types,
+                file_path: path,
+                ..Default::default()
+            })
+            .unwrap();
+        let (_, path, source) = ENTRIES.iter().find(|(_, p, _)| p.ends_with(file)).unwrap();
+        let module = composer
+            .make_naga_module(NagaModuleDescriptor {
+                source,
+                file_path: path,
+                ..Default::default()
+            })
+            .unwrap_or_else(|e| panic!("{path}: {}", e.emit_to_string(&composer)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{path}: {e:?}"));
+        assert!(
+            module
+                .entry_points
+                .iter()
+                .any(|e| e.name == "accumulate" && e.stage == naga::ShaderStage::Compute),
+            "{path}"
+        );
+    }
 }
 
 #[test]

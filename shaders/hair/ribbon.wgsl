@@ -1,14 +1,20 @@
 #define_import_path hair::ribbon
 
 // Camera-facing ribbons expanded from the strand centre line (`strands::ribbons`), shared by the hair
-// material and deep-opacity pass 1. Ribbons are at least MIN_PIXELS wide; `coverage` is the true
-// width over the drawn width, so thin hair can be weighted by what it really covers.
+// material and deep-opacity pass 1. Ribbons are at least MIN_PIXELS wide (so one sample never loses thin
+// hair), or at their true width with HAIR_TRUE_WIDTH (cameras that average jittered samples, where a thin
+// fibre covers the pixel centre in the share of samples its width covers). `coverage` is the true width over
+// the drawn width (what deep-opacity pass 2 counts per texel).
 
 #import bevy_pbr::mesh_functions::get_world_from_local
 #import bevy_pbr::mesh_view_bindings::view
 #import bevy_pbr::view_transformations::position_world_to_clip
 
+#ifdef HAIR_TRUE_WIDTH
+const MIN_PIXELS: f32 = 0.0;
+#else
 const MIN_PIXELS: f32 = 1.0;
+#endif
 
 struct Vertex {
     @builtin(instance_index) instance_index: u32,
@@ -21,7 +27,8 @@ struct Vertex {
 struct RibbonOut {
     @builtin(position) clip_position: vec4<f32>,
     @location(0) world_position: vec3<f32>,
-    @location(1) tangent: vec3<f32>,
+    // The segment's own direction: flat, from the triangle's first vertex (`strands::ribbons`).
+    @location(1) @interpolate(flat) tangent: vec3<f32>,
     @location(2) coverage: f32,
 };
 

@@ -9,4 +9,5 @@ pub mod reference;
 pub mod render;
 pub mod stability;
 pub mod suite;
+pub mod suite_report;
 pub mod tables;

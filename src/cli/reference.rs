@@ -124,6 +124,14 @@ pub enum ReferenceCliError {
     /// The voxel grid cannot be built at this cell size.
     #[error(transparent)]
     Grid(#[from] GridError),
+    /// The real-time renderer failed (no Vulkan adapter, a scene it cannot draw).
+    #[error("{path}: real-time render: {source}")]
+    Realtime {
+        /// The scene.
+        path: PathBuf,
+        /// Why (boxed: the render error is large).
+        source: Box<crate::render::headless::RenderError>,
+    },
 }
 
 /// `<out>` with its extension replaced by `suffix` (e.g. `x.exr` → `x.mask.png`).

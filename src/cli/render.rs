@@ -17,6 +17,10 @@ pub struct RenderArgs {
     /// Linear-radiance output, `.exr` (or `.pfm`).
     #[arg(long)]
     pub exr: Option<PathBuf>,
+    /// Jittered samples the image averages, at the fibres' true width (what the window shows once it has
+    /// settled); 1 is one sample at the pixel centres with ribbons at least a pixel wide.
+    #[arg(long, default_value_t = crate::render::progressive::DEFAULT_SAMPLES, value_parser = clap::value_parser!(u32).range(1..=65536))]
+    pub samples: u32,
 }
 
 /// Renders the scene headless and writes the images.
@@ -25,15 +29,20 @@ pub fn run(args: &RenderArgs) -> Result<(), RenderError> {
     if let Some(exr) = &args.exr {
         crate::linear_image::check_linear_path(exr)?;
     }
-    let image = render(RenderRequest::from_scene(&args.scene)?)?.to_image();
+    let request = RenderRequest {
+        samples: args.samples,
+        ..RenderRequest::from_scene(&args.scene)?
+    };
+    let image = render(request)?.to_image();
     image.write_png(&args.out)?;
     if let Some(exr) = &args.exr {
         image.write(exr)?;
     }
     eprintln!(
-        "rendered {}×{} in {:.2} s",
+        "rendered {}×{}, {} samples, in {:.2} s",
         image.width,
         image.height,
+        args.samples,
         start.elapsed().as_secs_f32()
     );
     Ok(())

@@ -137,6 +137,7 @@ pub fn run_to(args: &StabilityArgs, out: &mut dyn std::io::Write) -> Result<Vec<
         cache: args.cache.clone(),
         layers: None,
         map_resolution: 512,
+        realtime_samples: crate::render::progressive::DEFAULT_SAMPLES,
     };
     let rows = suite::run_to(&suite, out)?;
     let mut csv = String::from("sweep,value,method,bias,block_rmse,finite\n");

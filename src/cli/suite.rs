@@ -8,7 +8,6 @@
 //! difference its own noise. References are cached under `--cache` by a hash of everything they depend on,
 //! so a rerun renders only the methods.
 
-use std::fmt::Write as _;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -16,11 +15,13 @@ use std::time::Instant;
 use glam::Vec3;
 
 use super::reference::{Method, ReferenceArgs, ReferenceCliError, integrator};
+use super::suite_report::{csv, heat_map, markdown};
 use crate::linear_image::Image;
-use crate::reference::attribution::{Aovs, EVENT_NAMES, Split, TERM_NAMES};
+use crate::reference::attribution::{Aovs, Split};
 use crate::reference::metrics::{BLOCK, MASK_THRESHOLD, block_rel_rmse, compare};
 use crate::reference::shadow_grid::PAPER_CELL;
 use crate::reference::{ReferenceScene, Rendered, render};
+use crate::render::headless::RenderRequest;
 use crate::scene::Scene;
 
 /// Methods the suite compares with the path tracer.
@@ -36,27 +37,33 @@ pub enum SuiteMethod {
     DualGrid,
     /// Offline dual scattering with the real-time renderer's deep opacity maps (`--layers`, `--map-resolution`).
     DualMaps,
+    /// The real-time renderer (GPU, headless), converged over `--realtime-samples` jittered samples, without the
+    /// head sphere (the CPU renderers have no head).
+    Realtime,
 }
 
 impl SuiteMethod {
-    /// The `reference` method it renders with, and whether with the printed f_back.
-    fn reference_method(self) -> (Method, bool) {
-        match self {
+    /// The `reference` method it renders with, and whether with the printed f_back (`None`: the real-time one).
+    fn reference_method(self) -> Option<(Method, bool)> {
+        Some(match self {
             Self::Single => (Method::Single, false),
             Self::Dual => (Method::Dual, false),
             Self::DualPrinted => (Method::Dual, true),
             Self::DualGrid => (Method::DualGrid, false),
             Self::DualMaps => (Method::DualMaps, false),
-        }
+            Self::Realtime => return None,
+        })
     }
 
-    fn name(self) -> &'static str {
+    /// The method's name in the tables.
+    pub fn name(self) -> &'static str {
         match self {
             Self::Single => "single",
             Self::Dual => "dual",
             Self::DualPrinted => "dual-printed",
             Self::DualGrid => "dual-grid",
             Self::DualMaps => "dual-maps",
+            Self::Realtime => "realtime",
         }
     }
 }
@@ -85,12 +92,15 @@ pub struct SuiteArgs {
     /// Where references are cached (default `<out>/reference-cache`).
     #[arg(long)]
     pub cache: Option<PathBuf>,
-    /// `dual-maps`: deep-opacity layers (default each scene's own).
+    /// `dual-maps` and `realtime`: deep-opacity layers (default each scene's own).
     #[arg(long)]
     pub layers: Option<u32>,
-    /// `dual-maps`: deep-opacity map resolution, texels per side.
+    /// `dual-maps` and `realtime`: deep-opacity map resolution, texels per side.
     #[arg(long, default_value_t = 512)]
     pub map_resolution: u32,
+    /// `realtime`: jittered samples of the converged image.
+    #[arg(long, default_value_t = crate::render::progressive::DEFAULT_SAMPLES)]
+    pub realtime_samples: u32,
 }
 
 /// One scene's result for one method.
@@ -118,6 +128,9 @@ pub struct SuiteRow {
     pub events: [f32; 4],
     /// Share of the path-traced hair radiance in `lit_multiple` arriving from the light's side.
     pub lit_light_side: f32,
+    /// `realtime` rows: mean bias and 8×8-block relative RMSE against the same scene's offline dual (when
+    /// `dual` ran before it), over the same hair pixels: the error the real-time image adds to the model's.
+    pub against_dual: Option<(f32, f32)>,
 }
 
 /// A scene's path-traced reference: image, coverage, AOVs and own block noise.
@@ -308,7 +321,7 @@ fn run_scene(
     let ref_s = start.elapsed().as_secs_f64();
     let dir = args.out.join(&name);
     std::fs::create_dir_all(&dir).map_err(write_err(&dir))?;
-    r.image.write_png(&dir.join("path.png"))?;
+    crate::cli::reference::write_outputs(r, &dir.join("path.exr"))?;
     let hair = |i: usize| r.coverage[i] >= MASK_THRESHOLD;
     let path_terms = r.aovs.sums(hair);
     let path_total: f32 = path_terms[..4].iter().map(|t| t.element_sum()).sum();
@@ -318,32 +331,38 @@ fn run_scene(
         r.spp, reference.noise
     )
     .map_err(ReferenceCliError::Stdout)?;
+    let mut dual_image: Option<Image> = None;
     for &method in &args.methods {
-        let (m, printed) = method.reference_method();
-        let a = ReferenceArgs {
-            layers: args.layers,
-            map_resolution: args.map_resolution,
-            ..path_args(
-                path,
-                dir.join(format!("{}.exr", method.name())),
-                m,
-                args.spp,
-                1,
-                printed,
-            )
-        };
+        let file = dir.join(format!("{}.exr", method.name()));
         let start = Instant::now();
-        let test = render(&scene, integrator(&a, &scene)?.as_ref(), args.spp, 1, 1, |_| {});
+        let (image, test_terms) = match method.reference_method() {
+            Some((m, printed)) => {
+                let a = ReferenceArgs {
+                    layers: args.layers,
+                    map_resolution: args.map_resolution,
+                    ..path_args(path, file.clone(), m, args.spp, 1, printed)
+                };
+                let test = render(&scene, integrator(&a, &scene)?.as_ref(), args.spp, 1, 1, |_| {});
+                (test.image, test.aovs.sums(hair))
+            }
+            None => (realtime(path, &scene, args)?, Default::default()),
+        };
         let seconds = start.elapsed().as_secs_f64();
-        test.image.write(&a.out)?;
-        test.image.write_png(&a.out.with_extension("png"))?;
+        image.write(&file)?;
+        image.write_png(&file.with_extension("png"))?;
         let metric_err = |source| ReferenceCliError::Metrics {
             path: path.to_owned(),
             source,
         };
-        let m = compare(&test.image, &r.image, &r.coverage).map_err(metric_err)?;
-        let block = block_rel_rmse(&test.image, &r.image, &r.coverage, BLOCK).map_err(metric_err)?;
-        let test_terms = test.aovs.sums(hair);
+        let m = compare(&image, &r.image, &r.coverage).map_err(metric_err)?;
+        let block = block_rel_rmse(&image, &r.image, &r.coverage, BLOCK).map_err(metric_err)?;
+        let against_dual = match (&dual_image, method) {
+            (Some(dual), SuiteMethod::Realtime) => Some((
+                compare(&image, dual, &r.coverage).map_err(metric_err)?.bias_overall,
+                block_rel_rmse(&image, dual, &r.coverage, BLOCK).map_err(metric_err)?,
+            )),
+            _ => None,
+        };
         let row = SuiteRow {
             scene: name.clone(),
             method: method.name().to_string(),
@@ -359,7 +378,11 @@ fn run_scene(
             }),
             events: std::array::from_fn(|k| path_terms[4 + k].element_sum() / path_total.max(1e-20)),
             lit_light_side: path_terms[8].element_sum() / path_total.max(1e-20),
+            against_dual,
         };
+        if method == SuiteMethod::Dual {
+            dual_image = Some(image);
+        }
         writeln!(
             out,
             "  {:<14} bias {:+6.1} %  block {:5.1} %  {:.2} s",
@@ -372,6 +395,24 @@ fn run_scene(
         rows.push(row);
     }
     Ok(())
+}
+
+/// The scene through the real-time renderer at the suite's resolution, converged over `--realtime-samples`,
+/// with the suite's deep-opacity layers and map resolution.
+fn realtime(path: &Path, scene: &ReferenceScene, args: &SuiteArgs) -> Result<Image, ReferenceCliError> {
+    let err = |source| ReferenceCliError::Realtime {
+        path: path.to_owned(),
+        source: Box::new(source),
+    };
+    let mut request = RenderRequest::from_scene(path).map_err(|e| err(e.into()))?;
+    request.camera.resolution = (scene.camera.width, scene.camera.height);
+    request.head = None;
+    request.samples = args.realtime_samples;
+    request.deep_opacity.resolution = args.map_resolution;
+    if let Some(layers) = args.layers {
+        request.deep_opacity.layers = layers;
+    }
+    Ok(crate::render::headless::render(request).map_err(err)?.to_image())
 }
 
 /// Runs the suite, printing one line per render to `out`; returns the rows. A scene that fails is reported
@@ -405,177 +446,4 @@ pub fn run_to(args: &SuiteArgs, out: &mut dyn Write) -> Result<Vec<SuiteRow>, Re
 /// Runs `suite`, printing to stdout.
 pub fn run(args: &SuiteArgs) -> Result<(), ReferenceCliError> {
     run_to(args, &mut std::io::stdout().lock()).map(|_| ())
-}
-
-/// One row per scene and method.
-pub fn csv(rows: &[SuiteRow]) -> String {
-    let mut s = String::from("scene,method,bias,bias_r,bias_g,bias_b,block_rmse,rel_rmse,reference_noise,seconds");
-    for t in TERM_NAMES {
-        let _ = write!(s, ",{t}_share,{t}_ratio");
-    }
-    for e in EVENT_NAMES {
-        let _ = write!(s, ",{e}_share");
-    }
-    s.push_str(",lit_multiple_light_side_share\n");
-    for r in rows {
-        let _ = write!(
-            s,
-            "{},{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4}",
-            r.scene,
-            r.method,
-            r.bias,
-            r.bias_rgb.x,
-            r.bias_rgb.y,
-            r.bias_rgb.z,
-            r.block_rmse,
-            r.rel_rmse,
-            r.reference_noise,
-            r.seconds
-        );
-        for (share, ratio) in r.terms {
-            let _ = write!(s, ",{share:.5},{ratio:.5}");
-        }
-        for share in r.events {
-            let _ = write!(s, ",{share:.5}");
-        }
-        let _ = write!(s, ",{:.5}", r.lit_light_side);
-        s.push('\n');
-    }
-    s
-}
-
-/// Scenes ordered worst first by the largest |bias| of method `worst_of` (or of any method).
-fn scenes_worst_first(rows: &[SuiteRow], worst_of: &str) -> Vec<String> {
-    let mut scenes: Vec<(String, f32)> = Vec::new();
-    for r in rows
-        .iter()
-        .filter(|r| r.method == worst_of || !rows.iter().any(|q| q.method == worst_of))
-    {
-        match scenes.iter_mut().find(|(s, _)| *s == r.scene) {
-            Some((_, w)) => *w = w.max(r.bias.abs()),
-            None => scenes.push((r.scene.clone(), r.bias.abs())),
-        }
-    }
-    scenes.sort_by(|a, b| b.1.total_cmp(&a.1));
-    scenes.into_iter().map(|(s, _)| s).collect()
-}
-
-/// The README tables: mean bias / 8×8-block RMSE per scene and method (worst first by dual), then each
-/// term's share of the path-traced light and dual's ratio to it.
-pub fn markdown(rows: &[SuiteRow], args: &SuiteArgs) -> String {
-    let methods: Vec<&str> = args.methods.iter().map(|m| m.name()).collect();
-    let scenes = scenes_worst_first(rows, "dual");
-    let cell = |s: &str, m: &str| rows.iter().find(|r| r.scene == s && r.method == m);
-    let mut md = format!(
-        "Mean bias / 8×8-block relative RMSE against a {}-spp path trace ({} spp per method), worst first:\n\n| scene | reference noise |",
-        args.reference_spp, args.spp
-    );
-    for m in &methods {
-        let _ = write!(md, " {m} |");
-    }
-    md.push_str("\n|---|---|");
-    md.push_str(&"---|".repeat(methods.len()));
-    md.push('\n');
-    for s in &scenes {
-        let noise = rows
-            .iter()
-            .find(|r| &r.scene == s)
-            .map_or(f32::NAN, |r| r.reference_noise);
-        let _ = write!(md, "| {s} | {:.1} % |", 100.0 * noise);
-        for m in &methods {
-            match cell(s, m) {
-                Some(r) => _ = write!(md, " {:+.1} % / {:.1} % |", 100.0 * r.bias, 100.0 * r.block_rmse),
-                None => md.push_str(" – |"),
-            }
-        }
-        md.push('\n');
-    }
-    let _ = write!(md, "| **worst** | |");
-    for m in &methods {
-        let worst = |f: fn(&SuiteRow) -> f32| rows.iter().filter(|r| r.method == *m).map(f).fold(0.0f32, f32::max);
-        let _ = write!(
-            md,
-            " {:.1} % / {:.1} % |",
-            100.0 * worst(|r| r.bias.abs()),
-            100.0 * worst(|r| r.block_rmse)
-        );
-    }
-    md.push_str("\n\nEach term's share of the path-traced hair radiance, and dual's term over the path's (1 = exact):\n\n| scene |");
-    for t in TERM_NAMES {
-        let _ = write!(md, " {t} |");
-    }
-    md.push_str(" path events 1 / 2 / 3 / ≥4 | lit_multiple from the light's side |\n|---|---|---|---|---|---|---|\n");
-    for s in &scenes {
-        if let Some(r) = cell(s, "dual") {
-            let _ = write!(md, "| {s} |");
-            for (share, ratio) in r.terms {
-                let _ = write!(md, " {:.0} % · {ratio:.2} |", 100.0 * share);
-            }
-            let e = r.events.map(|x| (100.0 * x).round());
-            let _ = writeln!(
-                md,
-                " {} / {} / {} / {} % | {:.0} % |",
-                e[0],
-                e[1],
-                e[2],
-                e[3],
-                100.0 * r.lit_light_side
-            );
-        }
-    }
-    md
-}
-
-/// |bias| by scene (rows, worst first) and method (columns), white 0 to red ≥ 50 %, with the values written in.
-pub fn heat_map(rows: &[SuiteRow]) -> String {
-    let mut methods: Vec<&str> = Vec::new();
-    for r in rows {
-        if !methods.contains(&r.method.as_str()) {
-            methods.push(&r.method);
-        }
-    }
-    let scenes = scenes_worst_first(rows, "dual");
-    let (left, top, cw, ch) = (190.0, 40.0, 110.0, 22.0);
-    let (w, h) = (
-        left + cw * methods.len() as f64 + 10.0,
-        top + ch * scenes.len() as f64 + 10.0,
-    );
-    let mut svg = format!(
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12"><rect width="100%" height="100%" fill="white"/><text x="8" y="16">mean bias vs path tracing (block RMSE)</text>"#
-    );
-    for (j, m) in methods.iter().enumerate() {
-        let _ = write!(
-            svg,
-            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{m}</text>"#,
-            left + cw * (j as f64 + 0.5),
-            top - 6.0
-        );
-    }
-    for (i, s) in scenes.iter().enumerate() {
-        let y = top + ch * i as f64;
-        let _ = write!(
-            svg,
-            r#"<text x="{:.1}" y="{:.1}" text-anchor="end">{s}</text>"#,
-            left - 6.0,
-            y + 15.0
-        );
-        for (j, m) in methods.iter().enumerate() {
-            let Some(r) = rows.iter().find(|r| &r.scene == s && r.method == *m) else {
-                continue;
-            };
-            let k = (r.bias.abs() / 0.5).clamp(0.0, 1.0);
-            let (g, b) = ((255.0 * (1.0 - k)) as u8, (255.0 * (1.0 - k)) as u8);
-            let x = left + cw * j as f64;
-            let _ = write!(
-                svg,
-                r##"<rect x="{x:.1}" y="{y:.1}" width="{cw}" height="{ch}" fill="rgb(255,{g},{b})" stroke="#fff"/><text x="{:.1}" y="{:.1}" text-anchor="middle">{:+.0} % ({:.0} %)</text>"##,
-                x + 0.5 * cw,
-                y + 15.0,
-                100.0 * r.bias,
-                100.0 * r.block_rmse
-            );
-        }
-    }
-    svg.push_str("</svg>\n");
-    svg
 }

@@ -107,6 +107,11 @@ fn force_passes(app: &mut App, passes: Passes, main_view: bool) {
 /// Measures the frame costs of a request: `rounds` rounds of the four configurations back to back, `frames`
 /// frames each, so that drift in the machine's speed affects every configuration of a round alike.
 pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<FrameCosts, RenderError> {
+    // Never converging: every frame draws the hair and adds a sample (the cost of one accumulated sample).
+    let request = RenderRequest {
+        samples: u32::MAX,
+        ..request
+    };
     let mut app = headless_app(request, Arc::new(Mutex::new(None)));
     if let Some(render_app) = app.get_sub_app_mut(RenderApp) {
         render_app.add_systems(

@@ -87,7 +87,9 @@ pub fn spawn_hair(
     }
     let handle = assets.hair.add(material);
     commands.insert_resource(HairMaterialHandle(handle.clone()));
-    commands.spawn((Mesh3d(mesh), MeshMaterial3d(handle), HairGroom)).id()
+    commands
+        .spawn((Mesh3d(mesh), MeshMaterial3d(handle), HairGroom, Visibility::default()))
+        .id()
 }
 
 /// Spawns the head: a dark unlit sphere slightly inside the scalp, in the main view only, so hair behind the
@@ -148,7 +150,8 @@ pub fn hair_uniform(
     }
 }
 
-/// Writes the hair material when the tables, lights, maps, settings or terms changed (compared first, so an
+/// Writes the hair material when the tables, lights, maps, settings, terms or ribbon width (true width when a
+/// camera averages jittered samples) changed (compared first, so an
 /// unchanged material is never marked modified).
 #[allow(clippy::too_many_arguments)]
 pub fn update_material(
@@ -158,6 +161,7 @@ pub fn update_material(
     settings: Res<DeepOpacitySettings>,
     bounds: Option<Res<HairBounds>>,
     lights: Query<(&HairLight, Option<&DeepOpacityMaps>)>,
+    cameras: Query<&super::progressive::Progressive>,
     mut materials: ResMut<Assets<HairMaterial>>,
     mut buffers: ResMut<Assets<ShaderBuffer>>,
 ) {
@@ -183,6 +187,7 @@ pub fn update_material(
     };
     let key = HairMaterialKey {
         terms: look.terms,
+        true_width: cameras.iter().any(|p| p.target > 1),
         ..current.key
     };
     let new_tables = tables.is_changed() || current.tables == Handle::default();

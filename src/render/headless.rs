@@ -8,10 +8,11 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use bevy::app::ScheduleRunnerPlugin;
-use bevy::camera::{Hdr, RenderTarget};
+use bevy::camera::{CameraMainTextureUsages, Hdr, RenderTarget};
 use bevy::core_pipeline::prepass::DepthPrepass;
 use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
 use bevy::prelude::*;
+use bevy::render::camera::TemporalJitter;
 use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use bevy::render::render_resource::{TextureFormat, TextureUsages};
 use bevy::window::ExitCondition;
@@ -23,6 +24,7 @@ use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight, Pipel
 use super::hair::{HairAssets, HairMaterialHandle, spawn_hair, spawn_head};
 use super::luts::{CurrentTables, HairLook};
 use super::material::{HairMaterial, MaterialOutput};
+use super::progressive::{DEFAULT_SAMPLES, Progressive};
 use crate::dual::{TableDims, Terms};
 use crate::scene::{GroomSource, Light, Scene, SceneError};
 use crate::strands::groom::GroomRecipe;
@@ -77,6 +79,8 @@ pub struct RenderRequest {
     pub output: MaterialOutput,
     /// The head sphere of a procedural groom's scalp (centre, radius), drawn so hair behind it is hidden.
     pub head: Option<(Vec3, f32)>,
+    /// Jittered samples the image averages ([`Progressive`]); 1 is one sample at the pixel centres.
+    pub samples: u32,
 }
 
 /// The scalp sphere of a procedural groom (inline or a `*.groom.ron` file), if the scene has one.
@@ -157,6 +161,7 @@ impl RenderRequest {
             deep_opacity,
             output: MaterialOutput::Radiance,
             head: None,
+            samples: DEFAULT_SAMPLES,
         }
     }
 }
@@ -262,6 +267,7 @@ fn setup(
         Hdr,
         Msaa::Off,
         DepthPrepass,
+        progressive_camera(r.samples),
         Tonemapping::None,
         DebandDither::Disabled,
         Projection::Perspective(PerspectiveProjection {
@@ -273,9 +279,26 @@ fn setup(
     ));
 }
 
-/// Waits until everything is drawn ([`everything_drawn`]) for a few frames, then reads back once.
+/// What a camera needs to average jittered samples: [`Progressive`], its jitter, and a main texture the
+/// accumulation pass can write.
+pub fn progressive_camera(samples: u32) -> impl Bundle {
+    (
+        Progressive::new(samples),
+        TemporalJitter::default(),
+        CameraMainTextureUsages::default().with(TextureUsages::STORAGE_BINDING),
+    )
+}
+
+/// True once every progressive camera holds all its samples.
+pub fn converged(world: &mut World) -> bool {
+    let mut cameras = world.query::<&Progressive>();
+    cameras.iter(world).all(Progressive::converged)
+}
+
+/// Waits until everything is drawn ([`everything_drawn`]) and the image has converged, for a few frames, then
+/// reads back once.
 fn drive(world: &mut World) {
-    let ready = everything_drawn(world);
+    let ready = everything_drawn(world) && converged(world);
     let mut pending = world.resource_mut::<Pending>();
     pending.frames += 1;
     if pending.result.lock().is_ok_and(|r| r.is_some()) || pending.frames > MAX_FRAMES {

@@ -65,6 +65,9 @@ pub struct HairMaterialKey {
     pub terms: Terms,
     /// What the fragment shader outputs (radiance, or a debug view for the GPU twin test).
     pub output: MaterialOutput,
+    /// Ribbons at the fibres' true width (`HAIR_TRUE_WIDTH`), for cameras that average jittered samples
+    /// ([`super::progressive`]); otherwise at least a pixel wide, so one sample never loses thin hair.
+    pub true_width: bool,
 }
 
 /// What the hair material writes per pixel. The debug views let the twin test recompute each stage on the CPU.
@@ -99,6 +102,7 @@ impl Default for HairMaterialKey {
         Self {
             terms: Terms::DUAL,
             output: MaterialOutput::Radiance,
+            true_width: false,
         }
     }
 }
@@ -107,6 +111,9 @@ impl HairMaterialKey {
     /// The WGSL shader defs for this key.
     pub fn shader_defs(&self) -> Vec<&'static str> {
         let mut defs = Vec::new();
+        if self.true_width {
+            defs.push("HAIR_TRUE_WIDTH");
+        }
         if self.terms.local_backscatter {
             defs.push("DUAL_LOCAL_BACKSCATTER");
         }
@@ -203,10 +210,13 @@ impl Material for HairMaterial {
         key: MaterialPipelineKey<Self>,
     ) -> Result<(), SpecializedMeshPipelineError> {
         ribbon_pipeline(descriptor, layout)?;
+        let defs = key.bind_group_data.shader_defs();
+        descriptor
+            .vertex
+            .shader_defs
+            .extend(defs.iter().copied().map(Into::into));
         if let Some(fragment) = descriptor.fragment.as_mut() {
-            fragment
-                .shader_defs
-                .extend(key.bind_group_data.shader_defs().into_iter().map(Into::into));
+            fragment.shader_defs.extend(defs.into_iter().map(Into::into));
         }
         Ok(())
     }

@@ -10,6 +10,7 @@ pub mod hair;
 pub mod headless;
 pub mod luts;
 pub mod material;
+pub mod progressive;
 pub mod shaders;
 
 use std::sync::atomic::Ordering;
@@ -71,7 +72,8 @@ impl Plugin for LookPlugin {
                     .in_set(HairSystems::DeepOpacity)
                     .run_if(resource_exists::<deep_opacity::HairBounds>),
             )
-            .add_systems(Update, hair::update_material.in_set(HairSystems::Material));
+            .add_systems(Update, hair::update_material.in_set(HairSystems::Material))
+            .add_systems(Update, progressive::advance_samples.after(HairSystems::Material));
     }
 }
 
@@ -85,6 +87,7 @@ impl Plugin for HairRenderPlugin {
             MaterialPlugin::<HairMaterial>::default(),
             MaterialPlugin::<DomDepthMaterial>::default(),
             dom_accumulate::DomAccumulatePlugin,
+            progressive::ProgressivePlugin,
             LookPlugin,
         ));
         let settled = PipelinesSettled::default();

@@ -13,6 +13,9 @@ pub const DOM_DEPTH: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b
 /// Deep opacity pass 2 (per-layer hair counts), a compute shader.
 pub const DOM_ACCUMULATE: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a05");
 
+/// Progressive accumulation of jittered frames, a compute shader.
+pub const PROGRESSIVE: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a06");
+
 /// WGSL libraries: (path for error messages, source). Pure ones (no Bevy imports) are validated by naga in tests.
 pub const LIBRARY: [(&str, &str); 5] = [
     ("shaders/hair/types.wgsl", include_str!("../../shaders/hair/types.wgsl")),
@@ -32,7 +35,7 @@ pub const LIBRARY: [(&str, &str); 5] = [
 ];
 
 /// Entry shaders: (handle, path, source).
-pub const ENTRIES: [(Handle<Shader>, &str, &str); 4] = [
+pub const ENTRIES: [(Handle<Shader>, &str, &str); 5] = [
     (
         HAIR_MATERIAL,
         "shaders/hair_material.wgsl",
@@ -52,6 +55,11 @@ pub const ENTRIES: [(Handle<Shader>, &str, &str); 4] = [
         DOM_ACCUMULATE,
         "shaders/deep_opacity_accumulate.wgsl",
         include_str!("../../shaders/deep_opacity_accumulate.wgsl"),
+    ),
+    (
+        PROGRESSIVE,
+        "shaders/progressive_accumulate.wgsl",
+        include_str!("../../shaders/progressive_accumulate.wgsl"),
     ),
 ];
 

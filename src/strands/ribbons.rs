@@ -14,7 +14,9 @@ use super::Strands;
 pub struct Ribbons {
     /// Centre-line position of the vertex's strand point, scene units.
     pub centers: Vec<Vec3>,
-    /// Unit tangent of the strand at the point (central difference; one-sided at the ends).
+    /// Unit tangent of the segment that starts at the point (the last point: of the segment ending there). The
+    /// shader reads it flat from each triangle's first vertex, which is always the segment's start, so a
+    /// segment shades with its own direction, as the CPU renderers' straight segments do.
     pub tangents: Vec<Vec3>,
     /// −1 or +1: which edge of the ribbon the vertex is on.
     pub sides: Vec<f32>,
@@ -24,7 +26,8 @@ pub struct Ribbons {
     pub strand_t: Vec<f32>,
     /// Linear-RGB colour per vertex, when the strands have colour.
     pub colors: Option<Vec<Vec3>>,
-    /// Triangle list, counter-clockwise seen from the side `cross(tangent, side axis)` faces.
+    /// Triangle list, counter-clockwise seen from the side `cross(tangent, side axis)` faces; both triangles of
+    /// a segment begin at one of its start vertices (the provoking vertex of flat interpolation).
     pub indices: Vec<u32>,
 }
 
@@ -52,7 +55,8 @@ pub fn ribbons(strands: &Strands) -> Ribbons {
             if j > 0 {
                 arc += pts[j - 1].distance(*p);
             }
-            let tangent = (pts[(j + 1).min(last)] - pts[j.saturating_sub(1)]).normalize_or(Vec3::Y);
+            let (a, b) = if j < last { (j, j + 1) } else { (j.saturating_sub(1), j) };
+            let tangent = (pts[b] - pts[a]).normalize_or(Vec3::Y);
             let t = if total > 0.0 {
                 arc / total
             } else {
@@ -67,7 +71,7 @@ pub fn ribbons(strands: &Strands) -> Ribbons {
         let base = 2 * range.start as u32;
         r.indices.extend((0..last as u32).flat_map(|k| {
             let v = base + 2 * k;
-            [v, v + 1, v + 2, v + 2, v + 1, v + 3]
+            [v, v + 1, v + 2, v + 1, v + 3, v + 2]
         }));
     }
     r
@@ -122,6 +126,26 @@ mod tests {
         Strands::from_polylines([&a[..], &b[..]], 0.25)
     }
 
+    /// A bent strand: each point carries the direction of the segment starting there, and both triangles of a
+    /// segment begin at its start, so flat interpolation shades the segment with its own direction.
+    #[test]
+    fn each_segment_shades_with_its_own_direction() {
+        let bent = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0)];
+        let r = ribbons(&Strands::from_polylines([&bent[..]], 0.1));
+        assert_eq!(
+            r.tangents.iter().step_by(2).copied().collect::<Vec<_>>(),
+            [Vec3::X, Vec3::Y, Vec3::Y]
+        );
+        for (k, tri) in r.indices.chunks(3).enumerate() {
+            let segment = k / 2;
+            assert!(
+                tri[0] / 2 == segment as u32,
+                "triangle {k} starts at point {}",
+                tri[0] / 2
+            );
+        }
+    }
+
     #[test]
     fn two_vertices_per_point_two_triangles_per_segment() {
         let r = ribbons(&strands());
@@ -131,7 +155,7 @@ mod tests {
             [10; 4]
         );
         assert_eq!(r.indices.len(), 6 * 3);
-        assert_eq!(&r.indices[12..], &[6, 7, 8, 8, 7, 9]);
+        assert_eq!(&r.indices[12..], &[6, 7, 8, 7, 9, 8]);
         assert!(r.indices.iter().all(|&i| (i as usize) < r.centers.len()));
         assert_eq!((r.sides[0], r.sides[1], r.widths[0]), (-1.0, 1.0, 0.5));
         assert_eq!(r.tangents[2], Vec3::X);

@@ -12,6 +12,7 @@ use crate::fiber::{Absorption, ChiangLobes, FiberModel, FiberParams, MarschnerLo
 use crate::presets;
 use crate::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySettings};
 use crate::render::luts::{HairLook, TableBakes};
+use crate::render::progressive::Progressive;
 use crate::rig::LightRig;
 
 /// Strand and segment counts for the stats line.
@@ -226,6 +227,7 @@ pub fn panel(
     bakes: Res<TableBakes>,
     rebuilds: Res<DeepOpacityRebuilds>,
     stats: Option<Res<GroomStats>>,
+    progressive: Query<&Progressive>,
     time: Res<Time>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
@@ -278,6 +280,13 @@ pub fn panel(
             }
             ui.separator();
             let s = stats.as_deref().copied().unwrap_or_default();
+            if let Some(p) = progressive.iter().next() {
+                ui.label(if p.converged() {
+                    format!("{} samples: converged (the hair is not redrawn until something changes)", p.samples)
+                } else {
+                    format!("sample {} of {}", p.samples, p.target)
+                });
+            }
             ui.label(format!(
                 "frame {:.1} ms · bake {:.1} ms ({} bakes) · deep-opacity rebuild ≈ {:.0} ms ({} rebuilds) · {} strands, {} segments",
                 time.delta_secs() * 1e3,

@@ -1,0 +1,275 @@
+//! Progressive accumulation: what each pixel of the path tracer integrates, every fibre in the pixel's footprint
+//! at its true width, reached by averaging frames.
+//!
+//! While anything changes (look, lights, camera, groom, deep-opacity maps, pipelines still compiling) a frame is
+//! one sample. Once nothing changes, each frame draws the hair again with the camera's projection shifted by a
+//! sub-pixel offset (Halton 2, 3) and ribbons at their true width (thin hair covers the pixel centre in the
+//! share of offsets its width covers), and a compute pass in the camera's view adds the frame to a running sum
+//! and writes the mean. After [`Progressive::target`] samples the image has converged: the hair is hidden (the
+//! frame no longer draws it) and the pass writes the stored mean again, so an idle frame costs no hair drawing.
+
+use std::borrow::Cow;
+
+use bevy::asset::AssetEvent;
+use bevy::core_pipeline::{Core3d, Core3dSystems};
+use bevy::prelude::*;
+use bevy::render::camera::TemporalJitter;
+use bevy::render::extract_component::{ExtractComponent, ExtractComponentPlugin};
+use bevy::render::render_resource::binding_types::{
+    storage_buffer_sized, texture_2d, texture_storage_2d, uniform_buffer,
+};
+use bevy::render::render_resource::{
+    BindGroupEntries, BindGroupLayoutDescriptor, BindGroupLayoutEntries, Buffer, BufferDescriptor, BufferUsages,
+    CachedComputePipelineId, ComputePassDescriptor, ComputePipelineDescriptor, PipelineCache, ShaderStages, ShaderType,
+    StorageTextureAccess, TextureFormat, TextureSampleType, UniformBuffer,
+};
+use bevy::render::renderer::{RenderContext, RenderDevice, RenderQueue, ViewQuery};
+use bevy::render::view::ViewTarget;
+use bevy::render::{Render, RenderApp, RenderStartup, RenderSystems};
+
+use super::deep_opacity::{DeepOpacityMaps, PipelinesSettled};
+use super::hair::HairGroom;
+use super::material::HairMaterial;
+use super::shaders;
+
+/// Samples a converged image averages in the window and in `hair-lookdev render` unless told otherwise.
+pub const DEFAULT_SAMPLES: u32 = 64;
+
+/// On a hair camera: how many samples its image averages and how many it holds now.
+#[derive(Component, ExtractComponent, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Progressive {
+    /// Samples of a converged image; 1 draws one sample at the pixel centres (no jitter).
+    pub target: u32,
+    /// Samples in the mean after this frame (0 before the first frame).
+    pub samples: u32,
+    /// Whether this frame draws the hair and adds a sample (false once converged).
+    pub adding: bool,
+}
+
+impl Progressive {
+    /// A camera that converges after `target` samples (at least 1).
+    pub fn new(target: u32) -> Self {
+        Self {
+            target: target.max(1),
+            samples: 0,
+            adding: true,
+        }
+    }
+
+    /// Whether the image holds all its samples.
+    pub fn converged(&self) -> bool {
+        self.samples >= self.target
+    }
+
+    /// Sub-pixel offset of sample `k` (1-based) in [−0.5, 0.5)²: the Halton (2, 3) point, none for a
+    /// single-sample camera.
+    pub fn jitter(&self, k: u32) -> Vec2 {
+        if self.target <= 1 {
+            return Vec2::ZERO;
+        }
+        Vec2::new(radical_inverse(k, 2), radical_inverse(k, 3)) - 0.5
+    }
+}
+
+/// The radical inverse of `k` in `base`: its digits mirrored about the point, in [0, 1).
+fn radical_inverse(mut k: u32, base: u32) -> f32 {
+    let (mut value, mut scale) = (0.0f32, 1.0 / base as f32);
+    while k > 0 {
+        value += (k % base) as f32 * scale;
+        k /= base;
+        scale /= base as f32;
+    }
+    value
+}
+
+/// Restarts, advances or holds every progressive camera, sets its jitter, and hides the hair once all have
+/// converged. A restart comes from a modified hair material (tables, lights, maps, settings, terms), a modified
+/// mesh, a moved or re-projected camera, maps being drawn, or pipelines still compiling.
+#[allow(clippy::type_complexity)]
+pub fn advance_samples(
+    mut material_events: MessageReader<AssetEvent<HairMaterial>>,
+    mut mesh_events: MessageReader<AssetEvent<Mesh>>,
+    settled: Option<Res<PipelinesSettled>>,
+    maps: Query<&DeepOpacityMaps>,
+    mut cameras: Query<(
+        &mut Progressive,
+        Option<&mut TemporalJitter>,
+        Ref<Transform>,
+        Option<Ref<Projection>>,
+    )>,
+    mut hair: Query<&mut Visibility, With<HairGroom>>,
+) {
+    let edited = material_events.read().count() > 0 || mesh_events.read().count() > 0;
+    let compiling = settled.is_some_and(|s| !s.0.load(std::sync::atomic::Ordering::Relaxed));
+    let drawing_maps = maps.iter().any(|m| m.frames_left > 0);
+    let mut any_adding = false;
+    for (mut p, jitter, transform, projection) in &mut cameras {
+        let moved = transform.is_changed() || projection.is_some_and(|p| p.is_changed());
+        let restart = edited || compiling || drawing_maps || moved || p.samples == 0;
+        let next = if restart { 1 } else { (p.samples + 1).min(p.target) };
+        let adding = restart || next != p.samples;
+        let offset = p.jitter(next);
+        p.set_if_neq(Progressive {
+            target: p.target,
+            samples: next,
+            adding,
+        });
+        if let Some(mut j) = jitter
+            && j.offset != offset
+        {
+            j.offset = offset;
+        }
+        any_adding |= adding;
+    }
+    let shown = if any_adding || cameras.is_empty() {
+        Visibility::Inherited
+    } else {
+        Visibility::Hidden
+    };
+    for mut v in &mut hair {
+        v.set_if_neq(shown);
+    }
+}
+
+/// The accumulation pass in the render world.
+pub struct ProgressivePlugin;
+
+impl Plugin for ProgressivePlugin {
+    fn build(&self, app: &mut App) {
+        app.add_plugins(ExtractComponentPlugin::<Progressive>::default());
+        let Some(render_app) = app.get_sub_app_mut(RenderApp) else {
+            return;
+        };
+        render_app
+            .add_systems(RenderStartup, init_pipeline)
+            .add_systems(Render, prepare_sums.in_set(RenderSystems::PrepareResources))
+            .add_systems(
+                Core3d,
+                accumulate_samples
+                    .after(Core3dSystems::MainPass)
+                    .before(Core3dSystems::PostProcess),
+            );
+    }
+}
+
+/// Mirrors `Accumulate` in `shaders/progressive_accumulate.wgsl`.
+#[derive(Clone, Copy, Debug, Default, ShaderType)]
+struct AccumulateInfo {
+    /// Width, height, samples after this frame, 1 when this frame adds a sample.
+    info: UVec4,
+}
+
+/// The compute pipeline and its bind group layout.
+#[derive(Resource)]
+struct AccumulatePipeline {
+    layout: BindGroupLayoutDescriptor,
+    pipeline: CachedComputePipelineId,
+}
+
+/// A view's running sum, RGBA f32 per pixel.
+#[derive(Component)]
+struct SampleSums {
+    size: UVec2,
+    buffer: Buffer,
+}
+
+fn init_pipeline(mut commands: Commands, cache: Res<PipelineCache>) {
+    let layout = BindGroupLayoutDescriptor::new(
+        "hair_progressive",
+        &BindGroupLayoutEntries::sequential(
+            ShaderStages::COMPUTE,
+            (
+                uniform_buffer::<AccumulateInfo>(false),
+                texture_2d(TextureSampleType::Float { filterable: false }),
+                storage_buffer_sized(false, None),
+                texture_storage_2d(TextureFormat::Rgba16Float, StorageTextureAccess::WriteOnly),
+            ),
+        ),
+    );
+    let pipeline = cache.queue_compute_pipeline(ComputePipelineDescriptor {
+        label: Some("hair_progressive".into()),
+        layout: vec![layout.clone()],
+        shader: shaders::PROGRESSIVE,
+        entry_point: Some(Cow::from("accumulate")),
+        ..default()
+    });
+    commands.insert_resource(AccumulatePipeline { layout, pipeline });
+}
+
+/// Gives each progressive view a sum buffer of its size (a new one, zeroed, when the size changes).
+fn prepare_sums(
+    mut commands: Commands,
+    device: Res<RenderDevice>,
+    views: Query<(Entity, &ViewTarget, Option<&SampleSums>), With<Progressive>>,
+) {
+    for (entity, target, sums) in &views {
+        let texture = target.main_texture();
+        let size = UVec2::new(texture.width(), texture.height());
+        if sums.is_some_and(|s| s.size == size) {
+            continue;
+        }
+        let buffer = device.create_buffer(&BufferDescriptor {
+            label: Some("hair_progressive_sums"),
+            size: (size.x as u64 * size.y as u64 * 16).max(16),
+            usage: BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        commands.entity(entity).insert(SampleSums { size, buffer });
+    }
+}
+
+/// Adds the view's frame to its sum and writes the mean as the view's image (HDR views only).
+fn accumulate_samples(
+    view: ViewQuery<(&Progressive, &ViewTarget, &SampleSums)>,
+    pipeline: Res<AccumulatePipeline>,
+    cache: Res<PipelineCache>,
+    device: Res<RenderDevice>,
+    queue: Res<RenderQueue>,
+    mut ctx: RenderContext,
+) {
+    let (progressive, target, sums) = view.into_inner();
+    let Some(compute) = cache.get_compute_pipeline(pipeline.pipeline) else {
+        return;
+    };
+    if target.main_texture_format() != TextureFormat::Rgba16Float || progressive.samples == 0 {
+        return;
+    }
+    let size = sums.size;
+    let mut uniform = UniformBuffer::from(AccumulateInfo {
+        info: UVec4::new(size.x, size.y, progressive.samples, progressive.adding as u32),
+    });
+    uniform.write_buffer(&device, &queue);
+    let post = target.post_process_write();
+    let bind_group = device.create_bind_group(
+        "hair_progressive",
+        &cache.get_bind_group_layout(&pipeline.layout),
+        &BindGroupEntries::sequential((&uniform, post.source, sums.buffer.as_entire_binding(), post.destination)),
+    );
+    let mut pass = ctx.command_encoder().begin_compute_pass(&ComputePassDescriptor {
+        label: Some("hair_progressive"),
+        timestamp_writes: None,
+    });
+    pass.set_pipeline(compute);
+    pass.set_bind_group(0, &bind_group, &[]);
+    pass.dispatch_workgroups(size.x.div_ceil(8), size.y.div_ceil(8), 1);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn halton_offsets_cover_the_pixel_evenly() {
+        let p = Progressive::new(64);
+        let offsets: Vec<Vec2> = (1..=64).map(|k| p.jitter(k)).collect();
+        assert!(offsets.iter().all(|o| o.abs().max_element() <= 0.5));
+        // Every quarter of the pixel gets a quarter of the samples (±2), and the mean is near the centre.
+        for (sx, sy) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+            let n = offsets.iter().filter(|o| o.x * sx >= 0.0 && o.y * sy >= 0.0).count();
+            assert!((14..=18).contains(&n), "quadrant ({sx}, {sy}): {n}");
+        }
+        let mean = offsets.iter().sum::<Vec2>() / 64.0;
+        assert!(mean.length() < 0.02, "{mean}");
+        assert_eq!(Progressive::new(1).jitter(1), Vec2::ZERO);
+    }
+}
