@@ -97,6 +97,24 @@ pub fn write_rgb8_png(path: &Path, width: u32, height: u32, data: &[u8]) -> Resu
     write_png8(path, width, height, png::ColorType::Rgb, data)
 }
 
+/// RGB8 panels of one height side by side, each pixel repeated `scale` × `scale` times: (width, height, data).
+pub fn side_by_side(panels: &[(u32, &[u8])], height: u32, scale: u32) -> (u32, u32, Vec<u8>) {
+    let scale = scale.max(1) as usize;
+    let width: u32 = panels.iter().map(|p| p.0).sum::<u32>() * scale as u32;
+    let mut data = Vec::with_capacity(width as usize * height as usize * scale * 3);
+    for y in 0..height as usize * scale {
+        for (w, pixels) in panels {
+            let row = &pixels[(y / scale) * *w as usize * 3..][..*w as usize * 3];
+            for px in row.chunks_exact(3) {
+                for _ in 0..scale {
+                    data.extend_from_slice(px);
+                }
+            }
+        }
+    }
+    (width, height * scale as u32, data)
+}
+
 /// Reads a mask written by [`write_mask_png`] back as fractions in [0, 1].
 pub fn read_mask_png(path: &Path) -> Result<(u32, u32, Vec<f32>), ImageError> {
     let file = std::fs::File::open(path).map_err(io(path))?;
@@ -273,16 +291,30 @@ impl Image {
         Ok(Self { width, height, pixels })
     }
 
+    /// The tonemapped ([`tonemap`]) image, 8-bit RGB, row-major.
+    pub fn tonemapped(&self) -> Vec<u8> {
+        self.pixels.iter().flat_map(|p| tonemap(*p)).collect()
+    }
+
     /// Writes the tonemapped ([`tonemap`]) image as an 8-bit RGB PNG.
     pub fn write_png(&self, path: &Path) -> Result<(), ImageError> {
-        let data: Vec<u8> = self.pixels.iter().flat_map(|p| tonemap(*p)).collect();
-        write_rgb8_png(path, self.width, self.height, &data)
+        write_rgb8_png(path, self.width, self.height, &self.tonemapped())
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn side_by_side_repeats_pixels_and_keeps_panel_order() {
+        let (a, b) = ([1u8, 2, 3], [7u8, 8, 9, 4, 5, 6]);
+        let (w, h, data) = side_by_side(&[(1, &a), (2, &b)], 1, 2);
+        assert_eq!((w, h, data.len()), (6, 2, 36));
+        let row = [1, 2, 3, 1, 2, 3, 7, 8, 9, 7, 8, 9, 4, 5, 6, 4, 5, 6];
+        assert_eq!(data[..18], row);
+        assert_eq!(data[18..], row);
+    }
 
     #[test]
     fn pfm_and_mask_round_trip() {

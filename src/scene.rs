@@ -17,7 +17,7 @@
 //!         Point(position: (0.6, -0.3, -0.6), intensity: (0.05, 0.05, 0.05)),         // metres; W/sr
 //!     ],
 //!     background: (0.02, 0.02, 0.025),                    // W/(m²·sr)
-//!     render: (deep_opacity_layers: 4, theta_samples: 64, reference_samples: 256),
+//!     render: (deep_opacity_layers: 8, theta_samples: 64, reference_samples: 256),
 //! )
 //! ```
 
@@ -126,7 +126,7 @@ pub struct RenderSettings {
 impl Default for RenderSettings {
     fn default() -> Self {
         Self {
-            deep_opacity_layers: 4,
+            deep_opacity_layers: 8,
             theta_samples: 64,
             reference_samples: 256,
         }

@@ -27,8 +27,7 @@ struct Vertex {
 struct RibbonOut {
     @builtin(position) clip_position: vec4<f32>,
     @location(0) world_position: vec3<f32>,
-    // The segment's own direction: flat, from the triangle's first vertex (`strands::ribbons`).
-    @location(1) @interpolate(flat) tangent: vec3<f32>,
+    @location(1) tangent: vec3<f32>,
     @location(2) coverage: f32,
 };
 

@@ -40,5 +40,18 @@ pub fn run(args: &BenchArgs) -> Result<(), RenderError> {
     println!("rebuild_over_depth_pass: {:.3}", c.rebuild_over_depth_pass);
     println!("idle_frames_bakes: {}", c.idle_bakes);
     println!("idle_frames_rebuilds: {}", c.idle_rebuilds);
+    println!("converged_frame_ms: {:.2}", c.converged_ms);
+    println!(
+        "converged_frame_small_groom_ms: {:.2} ({} segments)",
+        c.converged_small_ms, c.small_segments
+    );
+    println!(
+        "converged_frame_over_small_groom: {:.3}",
+        c.converged_ms / c.converged_small_ms.max(1e-3)
+    );
+    println!(
+        "one_sample_over_converged_frame: {:.3}",
+        c.dual_ms / c.converged_ms.max(1e-3)
+    );
     Ok(())
 }

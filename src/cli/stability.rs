@@ -69,7 +69,7 @@ const CANONICAL: &str = "(
     camera: (position: (0.0, -0.07, -0.8), target: (0.0, -0.07, 0.0), up: (0.0, 1.0, 0.0), fov_y_deg: 34.0, resolution: (64, 64)),
     lights: [Directional(direction: {LIGHT}, irradiance: (3.0, 3.0, 3.0))],
     background: (0.0, 0.0, 0.0),
-    render: (deep_opacity_layers: 4, theta_samples: 64, reference_samples: 256),
+    render: (deep_opacity_layers: 8, theta_samples: 64, reference_samples: 256),
 )
 ";
 

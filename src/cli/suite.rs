@@ -197,8 +197,11 @@ fn load(path: &Path, width: Option<u32>, reference_spp: u32) -> Result<(Referenc
     }
     let strands = scene.strands(path)?;
     let fiber = scene.fiber_params(path)?;
+    // The path tracer does not read the deep-opacity layer count: a change of it keeps the reference.
+    let mut hashed = scene.clone();
+    hashed.render.deep_opacity_layers = 0;
     let mut key = fnv1a(
-        format!("{REFERENCE_VERSION} {reference_spp} {scene:?} {fiber:?}").as_bytes(),
+        format!("{REFERENCE_VERSION} {reference_spp} {hashed:?} {fiber:?}").as_bytes(),
         0xcbf2_9ce4_8422_2325,
     );
     for c in strands.points.iter().flat_map(|p| p.to_array()) {
@@ -380,6 +383,9 @@ fn run_scene(
             lit_light_side: path_terms[8].element_sum() / path_total.max(1e-20),
             against_dual,
         };
+        if let (Some(dual), SuiteMethod::Realtime) = (&dual_image, method) {
+            write_side_by_side(&dir.join("side_by_side.png"), [&image, dual, &r.image], &r.coverage)?;
+        }
         if method == SuiteMethod::Dual {
             dual_image = Some(image);
         }
@@ -395,6 +401,20 @@ fn run_scene(
         rows.push(row);
     }
     Ok(())
+}
+
+/// real-time | offline dual | path traced | real-time against path (blue darker, red brighter, ±50 %), ×3.
+fn write_side_by_side(
+    path: &Path,
+    [realtime, dual, traced]: [&Image; 3],
+    coverage: &[f32],
+) -> Result<(), ReferenceCliError> {
+    let diff = crate::reference::metrics::difference_image(realtime, traced, coverage, 0.5);
+    let panels = [realtime.tonemapped(), dual.tonemapped(), traced.tonemapped(), diff];
+    let w = traced.width;
+    let refs: Vec<(u32, &[u8])> = panels.iter().map(|p| (w, p.as_slice())).collect();
+    let (width, height, data) = crate::linear_image::side_by_side(&refs, traced.height, 3);
+    Ok(crate::linear_image::write_rgb8_png(path, width, height, &data)?)
 }
 
 /// The scene through the real-time renderer at the suite's resolution, converged over `--realtime-samples`,

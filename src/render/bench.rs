@@ -2,7 +2,8 @@
 //! scattering on the same scene, and a deep-opacity rebuild against one plain depth pass of the same hair.
 //! Each figure is the mean wall time of whole frames with the GPU waited on at the end of every frame; the
 //! deep-opacity passes are timed with the main view off (minus the empty frame), so that the noise of a
-//! full frame does not swamp them.
+//! full frame does not swamp them. A converged frame (the hair no longer drawn) is timed on this groom and on
+//! every k-th strand of it, to show that an idle frame does not depend on the groom.
 
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -15,6 +16,7 @@ use bevy::render::{Render, RenderApp, RenderSystems};
 use super::deep_opacity::{DeepOpacityMaps, DeepOpacityRebuilds, DomAccumulate};
 use super::headless::{RenderError, RenderRequest, everything_drawn, headless_app};
 use super::luts::{HairLook, TableBakes};
+use super::progressive::Progressive;
 use crate::dual::Terms;
 
 /// Median frame times over the rounds, milliseconds, and what happened during the idle frames.
@@ -36,6 +38,42 @@ pub struct FrameCosts {
     pub idle_bakes: u64,
     /// Deep-opacity rebuilds during the idle dual frames (must be 0).
     pub idle_rebuilds: u64,
+    /// A frame once the image has converged (the hair no longer drawn), this groom.
+    pub converged_ms: f32,
+    /// The same, with every k-th strand only (about [`SMALL_GROOM_SEGMENTS`] segments), same extent.
+    pub converged_small_ms: f32,
+    /// Segments of that small groom.
+    pub small_segments: usize,
+}
+
+/// Segments the small groom of the converged-frame comparison keeps (about).
+pub const SMALL_GROOM_SEGMENTS: usize = 10_000;
+
+/// Mean frame time once every progressive camera has converged (its target cut to the samples it holds).
+fn converged_frame_ms(app: &mut App, frames: usize) -> f32 {
+    let mut cameras = app.world_mut().query::<&mut Progressive>();
+    for mut p in cameras.iter_mut(app.world_mut()) {
+        p.target = p.samples.max(1);
+    }
+    for _ in 0..3 {
+        app.update();
+    }
+    mean_frame_ms(app, frames)
+}
+
+/// A settled headless app for the request, its GPU waited on at the end of every frame.
+fn settled_app(request: RenderRequest) -> Result<App, RenderError> {
+    let mut app = headless_app(request, Arc::new(Mutex::new(None)));
+    if let Some(render_app) = app.get_sub_app_mut(RenderApp) {
+        render_app.add_systems(
+            Render,
+            wait_for_gpu.after(RenderSystems::Render).before(RenderSystems::Cleanup),
+        );
+    }
+    app.finish();
+    app.cleanup();
+    settle(&mut app)?;
+    Ok(app)
 }
 
 /// The median of a non-empty list.
@@ -112,16 +150,13 @@ pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<F
         samples: u32::MAX,
         ..request
     };
-    let mut app = headless_app(request, Arc::new(Mutex::new(None)));
-    if let Some(render_app) = app.get_sub_app_mut(RenderApp) {
-        render_app.add_systems(
-            Render,
-            wait_for_gpu.after(RenderSystems::Render).before(RenderSystems::Cleanup),
-        );
-    }
-    app.finish();
-    app.cleanup();
-    settle(&mut app)?;
+    let k = request.strands.segment_count().div_ceil(SMALL_GROOM_SEGMENTS).max(1);
+    let small = RenderRequest {
+        strands: request.strands.every_nth(k),
+        ..request.clone()
+    };
+    let small_segments = small.strands.segment_count();
+    let mut app = settled_app(request)?;
     let counters = |app: &App| {
         (
             app.world().resource::<TableBakes>().started,
@@ -149,6 +184,9 @@ pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<F
         settle(&mut app)?;
         rows.push([dual, single, depth_pass, rebuild]);
     }
+    let converged_ms = converged_frame_ms(&mut app, frames);
+    drop(app);
+    let converged_small_ms = converged_frame_ms(&mut settled_app(small)?, frames);
     let column = |k: usize| median(rows.iter().map(|r| r[k]).collect());
     Ok(FrameCosts {
         dual_ms: column(0),
@@ -159,5 +197,8 @@ pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<F
         rebuild_over_depth_pass: median(rows.iter().map(|r| r[3] / r[2].max(1e-3)).collect()),
         idle_bakes,
         idle_rebuilds,
+        converged_ms,
+        converged_small_ms,
+        small_segments,
     })
 }

@@ -124,6 +124,26 @@ impl Strands {
         self.offsets.windows(2).map(|w| w[0] as usize..w[1] as usize)
     }
 
+    /// Every `k`-th strand (the 0th, the k-th, …) with all its per-point data: a sparser groom of the same
+    /// extent (the benchmark's small groom).
+    pub fn every_nth(&self, k: usize) -> Strands {
+        fn pick<T: Copy>(keep: &[Range<usize>], v: &[T]) -> Vec<T> {
+            keep.iter().flat_map(|r| v[r.clone()].iter().copied()).collect()
+        }
+        let keep: Vec<Range<usize>> = self.ranges().step_by(k.max(1)).collect();
+        let mut offsets = vec![0u32];
+        for r in &keep {
+            offsets.push(offsets.last().copied().unwrap_or(0) + r.len() as u32);
+        }
+        Strands {
+            points: pick(&keep, &self.points),
+            offsets,
+            radius: pick(&keep, &self.radius),
+            color: self.color.as_deref().map(|c| pick(&keep, c)),
+            transparency: self.transparency.as_deref().map(|t| pick(&keep, t)),
+        }
+    }
+
     /// Every segment, in order, as (strand, index of its first point); it runs to the next point.
     pub fn segments(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
         self.ranges()
@@ -363,6 +383,18 @@ mod tests {
         let a = [Vec3::ZERO, Vec3::X, Vec3::new(2.0, 1.0, 0.0)];
         let b = [Vec3::Y, Vec3::new(0.0, -3.0, 4.0)];
         Strands::from_polylines([&a[..], &b[..]], 0.5)
+    }
+
+    #[test]
+    fn every_nth_strand_keeps_whole_strands() {
+        let s = two_strands();
+        let first = s.every_nth(2);
+        first.validate().unwrap();
+        assert_eq!(
+            (first.strand_count(), first.points.clone()),
+            (1, s.points[0..3].to_vec())
+        );
+        assert_eq!(s.every_nth(1), s);
     }
 
     #[test]
