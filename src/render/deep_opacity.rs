@@ -456,12 +456,21 @@ mod tests {
 
     #[test]
     fn spanning_layers_double_and_end_at_the_depth() {
-        let s = DeepOpacitySettings::default();
+        let s = DeepOpacitySettings {
+            layers: 4,
+            ..DeepOpacitySettings::default()
+        };
         let e = s.resolved_ends(0.3);
         for (got, want) in e.iter().zip([0.02, 0.06, 0.14, 0.3]) {
             assert!((got - want).abs() < 1e-6, "{e:?}");
         }
         assert!(e.windows(2).all(|w| w[1] > w[0]), "{e:?}");
+        // The default 8: layer k is 2^k / 255 of the depth deep, the last ending at it.
+        let e = DeepOpacitySettings::default().resolved_ends(0.3);
+        for (k, got) in e.iter().enumerate() {
+            let want = 0.3 * ((1u32 << (k + 1)) - 1) as f32 / 255.0;
+            assert!((got - want).abs() < 1e-6, "{e:?}");
+        }
         let fixed = DeepOpacitySettings { span_hair: false, ..s };
         assert_eq!(fixed.resolved_ends(0.3), fixed.layer_ends);
     }
