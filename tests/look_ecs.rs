@@ -331,12 +331,12 @@ fn accumulation_converges_then_idles() {
 }
 
 /// Each kind of change restarts accumulation on the next frame: the camera, a light (its maps are redrawn), the
-/// look (once its tables land) and the deep-opacity settings.
+/// look (once its tables land), the deep-opacity settings and the groom (its mesh edited).
 #[test]
 fn any_change_restarts_accumulation() {
     let mut app = app_with_camera(8);
     type Edit = Box<dyn Fn(&mut World)>;
-    let edits: [(&str, Edit); 4] = [
+    let edits: [(&str, Edit); 5] = [
         (
             "camera",
             Box::new(|w| {
@@ -363,6 +363,19 @@ fn any_change_restarts_accumulation() {
         (
             "deep opacity",
             Box::new(|w| w.resource_mut::<DeepOpacitySettings>().layers = 3),
+        ),
+        (
+            "groom",
+            Box::new(|w| {
+                let mesh = w
+                    .query_filtered::<&Mesh3d, With<HairGroom>>()
+                    .single(w)
+                    .unwrap()
+                    .0
+                    .clone();
+                let mut meshes = w.resource_mut::<Assets<Mesh>>();
+                meshes.get_mut(&mesh).unwrap().translate_by(Vec3::new(1e-4, 0.0, 0.0));
+            }),
         ),
     ];
     for (what, edit) in edits {
