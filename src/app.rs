@@ -14,8 +14,8 @@ use bevy_egui::{EguiGlobalSettings, EguiPlugin, EguiPrimaryContextPass, PrimaryE
 use crate::render::HairRenderPlugin;
 use crate::render::deep_opacity::{DeepOpacitySettings, HairLight};
 use crate::render::hair::{HairAssets, spawn_hair, spawn_head};
-use crate::render::headless::{RenderError, RenderRequest, progressive_camera};
-use crate::render::progressive::DEFAULT_SAMPLES;
+use crate::render::headless::{RenderError, RenderRequest};
+use crate::render::progressive::{DEFAULT_SAMPLES, progressive_camera};
 use crate::rig::{LightControl, LightRig, ViewRig, from_angles};
 use crate::ui::{self, LookEditor};
 
@@ -182,7 +182,8 @@ fn apply_lights(rig: Res<LightRig>, mut lights: Query<&mut HairLight>) {
     }
 }
 
-/// Screenshot once everything is drawn and the image has converged, then a β change through the panel's own path, screenshot again, exit.
+/// Screenshot once everything is drawn and the image has converged, then a β change through the panel's own
+/// path, screenshot again, exit.
 #[allow(clippy::too_many_arguments)]
 fn screenshot_test(
     mut commands: Commands,

@@ -189,7 +189,11 @@ fn stem(path: &Path) -> String {
 }
 
 /// Loads a scene at the suite's resolution: (reference scene, cache key).
-fn load(path: &Path, width: Option<u32>, reference_spp: u32) -> Result<(ReferenceScene, u64), ReferenceCliError> {
+fn load(
+    path: &Path,
+    width: Option<u32>,
+    reference_spp: u32,
+) -> Result<(Scene, ReferenceScene, u64), ReferenceCliError> {
     let mut scene = Scene::load(path)?;
     if let Some(w) = width {
         let (w0, h0) = scene.camera.resolution;
@@ -207,7 +211,8 @@ fn load(path: &Path, width: Option<u32>, reference_spp: u32) -> Result<(Referenc
     for c in strands.points.iter().flat_map(|p| p.to_array()) {
         key = fnv1a(&c.to_le_bytes(), key);
     }
-    Ok((ReferenceScene::new(&scene, &strands, fiber), key))
+    let traced = ReferenceScene::new(&scene, &strands, fiber);
+    Ok((scene, traced, key))
 }
 
 fn path_args(scene: &Path, out: PathBuf, method: Method, spp: u32, seed: u64, printed: bool) -> ReferenceArgs {
@@ -317,7 +322,7 @@ fn run_scene(
 ) -> Result<(), ReferenceCliError> {
     let name = stem(path);
     eprintln!("{name}");
-    let (scene, key) = load(path, args.width, args.reference_spp)?;
+    let (desc, scene, key) = load(path, args.width, args.reference_spp)?;
     let start = Instant::now();
     let reference = reference(path, &scene, key, args.reference_spp, cache)?;
     let r = &reference.rendered;
@@ -348,7 +353,7 @@ fn run_scene(
                 let test = render(&scene, integrator(&a, &scene)?.as_ref(), args.spp, 1, 1, |_| {});
                 (test.image, test.aovs.sums(hair))
             }
-            None => (realtime(path, &scene, args)?, Default::default()),
+            None => (realtime(path, &desc, &scene, args)?, Default::default()),
         };
         let seconds = start.elapsed().as_secs_f64();
         image.write(&file)?;
@@ -357,13 +362,19 @@ fn run_scene(
             path: path.to_owned(),
             source,
         };
-        let m = compare(&image, &r.image, &r.coverage).map_err(metric_err)?;
-        let block = block_rel_rmse(&image, &r.image, &r.coverage, BLOCK).map_err(metric_err)?;
+        let against = |reference: &Image| -> Result<_, ReferenceCliError> {
+            Ok((
+                compare(&image, reference, &r.coverage).map_err(metric_err)?,
+                block_rel_rmse(&image, reference, &r.coverage, BLOCK).map_err(metric_err)?,
+            ))
+        };
+        let (m, block) = against(&r.image)?;
         let against_dual = match (&dual_image, method) {
-            (Some(dual), SuiteMethod::Realtime) => Some((
-                compare(&image, dual, &r.coverage).map_err(metric_err)?.bias_overall,
-                block_rel_rmse(&image, dual, &r.coverage, BLOCK).map_err(metric_err)?,
-            )),
+            (Some(dual), SuiteMethod::Realtime) => {
+                write_side_by_side(&dir.join("side_by_side.png"), [&image, dual, &r.image], &r.coverage)?;
+                let (m, block) = against(dual)?;
+                Some((m.bias_overall, block))
+            }
             _ => None,
         };
         let row = SuiteRow {
@@ -383,9 +394,6 @@ fn run_scene(
             lit_light_side: path_terms[8].element_sum() / path_total.max(1e-20),
             against_dual,
         };
-        if let (Some(dual), SuiteMethod::Realtime) = (&dual_image, method) {
-            write_side_by_side(&dir.join("side_by_side.png"), [&image, dual, &r.image], &r.coverage)?;
-        }
         if method == SuiteMethod::Dual {
             dual_image = Some(image);
         }
@@ -417,22 +425,21 @@ fn write_side_by_side(
     Ok(crate::linear_image::write_rgb8_png(path, width, height, &data)?)
 }
 
-/// The scene through the real-time renderer at the suite's resolution, converged over `--realtime-samples`,
-/// with the suite's deep-opacity layers and map resolution.
-fn realtime(path: &Path, scene: &ReferenceScene, args: &SuiteArgs) -> Result<Image, ReferenceCliError> {
-    let err = |source| ReferenceCliError::Realtime {
-        path: path.to_owned(),
-        source: Box::new(source),
-    };
-    let mut request = RenderRequest::from_scene(path).map_err(|e| err(e.into()))?;
-    request.camera.resolution = (scene.camera.width, scene.camera.height);
-    request.head = None;
+/// The scene through the real-time renderer at the suite's resolution (`desc`, its strands and fibre already
+/// loaded in `scene`), converged over `--realtime-samples`, with the suite's deep-opacity layers and map
+/// resolution, and no head sphere (the CPU renderers have none).
+fn realtime(path: &Path, desc: &Scene, scene: &ReferenceScene, args: &SuiteArgs) -> Result<Image, ReferenceCliError> {
+    let mut request = RenderRequest::new(desc, scene.strands.clone(), scene.fiber.clone());
     request.samples = args.realtime_samples;
     request.deep_opacity.resolution = args.map_resolution;
     if let Some(layers) = args.layers {
         request.deep_opacity.layers = layers;
     }
-    Ok(crate::render::headless::render(request).map_err(err)?.to_image())
+    let image = crate::render::headless::render(request).map_err(|source| ReferenceCliError::Realtime {
+        path: path.to_owned(),
+        source: Box::new(source),
+    })?;
+    Ok(image.to_image())
 }
 
 /// Runs the suite, printing one line per render to `out`; returns the rows. A scene that fails is reported

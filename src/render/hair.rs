@@ -151,8 +151,8 @@ pub fn hair_uniform(
 }
 
 /// Writes the hair material when the tables, lights, maps, settings, terms or ribbon width (true width when a
-/// camera averages jittered samples) changed (compared first, so an
-/// unchanged material is never marked modified).
+/// camera averages jittered samples) changed (compared first, so an unchanged material is never marked
+/// modified).
 #[allow(clippy::too_many_arguments)]
 pub fn update_material(
     handle: Option<Res<HairMaterialHandle>>,

@@ -8,11 +8,10 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use bevy::app::ScheduleRunnerPlugin;
-use bevy::camera::{CameraMainTextureUsages, Hdr, RenderTarget};
+use bevy::camera::{Hdr, RenderTarget};
 use bevy::core_pipeline::prepass::DepthPrepass;
 use bevy::core_pipeline::tonemapping::{DebandDither, Tonemapping};
 use bevy::prelude::*;
-use bevy::render::camera::TemporalJitter;
 use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use bevy::render::render_resource::{TextureFormat, TextureUsages};
 use bevy::window::ExitCondition;
@@ -24,7 +23,7 @@ use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight, Pipel
 use super::hair::{HairAssets, HairMaterialHandle, spawn_hair, spawn_head};
 use super::luts::{CurrentTables, HairLook};
 use super::material::{HairMaterial, MaterialOutput};
-use super::progressive::{DEFAULT_SAMPLES, Progressive};
+use super::progressive::{DEFAULT_SAMPLES, Progressive, progressive_camera};
 use crate::dual::{TableDims, Terms};
 use crate::scene::{GroomSource, Light, Scene, SceneError};
 use crate::strands::groom::GroomRecipe;
@@ -277,16 +276,6 @@ fn setup(
         }),
         Transform::from_translation(c.position).looking_at(c.target, c.up),
     ));
-}
-
-/// What a camera needs to average jittered samples: [`Progressive`], its jitter, and a main texture the
-/// accumulation pass can write.
-pub fn progressive_camera(samples: u32) -> impl Bundle {
-    (
-        Progressive::new(samples),
-        TemporalJitter::default(),
-        CameraMainTextureUsages::default().with(TextureUsages::STORAGE_BINDING),
-    )
 }
 
 /// True once every progressive camera holds all its samples.

@@ -11,6 +11,7 @@
 use std::borrow::Cow;
 
 use bevy::asset::AssetEvent;
+use bevy::camera::CameraMainTextureUsages;
 use bevy::core_pipeline::{Core3d, Core3dSystems};
 use bevy::prelude::*;
 use bevy::render::camera::TemporalJitter;
@@ -21,7 +22,7 @@ use bevy::render::render_resource::binding_types::{
 use bevy::render::render_resource::{
     BindGroupEntries, BindGroupLayoutDescriptor, BindGroupLayoutEntries, Buffer, BufferDescriptor, BufferUsages,
     CachedComputePipelineId, ComputePassDescriptor, ComputePipelineDescriptor, PipelineCache, ShaderStages, ShaderType,
-    StorageTextureAccess, TextureFormat, TextureSampleType, UniformBuffer,
+    StorageTextureAccess, TextureFormat, TextureSampleType, TextureUsages, UniformBuffer,
 };
 use bevy::render::renderer::{RenderContext, RenderDevice, RenderQueue, ViewQuery};
 use bevy::render::view::ViewTarget;
@@ -69,6 +70,16 @@ impl Progressive {
         }
         Vec2::new(radical_inverse(k, 2), radical_inverse(k, 3)) - 0.5
     }
+}
+
+/// What a camera needs to average jittered samples: [`Progressive`], its jitter, and a main texture the
+/// accumulation pass can write.
+pub fn progressive_camera(samples: u32) -> impl Bundle {
+    (
+        Progressive::new(samples),
+        TemporalJitter::default(),
+        CameraMainTextureUsages::default().with(TextureUsages::STORAGE_BINDING),
+    )
 }
 
 /// The radical inverse of `k` in `base`: its digits mirrored about the point, in [0, 1).
