@@ -1,9 +1,11 @@
 // Deep opacity pass 2, as a compute pass over the strand segments: each segment walks the map texels along its
 // projected centre line (one sample per texel step of its longer axis) and adds the fibre's expected crossings
 // there (true width × length in texels, shared over the samples) to the layer its depth falls in, counted from
-// the first hair (pass 1). Layers past the last go into the last. Counts are fixed point (COUNT_SCALE), added
-// atomically. A rasterised 1-texel ribbon with coverage = true width / drawn width adds the same total.
-// Twin of the look-up: `render::deep_opacity::layered_count`; of the walk: `render::deep_opacity::segment_samples`.
+// the first hair (pass 1), and the crossings × the sample's position in that layer (0 at its start, 1 at its
+// end) to the layer's moment, and the crossings × the share of the texel the fibre covers (its width in texels,
+// at most 1) to the texel's overlap. Depths past the last layer go into the last, at its end. Sums are fixed point
+// (COUNT_SCALE), added atomically. A rasterised 1-texel ribbon with coverage = true width / drawn width adds the
+// same total. Twins: `render::dom_twin::segment_samples` (the walk), `render::dom_twin::layer_position`.
 
 #import hair::types::{DomPass, COUNT_SCALE}
 
@@ -11,8 +13,15 @@
 // Two per segment: (p0, r0), (p1, r1), scene units.
 @group(0) @binding(1) var<storage, read> segments: array<vec4<f32>>;
 @group(0) @binding(2) var first_depth: texture_2d<f32>;
-// (y · resolution + x) · 8 + layer.
+// (y · resolution + x) · 17 + layer: the count; + 8: the moment; + 16: the texel's overlap.
 @group(0) @binding(3) var<storage, read_write> counts: array<atomic<u32>>;
+
+fn layer_end(k: u32) -> f32 {
+    if k < 4u {
+        return pass_info.layer_ends_lo[k];
+    }
+    return pass_info.layer_ends_hi[k - 4u];
+}
 
 @compute @workgroup_size(64)
 fn accumulate(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -45,7 +54,12 @@ fn accumulate(@builtin(global_invocation_id) id: vec3<u32>) {
         let past = dot(step(pass_info.layer_ends_lo, vec4<f32>(dz)), vec4<f32>(1.0))
             + dot(step(pass_info.layer_ends_hi, vec4<f32>(dz)), vec4<f32>(1.0));
         let layer = u32(min(f32(pass_info.info.x) - 1.0, past));
-        let at = (u32(texel.y) * pass_info.info.y + u32(texel.x)) * 8u + layer;
-        atomicAdd(&counts[at], u32(width * share * COUNT_SCALE + 0.5));
+        let start = select(0.0, layer_end(max(layer, 1u) - 1u), layer > 0u);
+        let position = clamp((dz - start) / max(layer_end(layer) - start, 1e-9), 0.0, 1.0);
+        let crossings = width * share;
+        let base = (u32(texel.y) * pass_info.info.y + u32(texel.x)) * 17u;
+        atomicAdd(&counts[base + layer], u32(crossings * COUNT_SCALE + 0.5));
+        atomicAdd(&counts[base + 8u + layer], u32(crossings * position * COUNT_SCALE + 0.5));
+        atomicAdd(&counts[base + 16u], u32(crossings * min(width, 1.0) * COUNT_SCALE + 0.5));
     }
 }

@@ -1,6 +1,7 @@
 // The dual-scattering hair material: camera-facing ribbons shaded per light with deep-opacity shadows.
 // Debug outputs for the GPU-vs-CPU twin test, instead of radiance: HAIR_DEBUG_INPUTS (θ_i, θ_o, φ, n) of
-// light 0, HAIR_DEBUG_POSITION (world position, n of light 0), HAIR_DEBUG_TANGENT (the tangent). The camera's
+// light 0, HAIR_DEBUG_POSITION (world position, n of light 0), HAIR_DEBUG_TANGENT (the tangent, the fibre's
+// true width). The camera's
 // target holds half floats, so a debug value is written rounded to half, or with HAIR_DEBUG_REMAINDER as what
 // that rounding dropped; the test adds the two renders back into the f32.
 
@@ -32,13 +33,13 @@ fn fragment(in: RibbonOut) -> @location(0) vec4<f32> {
     for (var l = 0u; l < hair.light_count; l++) {
         let light = hair.lights[l];
         let a = fiber_angles(in.tangent, light.direction.xyz, wo);
-        var n = 0.0;
+        var count = vec2<f32>(0.0);
         if light.direction.w > 0.5 {
-            n = hair_count(l, in.world_position);
+            count = hair_count(l, in.world_position, in.width);
         }
-        radiance += shade(a, n) * cos(a.theta_i) * light.irradiance.rgb;
+        radiance += shade(a, count.x, count.y) * cos(a.theta_i) * light.irradiance.rgb;
         if l == 0u {
-            debug = vec4<f32>(a.theta_i, a.theta_o, a.phi, n);
+            debug = vec4<f32>(a.theta_i, a.theta_o, a.phi, count.x);
         }
     }
 #ifdef HAIR_DEBUG_INPUTS
@@ -46,7 +47,7 @@ fn fragment(in: RibbonOut) -> @location(0) vec4<f32> {
 #else ifdef HAIR_DEBUG_POSITION
     return debug_part(vec4<f32>(in.world_position, debug.w));
 #else ifdef HAIR_DEBUG_TANGENT
-    return debug_part(vec4<f32>(in.tangent, 1.0));
+    return debug_part(vec4<f32>(in.tangent, in.width));
 #else
     return vec4<f32>(radiance, 1.0);
 #endif

@@ -103,8 +103,8 @@ fn interpolation_error(params: &FiberParams) -> (f32, f32, f32) {
                     phi: -PI + 2.0 * PI * l as f32 / 11.0,
                 };
                 let (x, y) = (
-                    shade(&coarse, a, ShadowPath::Count { n }, Terms::DUAL),
-                    shade(&fine, a, ShadowPath::Count { n }, Terms::DUAL),
+                    shade(&coarse, a, ShadowPath::poisson(n), Terms::DUAL),
+                    shade(&fine, a, ShadowPath::poisson(n), Terms::DUAL),
                 );
                 num += (x - y).abs().element_sum();
                 den += y.element_sum();
@@ -185,9 +185,14 @@ fn assert_sane(t: &DualTables, what: &str) {
         for &to in &thetas {
             for &phi in &[0.0, 0.7, 2.0, PI] {
                 for path in [
-                    ShadowPath::Count { n: 0.0 },
-                    ShadowPath::Count { n: 0.5 },
-                    ShadowPath::Count { n: 40.0 },
+                    ShadowPath::poisson(0.0),
+                    ShadowPath::poisson(0.5),
+                    ShadowPath::poisson(40.0),
+                    ShadowPath::Count { n: 3.0, coverage: 1.0 },
+                    ShadowPath::Count {
+                        n: 0.01,
+                        coverage: 0.999,
+                    },
                     ShadowPath::Accumulated {
                         n: 5.0,
                         neg_ln_af: Vec3::splat(0.4),
@@ -293,8 +298,8 @@ fn backscatter_lobe_carries_the_energy_a_b() {
                     theta_o,
                     phi,
                 };
-                let back = shade(&t, a, ShadowPath::Count { n: 0.0 }, local)
-                    - shade(&t, a, ShadowPath::Count { n: 0.0 }, Terms::SINGLE);
+                let back = shade(&t, a, ShadowPath::poisson(0.0), local)
+                    - shade(&t, a, ShadowPath::poisson(0.0), Terms::SINGLE);
                 e += back * (n.w * FRAC_PI_2 * 2.0 * PI / 90.0 * ti.cos().powi(2));
             }
         }
@@ -438,7 +443,7 @@ fn backscatter_leaves_towards_the_light() {
             theta_o: 0.25,
             phi,
         };
-        hair_lookdev::dual::shade_terms(&t, a, ShadowPath::Count { n: 0.0 }, local).lit_multiple
+        hair_lookdev::dual::shade_terms(&t, a, ShadowPath::poisson(0.0), local).lit_multiple
     };
     let (front, side, far) = (back(0.0), back(FRAC_PI_2), back(PI));
     assert!(
@@ -579,7 +584,10 @@ fn ten_thousand_random_valid_looks_stay_finite() {
                 phi: 2.0 * PI * (u() - 0.5),
             };
             let path = if u() < 0.5 {
-                ShadowPath::Count { n: 10.0 * u() }
+                ShadowPath::Count {
+                    n: 10.0 * u(),
+                    coverage: u(),
+                }
             } else {
                 ShadowPath::Accumulated {
                     n: 10.0 * u(),

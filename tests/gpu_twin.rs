@@ -82,8 +82,8 @@ struct TwinPixel {
     index: usize,
     /// The GPU's (θ_i, θ_o, φ) and n.
     gpu: (FiberAngles, f32),
-    /// The CPU's from the pixel's position and tangent.
-    cpu: (FiberAngles, f32),
+    /// The CPU's from the pixel's position, tangent and fibre width: the angles and the maps' shadow path.
+    cpu: (FiberAngles, ShadowPath),
 }
 
 /// The hair pixels of one request, with each stage recomputed on the CPU.
@@ -130,7 +130,7 @@ fn twin_pixels(req: &RenderRequest) -> Vec<TwinPixel> {
                 ),
                 cpu: (
                     FiberAngles::from_world(xyz(t), light.direction, wo),
-                    maps.hair_count(world),
+                    maps.shadow_path(world, t[3]),
                 ),
             }
         })
@@ -152,12 +152,20 @@ fn worst_angle_error(pixels: &[TwinPixel]) -> f32 {
         .fold(0.0, f32::max)
 }
 
+/// The expected crossings of a maps' shadow path.
+fn count(path: ShadowPath) -> f32 {
+    match path {
+        ShadowPath::Count { n, .. } => n,
+        other => panic!("the maps gave {other:?}"),
+    }
+}
+
 /// Mean |n_GPU − n_CPU| over mean n, the share of pixels whose n differs by more than 0.05 fibres, and the
 /// largest n.
 fn count_error(pixels: &[TwinPixel]) -> (f32, f32, f32) {
     let (mut diff, mut sum, mut off, mut max_n) = (0.0f64, 0.0f64, 0, 0.0f32);
     for p in pixels {
-        let d = (p.gpu.1 - p.cpu.1).abs();
+        let d = (p.gpu.1 - count(p.cpu.1)).abs();
         diff += d as f64;
         sum += p.gpu.1 as f64;
         off += usize::from(d > 0.05);
@@ -181,8 +189,8 @@ fn radiance_error(
     let tables = bake_tables(fiber, TableDims::default());
     let (mut num, mut den) = (0.0f64, 0.0f64);
     for p in pixels {
-        let (r, (a, n)) = (radiance.pixels[p.index], p.cpu);
-        let cpu = shade(&tables, a, ShadowPath::Count { n }, terms) * a.theta_i.cos() * light.irradiance;
+        let (r, (a, path)) = (radiance.pixels[p.index], p.cpu);
+        let cpu = shade(&tables, a, path, terms) * a.theta_i.cos() * light.irradiance;
         num += (Vec3::new(r[0], r[1], r[2]) - cpu).abs().element_sum() as f64;
         den += cpu.element_sum() as f64;
     }

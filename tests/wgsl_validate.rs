@@ -22,9 +22,10 @@ const ENTRY: &str = r#"
 #import hair::deep_opacity::hair_count
 
 @fragment
-fn main(@location(0) p: vec3<f32>, @location(1) t: vec3<f32>) -> @location(0) vec4<f32> {
+fn main(@location(0) p: vec3<f32>, @location(1) t: vec3<f32>, @location(2) w: f32) -> @location(0) vec4<f32> {
     let a = fiber_angles(t, vec3<f32>(0.0, 1.0, 0.0), normalize(p));
-    return vec4<f32>(shade(a, hair_count(0u, p) + hair_count(1u, p)), 1.0);
+    let count = hair_count(0u, p, w) + hair_count(1u, p, w);
+    return vec4<f32>(shade(a, count.x, count.y), 1.0);
 }
 "#;
 

@@ -1,12 +1,14 @@
 #define_import_path hair::deep_opacity
 
 // Deep opacity maps (Yuksel & Keyser 2008) read back at a shaded point: the hair count n between the light
-// and the point, interpolated within its layer. Twin: `render::deep_opacity::layered_count`.
+// and the point, each layer's hair spread around its mean position in the layer, and the share of a texel its
+// fibres cover. Twins: `render::dom_twin::layered_count`, `render::dom_twin::LightMaps::shadow_path`.
 
 #import hair::types::{HairUniform, COUNT_SCALE}
 #import hair::dual_scattering::hair
 
-// Per light: the nearest hair depth (pass 1) and the fixed-point layer counts, 8 per texel (pass 2).
+// Per light: the nearest hair depth (pass 1) and the fixed-point layer counts, moments and overlap, 17 words per
+// texel (pass 2).
 @group(#{MATERIAL_BIND_GROUP}) @binding(2) var dom_depth_first: texture_2d<f32>;
 @group(#{MATERIAL_BIND_GROUP}) @binding(3) var<storage, read> dom_counts_first: array<u32>;
 @group(#{MATERIAL_BIND_GROUP}) @binding(4) var dom_depth_second: texture_2d<f32>;
@@ -19,55 +21,69 @@ fn layer_end(k: u32) -> f32 {
     return hair.layer_ends_hi[k - 4u];
 }
 
-// Cumulative count at `dz` past the first hair: whole layers before it, a linear share of its own.
-fn layered_count(dz: f32, counts_lo: vec4<f32>, counts_hi: vec4<f32>) -> f32 {
+// Cumulative count at `dz` past the first hair: each layer's count spread uniformly over the widest interval
+// inside the layer centred on its mean position (moment / count).
+fn layered_count(dz: f32, c: array<f32, 8>, m: array<f32, 8>) -> f32 {
     var n = 0.0;
     var start = 0.0;
     for (var k = 0u; k < hair.dom_layers; k++) {
-        let end = layer_end(k);
-        let c = select(counts_hi[max(k, 4u) - 4u], counts_lo[min(k, 3u)], k < 4u);
-        if dz >= end {
-            n += c;
-        } else {
-            n += c * max(dz - start, 0.0) / max(end - start, 1e-9);
+        if dz < start {
             break;
+        }
+        let end = layer_end(k);
+        if c[k] > 0.0 {
+            let mean = clamp(m[k] / c[k], 0.0, 1.0);
+            let half = min(mean, 1.0 - mean);
+            let t = (dz - start) / max(end - start, 1e-9);
+            n += c[k] * clamp((t - mean + half) / max(2.0 * half, 1e-6), 0.0, 1.0);
         }
         start = end;
     }
     return n;
 }
 
-// Hair count towards light `l` in front of `world` (0 outside its map).
-fn hair_count(l: u32, world: vec3<f32>) -> f32 {
+// (n, coverage) towards light `l` of a point on a fibre `width` wide, read one fibre width towards the light
+// (the point's own fibre is counted at its centre line); (0, 0) outside the map.
+fn hair_count(l: u32, world: vec3<f32>, width: f32) -> vec2<f32> {
     let light = hair.lights[l];
-    let clip = light.clip_from_world * vec4<f32>(world, 1.0);
+    let at_point = world + light.direction.xyz * width;
+    let clip = light.clip_from_world * vec4<f32>(at_point, 1.0);
     let ndc = clip.xy / clip.w;
     let uv = vec2<f32>(0.5 * ndc.x + 0.5, 0.5 - 0.5 * ndc.y);
     if any(uv < vec2<f32>(0.0)) || any(uv >= vec2<f32>(1.0)) {
-        return 0.0;
+        return vec2<f32>(0.0);
     }
     var size: vec2<u32>;
     var first_depth_here: f32;
-    var c: array<u32, 8>;
+    var c: array<f32, 8>;
+    var m: array<f32, 8>;
+    var overlap: f32;
     if l == 0u {
         size = textureDimensions(dom_depth_first);
         let texel = vec2<u32>(uv * vec2<f32>(size));
         first_depth_here = textureLoad(dom_depth_first, texel, 0).r;
-        let at = (texel.y * size.x + texel.x) * 8u;
+        let base = (texel.y * size.x + texel.x) * 17u;
         for (var k = 0u; k < hair.dom_layers; k++) {
-            c[k] = dom_counts_first[at + k];
+            c[k] = f32(dom_counts_first[base + k]) / COUNT_SCALE;
+            m[k] = f32(dom_counts_first[base + 8u + k]) / COUNT_SCALE;
         }
+        overlap = f32(dom_counts_first[base + 16u]) / COUNT_SCALE;
     } else {
         size = textureDimensions(dom_depth_second);
         let texel = vec2<u32>(uv * vec2<f32>(size));
         first_depth_here = textureLoad(dom_depth_second, texel, 0).r;
-        let at = (texel.y * size.x + texel.x) * 8u;
+        let base = (texel.y * size.x + texel.x) * 17u;
         for (var k = 0u; k < hair.dom_layers; k++) {
-            c[k] = dom_counts_second[at + k];
+            c[k] = f32(dom_counts_second[base + k]) / COUNT_SCALE;
+            m[k] = f32(dom_counts_second[base + 8u + k]) / COUNT_SCALE;
         }
+        overlap = f32(dom_counts_second[base + 16u]) / COUNT_SCALE;
     }
-    let lo = vec4<f32>(f32(c[0]), f32(c[1]), f32(c[2]), f32(c[3])) / COUNT_SCALE;
-    let hi = vec4<f32>(f32(c[4]), f32(c[5]), f32(c[6]), f32(c[7])) / COUNT_SCALE;
-    let depth = dot(world, -light.direction.xyz);
-    return layered_count(depth - first_depth_here, lo, hi);
+    var total = 0.0;
+    for (var k = 0u; k < hair.dom_layers; k++) {
+        total += c[k];
+    }
+    let coverage = select(0.0, clamp(overlap / total, 0.0, 1.0), total > 0.0);
+    let depth = dot(at_point, -light.direction.xyz);
+    return vec2<f32>(layered_count(depth - first_depth_here, c, m), coverage);
 }

@@ -92,15 +92,28 @@ fn exp_m1(x: vec3<f32>) -> vec3<f32> {
     return select(exp(x) - 1.0, x * (1.0 + 0.5 * x), abs(x) < vec3<f32>(1e-3));
 }
 
-// shading::shade with ShadowPath::Count { n }: F = F_direct + F_scatter, RGB, 1/sr. The crossings are Poisson
-// with mean n (shading::resolve): s = 1 − e^{−n}, T_f = d_f e^{−n}(e^{n a_f} − 1)/s, σ_f² = n β_f²/s.
-fn shade(a: Angles, n: f32) -> vec3<f32> {
+// ln(1 + x) without cancellation near 0.
+fn ln_1p(x: vec3<f32>) -> vec3<f32> {
+    return select(log(1.0 + x), x * (1.0 - 0.5 * x), abs(x) < vec3<f32>(1e-3));
+}
+
+// shading::COVERAGE_RANGE.
+const MIN_COVERAGE: f32 = 1e-6;
+const MAX_COVERAGE: f32 = 0.999;
+
+// shading::shade with ShadowPath::Count { n, coverage }: F = F_direct + F_scatter, RGB, 1/sr. The crossings are
+// binomial, m = n/c fibres each met with probability c (shading::resolve): s = 1 − (1 − c)^m,
+// T_f = d_f ((1 − c + c a_f)^m − (1 − c)^m)/s, σ_f² = n β_f²/s.
+fn shade(a: Angles, n: f32, coverage: f32) -> vec3<f32> {
     let af = lerp_theta(ROW_A_F, a.theta_i);
     let nn = max(n, 0.0);
-    let s = -exp_m1(vec3<f32>(-nn)).x;
+    let c = clamp(coverage, MIN_COVERAGE, MAX_COVERAGE);
+    let m = nn / c;
+    let ln_clear = m * ln_1p(vec3<f32>(-c)).x;
+    let s = -exp_m1(vec3<f32>(ln_clear)).x;
     let inv_s = select(0.0, 1.0 / s, s > 0.0);
     let sigma_f_sq = nn * lerp_theta(ROW_BETA_F_SQ, a.theta_i).x * inv_s;
-    let tf = hair.d_f * exp(-nn) * exp_m1(af * nn) * inv_s;
+    let tf = hair.d_f * exp(ln_clear) * exp_m1(m * ln_1p(c * af / (1.0 - c))) * inv_s;
     var local_back = vec3<f32>(0.0);
 #ifdef DUAL_LOCAL_BACKSCATTER
     local_back = hair.d_b * backscatter(a, 0.0);

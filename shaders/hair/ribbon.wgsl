@@ -29,6 +29,8 @@ struct RibbonOut {
     @location(0) world_position: vec3<f32>,
     @location(1) tangent: vec3<f32>,
     @location(2) coverage: f32,
+    // True fibre width, scene units.
+    @location(3) width: f32,
 };
 
 fn is_orthographic() -> bool {
@@ -57,6 +59,7 @@ fn ribbon_vertex(v: Vertex) -> RibbonOut {
     out.world_position = world;
     out.tangent = tangent;
     out.coverage = v.side_width.y / drawn;
+    out.width = v.side_width.y;
     return out;
 }
 

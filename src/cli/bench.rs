@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use crate::render::bench::measure;
+use crate::render::bench::{measure, measure_rebuilds};
 use crate::render::headless::{RenderError, RenderRequest};
 
 /// Arguments of `bench`.
@@ -17,6 +17,9 @@ pub struct BenchArgs {
     /// Rounds of all configurations back to back; the figures are medians over the rounds.
     #[arg(long, default_value_t = 3)]
     pub rounds: usize,
+    /// Also time a deep-opacity rebuild at each of these map resolutions (texels per side).
+    #[arg(long, num_args = 1..)]
+    pub map_resolutions: Vec<u32>,
 }
 
 /// Runs the measurement and prints the figures and ratios.
@@ -27,7 +30,7 @@ pub fn run(args: &BenchArgs) -> Result<(), RenderError> {
     };
     let (w, h) = request.camera.resolution;
     let segments = request.strands.segment_count();
-    let c = measure(request, args.frames, args.rounds)?;
+    let c = measure(request.clone(), args.frames, args.rounds)?;
     println!(
         "scene: {w}x{h}, {segments} segments, {} rounds of {} frames each (medians)",
         args.rounds, args.frames
@@ -53,5 +56,14 @@ pub fn run(args: &BenchArgs) -> Result<(), RenderError> {
         "one_sample_over_converged_frame: {:.3}",
         c.dual_ms / c.converged_ms.max(1e-3)
     );
+    for r in measure_rebuilds(&request, &args.map_resolutions, args.frames, args.rounds)? {
+        println!(
+            "rebuild_at_{0}: depth pass {1:.2} ms, rebuild {2:.2} ms ({3:.3}x)",
+            r.resolution,
+            r.depth_pass_ms,
+            r.rebuild_ms,
+            r.rebuild_ms / r.depth_pass_ms.max(1e-3)
+        );
+    }
     Ok(())
 }

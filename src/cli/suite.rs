@@ -370,8 +370,10 @@ fn run_scene(
         };
         let (m, block) = against(&r.image)?;
         let against_dual = match (&dual_image, method) {
-            (Some(dual), SuiteMethod::Realtime) => {
-                write_side_by_side(&dir.join("side_by_side.png"), [&image, dual, &r.image], &r.coverage)?;
+            (Some(dual), SuiteMethod::Realtime | SuiteMethod::DualMaps) => {
+                if method == SuiteMethod::Realtime {
+                    write_side_by_side(&dir.join("side_by_side.png"), [&image, dual, &r.image], &r.coverage)?;
+                }
                 let (m, block) = against(dual)?;
                 Some((m.bias_overall, block))
             }

@@ -129,29 +129,46 @@ pub fn markdown(rows: &[SuiteRow], args: &SuiteArgs) -> String {
     md
 }
 
-/// The table of the real-time image against offline dual, where the suite has both.
+/// The table of the deep-opacity-map methods (`dual-maps`, `realtime`) against offline dual, where the suite
+/// has both: the error the maps and the rasteriser add to the model's own.
 fn against_dual(md: &mut String, rows: &[SuiteRow], scenes: &[String]) {
-    let pairs: Vec<(&str, (f32, f32))> = scenes
-        .iter()
-        .filter_map(|s| {
-            let r = rows.iter().find(|r| &r.scene == s && r.method == "realtime")?;
-            Some((s.as_str(), r.against_dual?))
-        })
+    let methods: Vec<&str> = ["dual-maps", "realtime"]
+        .into_iter()
+        .filter(|m| rows.iter().any(|r| r.method == *m && r.against_dual.is_some()))
         .collect();
-    if pairs.is_empty() {
+    if methods.is_empty() {
         return;
     }
-    md.push_str("\n\nThe converged real-time image against offline dual (mean bias / 8×8-block relative RMSE):\n\n| scene | realtime vs dual |\n|---|---|\n");
-    for (s, (bias, block)) in &pairs {
-        let _ = writeln!(md, "| {s} | {:+.1} % / {:.1} % |", 100.0 * bias, 100.0 * block);
-    }
-    let worst = |f: fn(&(f32, f32)) -> f32| pairs.iter().map(|(_, p)| f(p)).fold(0.0f32, f32::max);
-    let _ = writeln!(
+    let cell = |s: &str, m: &str| rows.iter().find(|r| r.scene == s && r.method == m)?.against_dual;
+    let _ = write!(
         md,
-        "| **worst** | {:.1} % / {:.1} % |",
-        100.0 * worst(|p| p.0.abs()),
-        100.0 * worst(|p| p.1)
+        "\n\nAgainst offline dual (mean bias / 8×8-block relative RMSE):\n\n| scene |{}\n|---|{}\n",
+        methods.iter().map(|m| format!(" {m} vs dual |")).collect::<String>(),
+        "---|".repeat(methods.len())
     );
+    for s in scenes {
+        let _ = write!(md, "| {s} |");
+        for m in &methods {
+            match cell(s, m) {
+                Some((bias, block)) => write!(md, " {:+.1} % / {:.1} % |", 100.0 * bias, 100.0 * block),
+                None => write!(md, " – |"),
+            }
+            .unwrap_or_default();
+        }
+        md.push('\n');
+    }
+    md.push_str("| **worst** |");
+    for m in &methods {
+        let pairs: Vec<(f32, f32)> = scenes.iter().filter_map(|s| cell(s, m)).collect();
+        let worst = |f: fn(&(f32, f32)) -> f32| pairs.iter().map(f).fold(0.0f32, f32::max);
+        let _ = write!(
+            md,
+            " {:.1} % / {:.1} % |",
+            100.0 * worst(|p| p.0.abs()),
+            100.0 * worst(|p| p.1)
+        );
+    }
+    md.push('\n');
 }
 
 /// |bias| by scene (rows, worst first) and method (columns), white 0 to red ≥ 50 %, with the values written in.

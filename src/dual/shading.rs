@@ -52,8 +52,10 @@ pub const MIN_VARIANCE: f32 = 1e-6;
 pub enum ShadowPath {
     /// Only the number of fibres crossed: every fibre taken at the shaded point's θ_i ("disciplined" hair).
     Count {
-        /// Fibres crossed, n ≥ 0 (fractional from map interpolation).
+        /// Expected fibres crossed, n ≥ 0 (fractional from map interpolation).
         n: f32,
+        /// The share of a map texel one of those fibres covers, in [0, 1] (0: fibres far thinner than a texel).
+        coverage: f32,
     },
     /// Each fibre's own inclination accumulated along the path.
     Accumulated {
@@ -98,25 +100,44 @@ impl Default for Terms {
     }
 }
 
+impl ShadowPath {
+    /// n expected crossings of fibres far thinner than a map texel (Poisson crossings).
+    pub fn poisson(n: f32) -> Self {
+        ShadowPath::Count { n, coverage: 0.0 }
+    }
+}
+
+/// Coverage range [`resolve`] evaluates: above 0 (the Poisson limit, to f32 precision) and below 1 (where
+/// the crossings stop being random).
+const COVERAGE_RANGE: (f32, f32) = (1e-6, 0.999);
+
 /// The shadow state resolved at the shaded point: s, T_f (RGB), σ_f².
 ///
-/// `Count { n }` (the deep opacity maps): n is the expected number of fibres a shadow ray crosses, and random
-/// hair crosses a Poisson number N of them. So the shadowed share is s = P(N ≥ 1) = 1 − e^{−n} and, given
-/// N ≥ 1, T_f = d_f E[a_f^N | N ≥ 1] = d_f e^{−n}(e^{n a_f} − 1)/s and σ_f² = E[N | N ≥ 1] β_f² = n β_f²/s, each
-/// fibre at the shaded point's θ_i. Raising a_f to the mean count (a_f^n, the paper's use of the maps) is
+/// `Count { n, coverage }` (the deep opacity maps): n is the expected number of fibres a shadow ray through
+/// the texel crosses, and each fibre covers a share c of the texel, so a ray meets each of the m = n/c fibres
+/// with probability c: N is binomial. Then s = P(N ≥ 1) = 1 − (1 − c)^m and, given N ≥ 1,
+/// T_f = d_f E[a_f^N | N ≥ 1] = d_f ((1 − c + c a_f)^m − (1 − c)^m)/s and σ_f² = E[N | N ≥ 1] β_f² = n β_f²/s,
+/// each fibre at the shaded point's θ_i. As c → 0 this is Poisson crossings (s = 1 − e^{−n},
+/// T_f = d_f e^{−n}(e^{n a_f} − 1)/s). Raising a_f to the mean count (a_f^n, the paper's use of the maps) is
 /// darker by Jensen's inequality wherever n is large and a_f small: with 8 layers spanning the hair, the four
-/// back-lit suite scenes were 17–42 points of bias below traced shadow rays with a_f^n, and −2 … +18 points
-/// off with the Poisson form.
+/// back-lit suite scenes were 17–42 points of bias below traced shadow rays with a_f^n. Poisson crossings of
+/// fibres as wide as a texel leave too many rays clear: black_curly_back (0.4 mm fibres, 1.1 mm texels) was
+/// 10 points brighter than traced shadow rays with them, 2 with the binomial.
 fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32) -> (f32, Vec3, f32) {
     match path {
-        ShadowPath::Count { n } => {
+        ShadowPath::Count { n, coverage } => {
             let n = n.max(0.0);
-            let s = -(-n).exp_m1();
+            let c = coverage.clamp(COVERAGE_RANGE.0, COVERAGE_RANGE.1);
+            let m = n / c;
+            let ln_clear = m * (-c).ln_1p();
+            let s = -ln_clear.exp_m1();
             if s <= 0.0 {
                 return (0.0, Vec3::splat(t.d_f), 0.0);
             }
+            // (1 − c + c a)^m − (1 − c)^m = (1 − c)^m ((1 + c a/(1 − c))^m − 1), without cancellation.
             let af = lerp_theta(&t.dims, &t.a_f, theta_i);
-            let tf = t.d_f * (-n).exp() * Vec3::from_array((af * n).to_array().map(f32::exp_m1)) / s;
+            let gain = af.to_array().map(|a| (m * (c * a / (1.0 - c)).ln_1p()).exp_m1());
+            let tf = t.d_f * ln_clear.exp() * Vec3::from_array(gain) / s;
             let beta_f2 = lerp_theta(&t.dims, &t.beta_f2, theta_i).element_sum() / 3.0;
             (s, tf, n * beta_f2 / s)
         }
@@ -241,4 +262,49 @@ pub fn shade_terms_with(
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dual::{TableDims, bake_tables};
+    use crate::fiber::FiberParams;
+
+    /// Binomial crossings: Poisson when fibres are far thinner than a texel, the exact count when each covers
+    /// the whole texel, and the two-fibre case worked by hand between.
+    #[test]
+    fn count_resolves_binomial_crossings() {
+        let dims = TableDims {
+            theta: 16,
+            phi: 8,
+            h: 8,
+        };
+        let t = bake_tables(&FiberParams::default(), dims);
+        let theta = 0.3;
+        let a = lerp_theta(&t.dims, &t.a_f, theta);
+        let close = |x: Vec3, y: Vec3, tol: f32| (x - y).abs().max_element() <= tol * y.max_element();
+
+        let n = 1.7;
+        let (s, tf, sigma) = resolve(&t, ShadowPath::poisson(n), theta);
+        let poisson = (1.0 - (-n).exp(), t.d_f * (-n).exp() * ((a * n).exp() - Vec3::ONE) / s);
+        assert!(
+            (s - poisson.0).abs() < 1e-5 && close(tf, poisson.1, 1e-4),
+            "{s} {tf} vs {poisson:?}"
+        );
+        assert!(sigma > 0.0);
+
+        let (s, tf, _) = resolve(&t, ShadowPath::Count { n: 2.0, coverage: 1.0 }, theta);
+        assert!((s - 1.0).abs() < 1e-5, "two whole-texel fibres always shadow: s = {s}");
+        assert!(close(tf, t.d_f * a * a, 0.02), "{tf} vs {}", t.d_f * a * a);
+
+        // Two fibres, each over half the texel: none with ¼, one with ½, both with ¼.
+        let (s, tf, sigma) = resolve(&t, ShadowPath::Count { n: 1.0, coverage: 0.5 }, theta);
+        let expected = t.d_f * (0.5 * a + 0.25 * a * a) / 0.75;
+        assert!(
+            (s - 0.75).abs() < 1e-5 && close(tf, expected, 1e-4),
+            "{s} {tf} vs {expected}"
+        );
+        let beta_f2 = lerp_theta(&t.dims, &t.beta_f2, theta).element_sum() / 3.0;
+        assert!((sigma - beta_f2 / 0.75).abs() < 1e-5 * sigma);
+    }
 }

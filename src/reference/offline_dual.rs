@@ -10,8 +10,8 @@
 //!
 //! With [`OfflineDual::voxel_grid`] the shadow paths come from the paper's precomputed grid instead
 //! ([`super::shadow_grid`]); with [`OfflineDual::deep_opacity_maps`] from the real-time renderer's deep opacity
-//! maps, through their CPU twin ([`crate::render::dom_twin::LightMaps`]): n per directional light, each fibre
-//! at the shaded point's θ_i (`ShadowPath::Count`), as the GPU shades. Set against traced dual, that is the
+//! maps, through their CPU twin ([`crate::render::dom_twin::LightMaps`]): n and the fibres' texel coverage per
+//! directional light, each fibre at the shaded point's θ_i (`ShadowPath::Count`), as the GPU shades. Set against traced dual, that is the
 //! error the maps add.
 
 use super::attribution::Split;
@@ -87,9 +87,8 @@ impl OfflineDual {
     /// What lies between `p` (on segment `skip`) and light `light`: traced, or from the grid or the maps.
     fn shadow_path(&self, scene: &ReferenceScene, light: usize, ray: &Ray, dist: f32, skip: u32) -> ShadowPath {
         if let Some(Some(maps)) = self.maps.as_ref().map(|m| &m[light]) {
-            return ShadowPath::Count {
-                n: maps.hair_count(ray.origin),
-            };
+            let fibre = &scene.bvh.segments[skip as usize];
+            return maps.shadow_path(ray.origin, fibre.r0 + fibre.r1);
         }
         if !self.terms.global_forward {
             let n = scene.bvh.occluded(ray, dist, skip) as u32 as f32;

@@ -142,6 +142,59 @@ fn force_passes(app: &mut App, passes: Passes, main_view: bool) {
     }
 }
 
+/// Every light's pass 1 alone and its whole rebuild, ms per frame with the main view off, minus the empty
+/// frame (measured back to back); the app is settled again afterwards, main view on.
+fn pass_costs(app: &mut App, frames: usize) -> Result<(f32, f32), RenderError> {
+    force_passes(app, Passes::None, false);
+    let empty = mean_frame_ms(app, frames);
+    force_passes(app, Passes::Depth, false);
+    let depth_pass = mean_frame_ms(app, frames) - empty;
+    force_passes(app, Passes::Rebuild, false);
+    let rebuild = mean_frame_ms(app, frames) - empty;
+    force_passes(app, Passes::None, true);
+    settle(app)?;
+    Ok((depth_pass, rebuild))
+}
+
+/// A deep-opacity rebuild's cost at one map resolution (medians over the rounds).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RebuildCost {
+    /// Texels per side.
+    pub resolution: u32,
+    /// Every light's pass 1 alone, ms per frame.
+    pub depth_pass_ms: f32,
+    /// Every light's whole rebuild (pass 1 + pass 2), ms per frame.
+    pub rebuild_ms: f32,
+}
+
+/// Rebuild costs at each map resolution: a settled app per resolution, `rounds` of [`pass_costs`] in it.
+pub fn measure_rebuilds(
+    request: &RenderRequest,
+    resolutions: &[u32],
+    frames: usize,
+    rounds: usize,
+) -> Result<Vec<RebuildCost>, RenderError> {
+    resolutions
+        .iter()
+        .map(|&resolution| {
+            let mut deep_opacity = request.deep_opacity.clone();
+            deep_opacity.resolution = resolution;
+            let mut app = settled_app(RenderRequest {
+                deep_opacity,
+                ..request.clone()
+            })?;
+            let costs = (0..rounds.max(1))
+                .map(|_| pass_costs(&mut app, frames))
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(RebuildCost {
+                resolution,
+                depth_pass_ms: median(costs.iter().map(|c| c.0).collect()),
+                rebuild_ms: median(costs.iter().map(|c| c.1).collect()),
+            })
+        })
+        .collect()
+}
+
 /// Measures the frame costs of a request: `rounds` rounds of the four configurations back to back, `frames`
 /// frames each, so that drift in the machine's speed affects every configuration of a round alike.
 pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<FrameCosts, RenderError> {
@@ -174,14 +227,7 @@ pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<F
         settle(&mut app)?;
         let single = mean_frame_ms(&mut app, frames);
         app.world_mut().resource_mut::<HairLook>().terms = Terms::DUAL;
-        force_passes(&mut app, Passes::None, false);
-        let empty = mean_frame_ms(&mut app, frames);
-        force_passes(&mut app, Passes::Depth, false);
-        let depth_pass = mean_frame_ms(&mut app, frames) - empty;
-        force_passes(&mut app, Passes::Rebuild, false);
-        let rebuild = mean_frame_ms(&mut app, frames) - empty;
-        force_passes(&mut app, Passes::None, true);
-        settle(&mut app)?;
+        let (depth_pass, rebuild) = pass_costs(&mut app, frames)?;
         rows.push([dual, single, depth_pass, rebuild]);
     }
     let converged_ms = converged_frame_ms(&mut app, frames);

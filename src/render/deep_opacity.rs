@@ -1,9 +1,9 @@
 //! Deep opacity maps (Yuksel & Keyser 2008) per shadow-casting directional light: pass 1, a Bevy camera, draws
 //! the hair's nearest depth from the light (opaque, depth-tested); pass 2, a compute pass run right after it in
 //! the same view (`render::dom_accumulate`), walks every strand segment over the map and adds its expected
-//! fibre crossings into the layer its depth falls in (fixed-point atomic counts in a storage buffer). A
-//! rasterised additive pass 2 shaded and blended every hair fragment, which on lavapipe cost three times the
-//! early-depth-tested pass 1. The maps are rebuilt only when the light, the hair or the settings change: the
+//! fibre crossings, and their position in the layer, into the layer its depth falls in (fixed-point atomic
+//! sums in a storage buffer). A rasterised additive pass 2 shaded and blended every hair fragment, which on
+//! lavapipe cost three times the early-depth-tested pass 1. The maps are rebuilt only when the light, the hair or the settings change: the
 //! camera is switched on for the frames it takes, then off, and [`DeepOpacityRebuilds`] counts the rebuilds.
 
 use std::sync::Arc;
@@ -26,8 +26,13 @@ use bevy::shader::ShaderRef;
 use super::material::ribbon_pipeline;
 use super::shaders;
 
-/// Most layers the maps hold (the counts buffer keeps eight per texel).
+/// Most layers the maps hold.
 pub const MAX_LAYERS: usize = 8;
+/// u32 words per texel in the counts buffer: each layer's count, each layer's moment (Σ crossings × position
+/// in the layer, which places the layer's hair within it: `render::dom_twin::layered_count`), then the
+/// texel's overlap (Σ crossings × the share of the texel the fibre covers: `dual::shading` reads the crossings
+/// as binomial with it).
+pub const TEXEL_WORDS: usize = 2 * MAX_LAYERS + 1;
 /// Fixed-point scale of the accumulated counts (`COUNT_SCALE` in `shaders/hair/types.wgsl`): 1/4096 of a
 /// fibre resolution, up to a million fibres a layer.
 pub const COUNT_SCALE: f32 = 4096.0;
@@ -185,7 +190,7 @@ pub struct DeepOpacityMaps {
     pub slot: usize,
     /// Nearest hair depth (R of an Rgba16Float texture).
     pub depth: Handle<Image>,
-    /// Layer counts: [`MAX_LAYERS`] u32 per texel, row-major, fixed point ([`COUNT_SCALE`]).
+    /// Layer counts and moments: [`TEXEL_WORDS`] u32 per texel, row-major, fixed point ([`COUNT_SCALE`]).
     pub counts: Handle<ShaderBuffer>,
     /// World → the light's clip space.
     pub clip_from_world: Mat4,
@@ -282,7 +287,7 @@ pub fn segments_buffer(strands: &crate::strands::Strands) -> ShaderBuffer {
 /// A zeroed counts buffer for a `resolution`² map.
 pub fn counts_buffer(resolution: u32) -> ShaderBuffer {
     ShaderBuffer::with_size(
-        (resolution * resolution) as usize * MAX_LAYERS * 4,
+        (resolution * resolution) as usize * TEXEL_WORDS * 4,
         RenderAssetUsages::RENDER_WORLD,
     )
 }

@@ -6,27 +6,48 @@
 use glam::{Mat4, UVec2, Vec2, Vec3};
 
 use super::deep_opacity::{COUNT_SCALE, DeepOpacitySettings, HairBounds, MAX_LAYERS, NO_HAIR_DEPTH, light_view};
+
+/// Fixed point of a sum of crossings (or of crossings × layer position), as pass 2 adds it atomically.
+fn fixed(x: f32) -> u32 {
+    (x * COUNT_SCALE + 0.5) as u32
+}
+use crate::dual::ShadowPath;
 use crate::strands::Strands;
 use crate::strands::ribbons::ribbons;
 
-/// Cumulative hair count at `dz` past the first hair: whole layers before it plus a linear share of its own
-/// (the CPU twin of `layered_count` in `shaders/hair/deep_opacity.wgsl`).
-pub fn layered_count(dz: f32, counts: &[f32], ends: &[f32]) -> f32 {
+/// Cumulative hair count at `dz` past the first hair (the CPU twin of `layered_count` in
+/// `shaders/hair/deep_opacity.wgsl`). Each layer's `count` is spread uniformly over the widest interval inside
+/// the layer centred on its hair's mean position there (`moment` / `count`, 0 at the layer's start, 1 at its
+/// end), so a layer whose hair fills only its front part is wholly in front of a point just behind that hair.
+/// Spread over the whole layer, the points on the far side of a back-lit groom (the deep layers are the widest,
+/// and the last ends at the view box's far side) read a fraction of the hair in front of them.
+pub fn layered_count(dz: f32, counts: &[f32], moments: &[f32], ends: &[f32]) -> f32 {
     let (mut n, mut start) = (0.0, 0.0);
-    for (c, &end) in counts.iter().zip(ends) {
-        if dz >= end {
-            n += c;
-        } else {
-            n += c * (dz - start).max(0.0) / (end - start).max(1e-9);
+    for ((&c, &m), &end) in counts.iter().zip(moments).zip(ends) {
+        if dz < start {
             break;
+        }
+        if c > 0.0 {
+            let mean = (m / c).clamp(0.0, 1.0);
+            let half = mean.min(1.0 - mean);
+            let t = (dz - start) / (end - start).max(1e-9);
+            n += c * ((t - mean + half) / (2.0 * half).max(1e-6)).clamp(0.0, 1.0);
         }
         start = end;
     }
     n
 }
 
+/// The layer of a hair sample `dz` past the first hair, and its position in it (0 at the layer's start, 1 at
+/// its end; past the last layer in use: the last, at 1), for the cumulative `ends` in use.
+pub fn layer_position(dz: f32, ends: &[f32]) -> (usize, f32) {
+    let layer = ends.iter().filter(|&&e| dz >= e).count().min(ends.len() - 1);
+    let start = if layer == 0 { 0.0 } else { ends[layer - 1] };
+    (layer, ((dz - start) / (ends[layer] - start).max(1e-9)).clamp(0.0, 1.0))
+}
+
 /// Pass 2's walk of one segment, the CPU twin of `accumulate` in `shaders/deep_opacity_accumulate.wgsl`: the
-/// (texel, depth along the light, expected crossings) samples of a segment with ends `a`, `b` at map texel
+/// (texel, depth along the light, width in texels, expected crossings) samples of a segment with ends `a`, `b` at map texel
 /// coordinates (x, y), depths along the light `da`, `db` and widths `wa`, `wb` in texels. The crossings sum to
 /// the mean width × the projected length, as a rasterised ribbon's coverage does.
 pub fn segment_samples(
@@ -35,7 +56,7 @@ pub fn segment_samples(
     (da, db): (f32, f32),
     (wa, wb): (f32, f32),
     resolution: u32,
-) -> Vec<(UVec2, f32, f32)> {
+) -> Vec<(UVec2, f32, f32, f32)> {
     let span = (b - a).abs();
     let steps = (span.max_element().ceil() as u32).max(1);
     let share = (b - a).length() / steps as f32;
@@ -43,8 +64,10 @@ pub fn segment_samples(
         .filter_map(|s| {
             let t = (s as f32 + 0.5) / steps as f32;
             let p = a.lerp(b, t);
-            (p.cmpge(Vec2::ZERO).all() && p.cmplt(Vec2::splat(resolution as f32)).all())
-                .then(|| (p.as_uvec2(), da + t * (db - da), (wa + t * (wb - wa)) * share))
+            (p.cmpge(Vec2::ZERO).all() && p.cmplt(Vec2::splat(resolution as f32)).all()).then(|| {
+                let width = wa + t * (wb - wa);
+                (p.as_uvec2(), da + t * (db - da), width, width * share)
+            })
         })
         .collect()
 }
@@ -62,6 +85,10 @@ pub struct LightMaps {
     pub first_depth: Vec<f32>,
     /// Pass 2: fixed-point crossings per texel and layer (× [`COUNT_SCALE`]).
     pub counts: Vec<[u32; MAX_LAYERS]>,
+    /// Pass 2: fixed-point Σ crossings × position in the layer per texel and layer (× [`COUNT_SCALE`]).
+    pub moments: Vec<[u32; MAX_LAYERS]>,
+    /// Pass 2: fixed-point Σ crossings × the share of the texel each fibre covers, per texel (all layers).
+    pub overlaps: Vec<u32>,
     /// Layers in use.
     layers: usize,
     /// Cumulative layer ends in use, scene units past the first hair.
@@ -81,6 +108,8 @@ impl LightMaps {
             towards_light: dir,
             first_depth: vec![NO_HAIR_DEPTH; (r * r) as usize],
             counts: vec![[0; MAX_LAYERS]; (r * r) as usize],
+            moments: vec![[0; MAX_LAYERS]; (r * r) as usize],
+            overlaps: vec![0; (r * r) as usize],
             layers: settings.layers.clamp(1, MAX_LAYERS as u32) as usize,
             ends: settings.resolved_ends(size),
         };
@@ -138,54 +167,98 @@ impl LightMaps {
         }
     }
 
-    /// Pass 2: each segment's walk adds its rounded fixed-point crossings to the layer its depth past the
-    /// first hair falls in (past the last layer in use: the last).
+    /// Pass 2: each segment's walk adds its rounded fixed-point crossings, and crossings × position, to the
+    /// layer its depth past the first hair falls in, and crossings × the share of the texel the fibre covers
+    /// (its width in texels, at most 1) to the texel's overlap.
     fn accumulate(&mut self, strands: &Strands, texel: f32) {
-        let layers = self.layers;
+        let ends = self.ends;
         for (_, i) in strands.segments() {
             let (a, b) = (self.project(strands.points[i]), self.project(strands.points[i + 1]));
             let widths = (2.0 * strands.radius[i] / texel, 2.0 * strands.radius[i + 1] / texel);
-            for (t, depth, crossings) in
+            for (t, depth, width, crossings) in
                 segment_samples(a.truncate(), b.truncate(), (a.z, b.z), widths, self.resolution)
             {
                 let at = (t.y * self.resolution + t.x) as usize;
-                let dz = depth - self.first_depth[at];
-                let past = self.ends.iter().filter(|&&e| dz >= e).count();
-                self.counts[at][past.min(layers - 1)] += (crossings * COUNT_SCALE + 0.5) as u32;
+                let (layer, position) = layer_position(depth - self.first_depth[at], &ends[..self.layers]);
+                self.counts[at][layer] += fixed(crossings);
+                self.moments[at][layer] += fixed(crossings * position);
+                self.overlaps[at] += fixed(crossings * width.min(1.0));
             }
         }
     }
 
-    /// The material's lookup: the hair count between `world` and the light (0 outside the map).
-    pub fn hair_count(&self, world: Vec3) -> f32 {
-        let p = self.project(world);
+    /// The material's lookup for a point on a fibre `width` wide: what lies between it and the light, read one
+    /// fibre width towards the light (pass 2 counts each fibre at its centre line, so a point on the fibre
+    /// would otherwise read its own fibre: the traced shadow ray skips it). Nothing outside the map.
+    pub fn shadow_path(&self, world: Vec3, width: f32) -> ShadowPath {
+        let p = self.project(world + self.towards_light * width);
         let r = self.resolution as f32;
         if p.x < 0.0 || p.y < 0.0 || p.x >= r || p.y >= r {
-            return 0.0;
+            return ShadowPath::poisson(0.0);
         }
         let at = (p.y as u32 * self.resolution + p.x as u32) as usize;
-        let counts = self.counts[at].map(|c| c as f32 / COUNT_SCALE);
-        layered_count(
-            p.z - self.first_depth[at],
-            &counts[..self.layers],
-            &self.ends[..self.layers],
-        )
+        let unfix = |words: &[u32; MAX_LAYERS]| words.map(|c| c as f32 / COUNT_SCALE);
+        let (l, counts) = (self.layers, unfix(&self.counts[at]));
+        let total: f32 = counts[..l].iter().sum();
+        ShadowPath::Count {
+            n: layered_count(
+                p.z - self.first_depth[at],
+                &counts[..l],
+                &unfix(&self.moments[at])[..l],
+                &self.ends[..l],
+            ),
+            coverage: mean_coverage(self.overlaps[at] as f32 / COUNT_SCALE, total),
+        }
+    }
+}
+
+/// The crossing-weighted mean share of the texel its fibres cover (`overlap` / `count`, 0 without hair).
+fn mean_coverage(overlap: f32, count: f32) -> f32 {
+    if count > 0.0 {
+        (overlap / count).clamp(0.0, 1.0)
+    } else {
+        0.0
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::render::deep_opacity::map_depth;
 
     #[test]
-    fn layered_count_interpolates_within_a_layer() {
-        let counts = [2.0, 4.0, 8.0];
+    fn layered_count_spreads_each_layer_around_its_mean() {
+        let (counts, ends) = ([2.0, 4.0, 8.0], [1.0, 2.0, 4.0]);
+        // Hair spread evenly (mean position ½): a linear share over the whole layer.
+        let even = [1.0, 2.0, 4.0];
+        assert_eq!(layered_count(-1.0, &counts, &even, &ends), 0.0);
+        assert_eq!(layered_count(0.5, &counts, &even, &ends), 1.0);
+        assert_eq!(layered_count(1.5, &counts, &even, &ends), 4.0);
+        assert_eq!(layered_count(3.0, &counts, &even, &ends), 10.0);
+        assert_eq!(layered_count(9.0, &counts, &even, &ends), 14.0);
+        // The last layer's hair in its front tenth (mean 0.05, spread over 0–0.1): a point a fifth of the way
+        // in is behind all of it, one at 0.05 behind half.
+        let front = [1.0, 2.0, 0.4];
+        assert_eq!(layered_count(2.4, &counts, &front, &ends), 14.0);
+        assert!((layered_count(2.1, &counts, &front, &ends) - 10.0).abs() < 1e-5);
+        // Hair at the layer's end (mean 1): a step there.
+        let back = [1.0, 2.0, 8.0];
+        assert_eq!(layered_count(3.9, &counts, &back, &ends), 6.0);
+        assert_eq!(layered_count(4.5, &counts, &back, &ends), 14.0);
+    }
+
+    #[test]
+    fn layer_position_counts_from_the_layer_start() {
         let ends = [1.0, 2.0, 4.0];
-        assert_eq!(layered_count(-1.0, &counts, &ends), 0.0);
-        assert_eq!(layered_count(0.5, &counts, &ends), 1.0);
-        assert_eq!(layered_count(1.5, &counts, &ends), 4.0);
-        assert_eq!(layered_count(3.0, &counts, &ends), 10.0);
-        assert_eq!(layered_count(9.0, &counts, &ends), 14.0);
+        assert_eq!(layer_position(0.25, &ends), (0, 0.25));
+        assert_eq!(layer_position(1.0, &ends), (1, 0.0));
+        assert_eq!(layer_position(3.0, &ends), (2, 0.5));
+        assert_eq!(
+            layer_position(9.0, &ends),
+            (2, 1.0),
+            "past the last layer: the last, at its end"
+        );
+        assert_eq!(layer_position(-0.1, &ends), (0, 0.0));
     }
 
     #[test]
@@ -196,7 +269,7 @@ mod tests {
             (Vec2::new(2.0, 9.0), Vec2::new(2.0, 1.0)),
         ] {
             let samples = segment_samples(a, b, (0.1, 0.3), (0.08, 0.04), 16);
-            let total: f32 = samples.iter().map(|s| s.2).sum();
+            let total: f32 = samples.iter().map(|s| s.3).sum();
             let expected = 0.06 * (b - a).length();
             assert!(
                 (total - expected).abs() < 1e-3 * expected.max(1e-3),
@@ -227,16 +300,35 @@ mod tests {
             ..DeepOpacitySettings::default()
         };
         let maps = LightMaps::build(&strands, Vec3::NEG_Z, &settings);
+        let read = |p: Vec3| match maps.shadow_path(p, 0.0) {
+            ShadowPath::Count { n, coverage } => (n, coverage),
+            other => panic!("maps read {other:?}"),
+        };
         // Light travels +z: the first row (z = 0) is nearest. Behind the last row, averaged across the strands,
-        // a point sees five rows of 2r / spacing expected crossings each.
-        let behind: f32 = (0..300)
-            .map(|k| maps.hair_count(Vec3::new(-0.03 + 2e-4 * k as f32, 0.01, 0.05)))
-            .sum::<f32>()
-            / 300.0;
+        // a point sees five rows of 2r / spacing expected crossings each; where there is hair, of fibres
+        // covering 2r / texel of a texel each.
+        let behind: Vec<(f32, f32)> = (0..300)
+            .map(|k| read(Vec3::new(-0.03 + 2e-4 * k as f32, 0.01, 0.05)))
+            .collect();
+        let mean_n = behind.iter().map(|b| b.0).sum::<f32>() / 300.0;
         let expected = rows as f32 * 2.0 * radius / spacing;
-        assert!((behind - expected).abs() < 0.05 * expected, "{behind} vs {expected}");
-        let front = maps.hair_count(Vec3::new(0.0, 0.0, -0.01));
-        assert_eq!(front, 0.0, "nothing lies in front of the first row");
+        assert!((mean_n - expected).abs() < 0.05 * expected, "{mean_n} vs {expected}");
+        let texel = map_depth(HairBounds {
+            min: strands.bounds().0,
+            max: strands.bounds().1,
+        }) / settings.resolution as f32;
+        let covered: Vec<f32> = behind.iter().filter(|b| b.0 > 0.0).map(|b| b.1).collect();
+        let coverage = covered.iter().sum::<f32>() / covered.len() as f32;
+        assert!(
+            (coverage - 2.0 * radius / texel).abs() < 0.05 * coverage,
+            "{coverage} vs {}",
+            2.0 * radius / texel
+        );
+        assert_eq!(
+            read(Vec3::new(0.0, 0.0, -0.01)).0,
+            0.0,
+            "nothing lies in front of the first row"
+        );
         let covered = maps.first_depth.iter().filter(|&&d| d < NO_HAIR_DEPTH).count();
         let near = maps.first_depth.iter().filter(|&&d| d.abs() < 1e-3).count();
         assert!(
