@@ -5,13 +5,16 @@
 //! pass 2's segment walk and the layered lookup), then shades them (`dual::shade`) and compares the radiance
 //! under every combination of the material's term switches.
 
-use glam::Vec3;
+use std::sync::{Arc, Mutex};
+
+use bevy::prelude::*;
+use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use hair_lookdev::dual::{ShadowPath, TableDims, Terms, bake_tables, shade};
 use hair_lookdev::fiber::frame::FiberAngles;
 use hair_lookdev::fiber::{ChiangLobes, FiberModel, FiberParams};
-use hair_lookdev::render::deep_opacity::{DeepOpacitySettings, HairLight};
+use hair_lookdev::render::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight};
 use hair_lookdev::render::dom_twin::LightMaps;
-use hair_lookdev::render::headless::{Capture, RenderRequest, render};
+use hair_lookdev::render::headless::{Capture, RenderError, RenderRequest, everything_drawn, headless_app, render};
 use hair_lookdev::render::luts::HairLook;
 use hair_lookdev::render::material::{DebugView, MaterialOutput};
 use hair_lookdev::scene::CameraDesc;
@@ -235,7 +238,7 @@ fn gpu_shading_matches_the_cpu_twin() {
             100.0 * n_off
         );
         assert!(max_n > 1.0, "deep opacity maps must shadow some pixels: max n {max_n}");
-        // Measured: angles 3.9e-4 rad at worst (lavapipe's asin), n 0.021 % mean and 0.43 % of pixels (texels
+        // Measured: angles 3.9e-4 rad at worst (lavapipe's asin), n 0.026 % mean and 0.55 % of pixels (texels
         // on ribbon edges, rasterised on either side).
         assert!(angle < 1e-3, "fiber_angles vs FiberAngles::from_world: {angle} rad");
         assert!(
@@ -246,8 +249,106 @@ fn gpu_shading_matches_the_cpu_twin() {
             let radiance = render(request(fiber.clone(), terms, MaterialOutput::Radiance)).expect("radiance render");
             let err = radiance_error(&fiber, terms, &pixels, &radiance, &req.lights[0]);
             eprintln!("{:?} {terms:?}: mean relative error {err:.5}", fiber.model);
-            // Measured 0.07–0.12 % for every combination (the camera target holds radiance at half precision).
+            // Measured 0.08–0.12 % for every combination (the camera target holds radiance at half precision).
             assert!(err < 0.0025, "{terms:?}: GPU vs CPU mean relative error {err}");
         }
     }
+}
+
+/// Light 0's deep-opacity counts buffer as the GPU holds it now (read back over the next frames).
+fn read_counts(app: &mut App) -> Vec<u8> {
+    let world = app.world_mut();
+    let counts = world
+        .query::<&DeepOpacityMaps>()
+        .iter(world)
+        .find(|m| m.slot == 0)
+        .map(|m| m.counts.clone())
+        .expect("light 0 has maps");
+    let data = Arc::new(Mutex::new(None));
+    let sink = data.clone();
+    let reader = world
+        .spawn(Readback::buffer(counts))
+        .observe(move |done: On<ReadbackComplete>| *sink.lock().unwrap() = Some(done.data.clone()))
+        .id();
+    for _ in 0..100 {
+        app.update();
+        if data.lock().unwrap().is_some() {
+            break;
+        }
+    }
+    app.world_mut().despawn(reader);
+    data.lock().unwrap().take().expect("the counts buffer was read back")
+}
+
+/// Switches light 0's pass-1 camera (and pass 2 in its view) on or off, and clears its pending frames.
+fn light_camera(app: &mut App, on: bool) {
+    let world = app.world_mut();
+    let mut maps = world.query::<&mut DeepOpacityMaps>();
+    let mut m = maps.iter_mut(world).find(|m| m.slot == 0).expect("light 0 has maps");
+    m.frames_left = 0;
+    let camera = m.camera;
+    world.get_mut::<Camera>(camera).expect("the light's camera").is_active = on;
+}
+
+/// With warm pipelines, one frame of the light's camera draws the whole maps: after the light moves, the
+/// maps of the rebuild's first frame equal those a second frame over the same light draws (`SETTLE_FRAMES`).
+#[test]
+fn one_frame_draws_the_deep_opacity_maps() {
+    if !have_adapter("one_frame_draws_the_deep_opacity_maps") {
+        return;
+    }
+    let mut app = headless_app(
+        request(FiberParams::default(), Terms::DUAL, MaterialOutput::Radiance),
+        Arc::new(Mutex::new(None)),
+    );
+    app.finish();
+    app.cleanup();
+    let mut drawn = 0;
+    for _ in 0..2000 {
+        app.update();
+        drawn = if everything_drawn(app.world_mut()) {
+            drawn + 1
+        } else {
+            0
+        };
+        if drawn > 5 {
+            break;
+        }
+    }
+    assert!(drawn > 5, "the headless app never settled");
+    let before = read_counts(&mut app);
+    let world = app.world_mut();
+    for mut light in world.query::<&mut HairLight>().iter_mut(world) {
+        light.direction = Vec3::new(-0.6, 0.5, 0.6).normalize();
+    }
+    app.update();
+    light_camera(&mut app, false);
+    let one = read_counts(&mut app);
+    light_camera(&mut app, true);
+    app.update();
+    light_camera(&mut app, false);
+    let two = read_counts(&mut app);
+    let words = |b: &[u8]| b.chunks_exact(4).filter(|w| w != &[0; 4]).count();
+    assert!(
+        words(&one) > 1000,
+        "the rebuild drew the maps: {} non-zero words",
+        words(&one)
+    );
+    assert_ne!(one, before, "the light moved, so the maps changed");
+    assert!(
+        one == two,
+        "a second frame changed {} of {} words",
+        one.iter().zip(&two).filter(|(a, b)| a != b).count(),
+        one.len()
+    );
+}
+
+/// Maps whose counts buffer would not fit one storage binding are refused before anything is drawn.
+#[test]
+fn maps_too_large_for_the_gpu_are_refused() {
+    let mut req = request(FiberParams::default(), Terms::DUAL, MaterialOutput::Radiance);
+    req.deep_opacity.resolution = 2048;
+    let err = render(req).expect_err("2048² maps do not fit");
+    assert!(matches!(err, RenderError::MapResolution(2048)), "{err}");
+    assert!(err.to_string().contains("2048"), "{err}");
 }

@@ -63,7 +63,7 @@ fn converged_frame_ms(app: &mut App, frames: usize) -> f32 {
 
 /// A settled headless app for the request, its GPU waited on at the end of every frame.
 fn settled_app(request: RenderRequest) -> Result<App, RenderError> {
-    let mut app = headless_app(request, Arc::new(Mutex::new(None)));
+    let mut app = headless_app(request.checked()?, Arc::new(Mutex::new(None)));
     if let Some(render_app) = app.get_sub_app_mut(RenderApp) {
         render_app.add_systems(
             Render,

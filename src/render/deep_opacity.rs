@@ -33,14 +33,18 @@ pub const MAX_LAYERS: usize = 8;
 /// texel's overlap (Σ crossings × the share of the texel the fibre covers: `dual::shading` reads the crossings
 /// as binomial with it).
 pub const TEXEL_WORDS: usize = 2 * MAX_LAYERS + 1;
+/// Largest map side the GPU draws: the counts buffer ([`TEXEL_WORDS`] u32 a texel) is one storage binding, and
+/// 128 MiB is the binding size every WebGPU device allows (1400² texels × 68 bytes = 127 MiB).
+pub const MAX_GPU_RESOLUTION: u32 = 1400;
 /// Fixed-point scale of the accumulated counts (`COUNT_SCALE` in `shaders/hair/types.wgsl`): 1/4096 of a
 /// fibre resolution, up to a million fibres a layer.
 pub const COUNT_SCALE: f32 = 4096.0;
 /// Depth written where no hair is: past every layer (fits Rgba16Float).
 pub const NO_HAIR_DEPTH: f32 = 1.0e4;
-/// Frames the cameras stay on after the render world reports every pipeline compiled (lavapipe compiles
-/// pipelines asynchronously; a pass drawn before its pipeline exists draws nothing).
-const SETTLE_FRAMES: u32 = 2;
+/// Frames the cameras stay on once the render world has reported, after a frame's draw, that no pipeline was
+/// waiting (lavapipe compiles pipelines asynchronously; a pass drawn before its pipeline exists draws
+/// nothing). One: with warm pipelines the maps after one frame equal those after two (`tests/gpu_twin.rs`).
+const SETTLE_FRAMES: u32 = 1;
 
 /// Deep-opacity settings (the UI edits these; a change rebuilds every light's maps).
 #[derive(Resource, Clone, Debug, PartialEq, Reflect)]

@@ -19,7 +19,7 @@ use bevy::winit::WinitPlugin;
 use thiserror::Error;
 
 use super::HairRenderPlugin;
-use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight, PipelinesSettled};
+use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight, MAX_GPU_RESOLUTION, PipelinesSettled};
 use super::hair::{HairAssets, HairMaterialHandle, spawn_hair, spawn_head};
 use super::luts::{CurrentTables, HairLook};
 use super::material::{HairMaterial, MaterialOutput};
@@ -57,6 +57,19 @@ pub enum RenderError {
     /// Writing an output image (the error names the file).
     #[error(transparent)]
     Write(#[from] crate::linear_image::ImageError),
+    /// Deep opacity maps larger than the GPU path draws.
+    #[error("deep-opacity map resolution {0} is above the GPU's {MAX_GPU_RESOLUTION} texels a side")]
+    MapResolution(u32),
+}
+
+impl RenderRequest {
+    /// The request, or why the GPU cannot draw it.
+    pub fn checked(self) -> Result<Self, RenderError> {
+        match self.deep_opacity.resolution {
+            r if r > MAX_GPU_RESOLUTION => Err(RenderError::MapResolution(r)),
+            _ => Ok(self),
+        }
+    }
 }
 
 /// What to render.
@@ -220,7 +233,7 @@ pub fn headless_app(request: RenderRequest, result: Arc<Mutex<Option<Capture>>>)
 /// Renders offscreen and returns the linear image (blocks until done).
 pub fn render(request: RenderRequest) -> Result<Capture, RenderError> {
     let result = Arc::new(Mutex::new(None));
-    let mut app = headless_app(request, result.clone());
+    let mut app = headless_app(request.checked()?, result.clone());
     app.add_plugins(ScheduleRunnerPlugin::run_loop(Duration::ZERO))
         .add_systems(Last, drive);
     app.run();
