@@ -50,8 +50,8 @@ const SETTLE_FRAMES: u32 = 1;
 #[derive(Resource, Clone, Debug, PartialEq, Reflect)]
 pub struct DeepOpacitySettings {
     /// Layers in use, 1–8 (default 8: pass 2 counts each segment into one layer whatever their number, so more
-    /// layers cost only the shading's look-up; with 4, maps were up to 25 points of bias off traced shadow rays,
-    /// with 8 within 3 points on 19 of 24 suite scenes).
+    /// layers cost only the shading's look-up; against traced shadow rays on the 24 suite scenes, 1 layer is
+    /// within 13 points of bias, 4 and 8 within 7.3, and 8 puts the most scenes within 3 points: README).
     pub layers: u32,
     /// Whether the layers span the hair: each twice as deep as the one before, the last ending at the depth
     /// of the light's view box (the hair's bounding-sphere diameter), so no point lies past the last layer;
@@ -503,8 +503,12 @@ mod tests {
             assert_eq!(clock.frame(10.0, false), None);
         }
         assert_eq!(clock.frame(10.0, true), None);
-        let charged: Vec<_> = [25.0, 14.0, 10.0].iter().map(|&ms| clock.frame(ms, false)).collect();
-        assert_eq!(charged, [None, None, Some(19.0)]);
+        // The charged frames take 15, 7.5, … ms above the idle 10 ms; the last returns their sum.
+        let extra: Vec<f32> = (0..CHARGED_FRAMES).map(|k| 15.0 / (k + 1) as f32).collect();
+        let charged: Vec<_> = extra.iter().map(|&e| clock.frame(10.0 + e, false)).collect();
+        let mut expected = vec![None; extra.len() - 1];
+        expected.push(Some(extra.iter().sum::<f32>()));
+        assert_eq!(charged, expected);
         assert_eq!(clock.frame(10.0, false), None, "idle again");
     }
 
