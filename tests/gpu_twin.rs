@@ -238,7 +238,7 @@ fn gpu_shading_matches_the_cpu_twin() {
             100.0 * n_off
         );
         assert!(max_n > 1.0, "deep opacity maps must shadow some pixels: max n {max_n}");
-        // Measured: angles 3.9e-4 rad at worst (lavapipe's asin), n 0.026 % mean and 0.55 % of pixels (texels
+        // Measured: angles 3.9e-4 rad at worst (lavapipe's asin), n 0.023 % mean and 0.49 % of pixels (texels
         // on ribbon edges, rasterised on either side).
         assert!(angle < 1e-3, "fiber_angles vs FiberAngles::from_world: {angle} rad");
         assert!(
@@ -249,7 +249,7 @@ fn gpu_shading_matches_the_cpu_twin() {
             let radiance = render(request(fiber.clone(), terms, MaterialOutput::Radiance)).expect("radiance render");
             let err = radiance_error(&fiber, terms, &pixels, &radiance, &req.lights[0]);
             eprintln!("{:?} {terms:?}: mean relative error {err:.5}", fiber.model);
-            // Measured 0.08–0.12 % for every combination (the camera target holds radiance at half precision).
+            // Measured 0.06–0.07 % for every combination (the camera target holds radiance at half precision).
             assert!(err < 0.0025, "{terms:?}: GPU vs CPU mean relative error {err}");
         }
     }

@@ -21,8 +21,15 @@ fn layer_end(k: u32) -> f32 {
     return hair.layer_ends_hi[k - 4u];
 }
 
-// Cumulative count at `dz` past the first hair: each layer's count spread uniformly over the widest interval
-// inside the layer centred on its mean position (moment / count).
+// The share of a layer's `count` in front of position `t` in it (0 at its start, 1 at its end): the count spread
+// uniformly over the widest interval inside the layer centred on its mean position `moment / count`.
+fn layer_share(t: f32, count: f32, moment: f32) -> f32 {
+    let mean = clamp(moment / count, 0.0, 1.0);
+    let half = min(mean, 1.0 - mean);
+    return clamp((t - mean + half) / max(2.0 * half, 1e-6), 0.0, 1.0);
+}
+
+// Cumulative count at `dz` past the first hair: each layer's count spread around its mean position.
 fn layered_count(dz: f32, c: array<f32, 8>, m: array<f32, 8>) -> f32 {
     var n = 0.0;
     var start = 0.0;
@@ -32,18 +39,30 @@ fn layered_count(dz: f32, c: array<f32, 8>, m: array<f32, 8>) -> f32 {
         }
         let end = layer_end(k);
         if c[k] > 0.0 {
-            let mean = clamp(m[k] / c[k], 0.0, 1.0);
-            let half = min(mean, 1.0 - mean);
-            let t = (dz - start) / max(end - start, 1e-9);
-            n += c[k] * clamp((t - mean + half) / max(2.0 * half, 1e-6), 0.0, 1.0);
+            n += c[k] * layer_share((dz - start) / max(end - start, 1e-9), c[k], m[k]);
         }
         start = end;
     }
     return n;
 }
 
-// (n, coverage) towards light `l` of a point on a fibre `width` wide, read one fibre width towards the light
-// (the point's own fibre is counted at its centre line); (0, 0) outside the map.
+// The shaded fibre's own expected crossing in front of `dz` (its texel share `own`, counted in the layer `dz` lies
+// in): pass 2 counted it, the traced shadow ray skips it. Twin: `render::dom_twin::LightMaps::shadow_path`.
+fn own_crossing(dz: f32, own: f32, c: array<f32, 8>, m: array<f32, 8>) -> f32 {
+    var k = 0u;
+    while k + 1u < hair.dom_layers && dz >= layer_end(k) {
+        k++;
+    }
+    let start = select(0.0, layer_end(max(k, 1u) - 1u), k > 0u);
+    if dz < 0.0 || c[k] <= 0.0 {
+        return 0.0;
+    }
+    let t = clamp((dz - start) / max(layer_end(k) - start, 1e-9), 0.0, 1.0);
+    return min(own, c[k]) * layer_share(t, c[k], m[k]);
+}
+
+// (n, coverage) towards light `l` of a point on a fibre `width` wide, read one fibre width towards the light and
+// without the fibre's own crossing (pass 2 counted it at its centre line); (0, 0) outside the map.
 fn hair_count(l: u32, world: vec3<f32>, width: f32) -> vec2<f32> {
     let light = hair.lights[l];
     let at_point = world + light.direction.xyz * width;
@@ -84,6 +103,7 @@ fn hair_count(l: u32, world: vec3<f32>, width: f32) -> vec2<f32> {
         total += c[k];
     }
     let coverage = select(0.0, clamp(overlap / total, 0.0, 1.0), total > 0.0);
-    let depth = dot(at_point, -light.direction.xyz);
-    return vec2<f32>(layered_count(depth - first_depth_here, c, m), coverage);
+    let dz = dot(at_point, -light.direction.xyz) - first_depth_here;
+    let own = min(width / light.irradiance.w, 1.0);
+    return vec2<f32>(max(layered_count(dz, c, m) - own_crossing(dz, own, c, m), 0.0), coverage);
 }

@@ -15,7 +15,7 @@ struct GpuLight {
     clip_from_world: mat4x4<f32>,
     // xyz: unit direction towards the light; w: 1 when the light has deep opacity maps.
     direction: vec4<f32>,
-    // rgb: irradiance, W/m²; w unused.
+    // rgb: irradiance, W/m²; w: one deep-opacity map texel's side, scene units.
     irradiance: vec4<f32>,
 };
 

@@ -28,14 +28,19 @@ pub fn layered_count(dz: f32, counts: &[f32], moments: &[f32], ends: &[f32]) -> 
             break;
         }
         if c > 0.0 {
-            let mean = (m / c).clamp(0.0, 1.0);
-            let half = mean.min(1.0 - mean);
-            let t = (dz - start) / (end - start).max(1e-9);
-            n += c * ((t - mean + half) / (2.0 * half).max(1e-6)).clamp(0.0, 1.0);
+            n += c * layer_share((dz - start) / (end - start).max(1e-9), c, m);
         }
         start = end;
     }
     n
+}
+
+/// The share of a layer's `count` in front of position `t` in it (0 at its start, 1 at its end): the count
+/// spread uniformly over the widest interval inside the layer centred on its mean position `moment / count`.
+fn layer_share(t: f32, count: f32, moment: f32) -> f32 {
+    let mean = (moment / count).clamp(0.0, 1.0);
+    let half = mean.min(1.0 - mean);
+    ((t - mean + half) / (2.0 * half).max(1e-6)).clamp(0.0, 1.0)
 }
 
 /// The layer of a hair sample `dz` past the first hair, and its position in it (0 at the layer's start, 1 at
@@ -89,6 +94,8 @@ pub struct LightMaps {
     pub moments: Vec<[u32; MAX_LAYERS]>,
     /// Pass 2: fixed-point Σ crossings × the share of the texel each fibre covers, per texel (all layers).
     pub overlaps: Vec<u32>,
+    /// One texel's side, scene units.
+    pub texel: f32,
     /// Layers in use.
     layers: usize,
     /// Cumulative layer ends in use, scene units past the first hair.
@@ -110,11 +117,12 @@ impl LightMaps {
             counts: vec![[0; MAX_LAYERS]; (r * r) as usize],
             moments: vec![[0; MAX_LAYERS]; (r * r) as usize],
             overlaps: vec![0; (r * r) as usize],
+            texel: size / r as f32,
             layers: settings.layers.clamp(1, MAX_LAYERS as u32) as usize,
             ends: settings.resolved_ends(size),
         };
-        maps.draw_nearest_depth(strands, transform.back().into(), size / r as f32);
-        maps.accumulate(strands, size / r as f32);
+        maps.draw_nearest_depth(strands, transform.back().into(), maps.texel);
+        maps.accumulate(strands, maps.texel);
         maps
     }
 
@@ -187,9 +195,11 @@ impl LightMaps {
         }
     }
 
-    /// The material's lookup for a point on a fibre `width` wide: what lies between it and the light, read one
-    /// fibre width towards the light (pass 2 counts each fibre at its centre line, so a point on the fibre
-    /// would otherwise read its own fibre: the traced shadow ray skips it). Nothing outside the map.
+    /// The material's lookup for a point on a fibre `width` wide: what lies between it and the light. The
+    /// traced shadow ray skips the fibre it starts on, but pass 2 counted that fibre at its centre line, in the
+    /// layer around the point: so the lookup is made one fibre width towards the light, and the fibre's own
+    /// expected crossing there (its texel share, min(1, width in texels)) is taken out of its layer's share.
+    /// Nothing outside the map.
     pub fn shadow_path(&self, world: Vec3, width: f32) -> ShadowPath {
         let p = self.project(world + self.towards_light * width);
         let r = self.resolution as f32;
@@ -200,13 +210,14 @@ impl LightMaps {
         let unfix = |words: &[u32; MAX_LAYERS]| words.map(|c| c as f32 / COUNT_SCALE);
         let (l, counts) = (self.layers, unfix(&self.counts[at]));
         let total: f32 = counts[..l].iter().sum();
+        let (dz, moments, ends) = (p.z - self.first_depth[at], unfix(&self.moments[at]), &self.ends[..l]);
+        let mut n = layered_count(dz, &counts[..l], &moments[..l], ends);
+        let (k, t) = layer_position(dz, ends);
+        if dz >= 0.0 && counts[k] > 0.0 {
+            n -= (width / self.texel).min(1.0).min(counts[k]) * layer_share(t, counts[k], moments[k]);
+        }
         ShadowPath::Count {
-            n: layered_count(
-                p.z - self.first_depth[at],
-                &counts[..l],
-                &unfix(&self.moments[at])[..l],
-                &self.ends[..l],
-            ),
+            n: n.max(0.0),
             coverage: mean_coverage(self.overlaps[at] as f32 / COUNT_SCALE, total),
         }
     }
@@ -328,6 +339,22 @@ mod tests {
             read(Vec3::new(0.0, 0.0, -0.01)).0,
             0.0,
             "nothing lies in front of the first row"
+        );
+        // On a fibre of the last row, stacked behind the four in front: their crossings, not its own.
+        let width = 2.0 * radius;
+        let on_fibre: f32 = (0..100)
+            .map(
+                |k| match maps.shadow_path(Vec3::new(-0.04 + spacing * 20.0, -0.03 + 6e-4 * k as f32, 0.016), width) {
+                    ShadowPath::Count { n, .. } => n,
+                    other => panic!("maps read {other:?}"),
+                },
+            )
+            .sum::<f32>()
+            / 100.0;
+        let in_front = (rows - 1) as f32 * (width / texel).min(1.0);
+        assert!(
+            (on_fibre - in_front).abs() < 0.03 * in_front,
+            "{on_fibre} vs {in_front}"
         );
         let covered = maps.first_depth.iter().filter(|&&d| d < NO_HAIR_DEPTH).count();
         let near = maps.first_depth.iter().filter(|&&d| d.abs() < 1e-3).count();

@@ -129,7 +129,7 @@ pub fn hair_uniform(
                 .direction
                 .normalize_or(Vec3::Y)
                 .extend(if clip.is_some() { 1.0 } else { 0.0 }),
-            irradiance: light.irradiance.extend(0.0),
+            irradiance: light.irradiance.extend(depth / settings.resolution.max(1) as f32),
         };
     }
     HairUniform {

@@ -21,7 +21,7 @@ pub struct GpuLight {
     pub clip_from_world: Mat4,
     /// xyz: unit direction towards the light; w: 1 when the light has deep opacity maps.
     pub direction: Vec4,
-    /// rgb: irradiance, W/m².
+    /// rgb: irradiance, W/m²; w: one map texel's side, scene units.
     pub irradiance: Vec4,
 }
 
