@@ -121,8 +121,8 @@ const COVERAGE_RANGE: (f32, f32) = (1e-6, 0.999);
 /// T_f = d_f e^{−n}(e^{n a_f} − 1)/s). Raising a_f to the mean count (a_f^n, the paper's use of the maps) is
 /// darker by Jensen's inequality wherever n is large and a_f small: with 8 layers spanning the hair, the four
 /// back-lit suite scenes were 17–42 points of bias below traced shadow rays with a_f^n. Poisson crossings of
-/// fibres as wide as a texel leave too many rays clear: black_curly_back (0.4 mm fibres, 1.1 mm texels) was
-/// 10 points brighter than traced shadow rays with them, 2 with the binomial.
+/// fibres about as wide as a texel leave too many rays clear: black_curly_back (0.4 mm fibres, 512² maps) was
+/// 12 points brighter than traced shadow rays with them, 2 darker with the binomial.
 fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32) -> (f32, Vec3, f32) {
     match path {
         ShadowPath::Count { n, coverage } => {

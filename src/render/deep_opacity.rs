@@ -50,8 +50,8 @@ const SETTLE_FRAMES: u32 = 1;
 #[derive(Resource, Clone, Debug, PartialEq, Reflect)]
 pub struct DeepOpacitySettings {
     /// Layers in use, 1–8 (default 8: pass 2 counts each segment into one layer whatever their number, so more
-    /// layers cost only the shading's look-up; against traced shadow rays on the 24 suite scenes, 1 layer is
-    /// within 13 points of bias, 4 and 8 within 7.3, and 8 puts the most scenes within 3 points: README).
+    /// layers cost only the shading's look-up; against traced shadow rays on the 24 suite scenes the worst
+    /// bias is 13.3 points with 1 layer, 9.5 with 4 and 7.8 with 8, which puts 17 scenes within 3: README).
     pub layers: u32,
     /// Whether the layers span the hair: each twice as deep as the one before, the last ending at the depth
     /// of the light's view box (the hair's bounding-sphere diameter), so no point lies past the last layer;
