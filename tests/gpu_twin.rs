@@ -14,7 +14,7 @@ use hair_lookdev::fiber::frame::FiberAngles;
 use hair_lookdev::fiber::{ChiangLobes, FiberModel, FiberParams};
 use hair_lookdev::render::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight};
 use hair_lookdev::render::dom_twin::LightMaps;
-use hair_lookdev::render::headless::{Capture, RenderError, RenderRequest, everything_drawn, headless_app, render};
+use hair_lookdev::render::headless::{Capture, RenderError, RenderRequest, headless_app, render, settle};
 use hair_lookdev::render::luts::HairLook;
 use hair_lookdev::render::material::{DebugView, MaterialOutput};
 use hair_lookdev::scene::CameraDesc;
@@ -303,19 +303,7 @@ fn one_frame_draws_the_deep_opacity_maps() {
     );
     app.finish();
     app.cleanup();
-    let mut drawn = 0;
-    for _ in 0..2000 {
-        app.update();
-        drawn = if everything_drawn(app.world_mut()) {
-            drawn + 1
-        } else {
-            0
-        };
-        if drawn > 5 {
-            break;
-        }
-    }
-    assert!(drawn > 5, "the headless app never settled");
+    settle(&mut app).expect("the headless app settles");
     let before = read_counts(&mut app);
     let world = app.world_mut();
     for mut light in world.query::<&mut HairLight>().iter_mut(world) {

@@ -14,7 +14,7 @@ use bevy::render::renderer::RenderDevice;
 use bevy::render::{Render, RenderApp, RenderSystems};
 
 use super::deep_opacity::{DeepOpacityMaps, DeepOpacityRebuilds, DomAccumulate};
-use super::headless::{RenderError, RenderRequest, everything_drawn, headless_app};
+use super::headless::{RenderError, RenderRequest, headless_app, settle};
 use super::luts::{HairLook, TableBakes};
 use super::progressive::Progressive;
 use crate::dual::Terms;
@@ -84,22 +84,6 @@ fn median(mut values: Vec<f32>) -> f32 {
 
 fn wait_for_gpu(device: Res<RenderDevice>) {
     let _ = device.poll(PollType::wait_indefinitely());
-}
-
-fn settle(app: &mut App) -> Result<(), RenderError> {
-    let mut drawn = 0;
-    for _ in 0..5000 {
-        app.update();
-        drawn = if everything_drawn(app.world_mut()) {
-            drawn + 1
-        } else {
-            0
-        };
-        if drawn > 10 {
-            return Ok(());
-        }
-    }
-    Err(RenderError::NoImage)
 }
 
 fn mean_frame_ms(app: &mut App, frames: usize) -> f32 {

@@ -241,6 +241,23 @@ pub fn render(request: RenderRequest) -> Result<Capture, RenderError> {
     capture.ok_or(RenderError::NoImage)
 }
 
+/// Updates `app` until [`everything_drawn`] has held for more than ten frames in a row (at most 5000 frames).
+pub fn settle(app: &mut App) -> Result<(), RenderError> {
+    let mut drawn = 0;
+    for _ in 0..5000 {
+        app.update();
+        drawn = if everything_drawn(app.world_mut()) {
+            drawn + 1
+        } else {
+            0
+        };
+        if drawn > 10 {
+            return Ok(());
+        }
+    }
+    Err(RenderError::NoImage)
+}
+
 /// True once the tables are in, the maps are drawn and every pipeline has compiled.
 pub fn everything_drawn(world: &mut World) -> bool {
     let settled = world.resource::<PipelinesSettled>().0.load(Ordering::Relaxed);
