@@ -34,7 +34,7 @@ enum Command {
     Bench(cli::bench::BenchArgs),
     /// Render a scene on the CPU: path-traced ground truth, offline dual or single scattering.
     Reference(cli::reference::ReferenceArgs),
-    /// Speed against error of every CPU method versus a path-traced reference, as an SVG chart and CSV.
+    /// Speed against error of every method (CPU and real-time) versus a path-traced reference: SVG chart, CSV, Pareto front.
     Chart(cli::chart::ChartArgs),
     /// The accuracy suite: every scene with every CPU method against a converged path trace (tables, heat map).
     Suite(cli::suite::SuiteArgs),

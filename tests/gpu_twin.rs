@@ -20,24 +20,8 @@ use hair_lookdev::render::material::{DebugView, MaterialOutput};
 use hair_lookdev::scene::CameraDesc;
 use hair_lookdev::strands::groom::GroomRecipe;
 
-/// True when a Vulkan driver is installed; otherwise the test skips loudly, or fails under CI's
-/// `HAIR_LOOKDEV_REQUIRE_GPU=1`.
-fn have_adapter(test: &str) -> bool {
-    let icds = ["/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d"]
-        .iter()
-        .filter_map(|d| std::fs::read_dir(d).ok())
-        .flatten()
-        .count();
-    if icds > 0 {
-        return true;
-    }
-    assert!(
-        std::env::var("HAIR_LOOKDEV_REQUIRE_GPU").is_err(),
-        "{test}: no Vulkan driver, and HAIR_LOOKDEV_REQUIRE_GPU is set"
-    );
-    eprintln!("\n!!!!! SKIPPED {test}: no Vulkan driver installed (apt-get install mesa-vulkan-drivers) !!!!!\n");
-    false
-}
+mod common;
+use common::have_adapter;
 
 fn request(fiber: FiberParams, terms: Terms, output: MaterialOutput) -> RenderRequest {
     // Thick, dense strands so that the deep opacity maps count several fibres in front of most pixels.

@@ -132,17 +132,26 @@ fn chart_measures_every_method_against_the_reference() {
     )
     .unwrap();
     let args = ChartArgs {
-        scene,
+        scene: vec![scene],
         out: scratch("chart.svg"),
+        width: None,
         reference_spp: 64,
         spp: vec![1, 8],
         methods: vec![Method::Single, Method::Dual, Method::DualGrid, Method::Path],
+        realtime_samples: vec![],
+        no_realtime: true,
     };
     let mut text = Vec::new();
     hair_lookdev::cli::chart::run_to(&args, &mut text).unwrap();
     let text = String::from_utf8(text).unwrap();
-    let rows: Vec<Vec<&str>> = text.lines().skip(2).map(|l| l.split(' ').collect()).collect();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .filter(|l| !l.starts_with("pareto front"))
+        .map(|l| l.split(' ').skip(1).collect())
+        .collect();
     assert_eq!(rows.len(), 8, "{text}");
+    assert!(text.lines().last().unwrap().starts_with("pareto front of"), "{text}");
     let error = |method: &str, spp: &str| {
         rows.iter().find(|r| r[0] == method && r[1] == spp).unwrap()[3]
             .parse::<f32>()
@@ -461,6 +470,8 @@ fn stability_sweeps_are_valid_scenes_and_write_finite_rows() {
         reference_spp: 4,
         width: 8,
         sweeps: vec!["inclination".into()],
+        temporal_step: 1.0,
+        temporal_spp: 1,
         out: dir.clone(),
         cache: None,
     };

@@ -11,3 +11,4 @@ pub mod stability;
 pub mod suite;
 pub mod suite_report;
 pub mod tables;
+pub mod temporal;

@@ -90,6 +90,29 @@ pub struct ReferenceArgs {
     pub aov: Option<PathBuf>,
 }
 
+impl ReferenceArgs {
+    /// One seeded pass of `method` with the hair lit by the scene's lights only (no environment), the derived
+    /// backscatter unless `printed`, the paper's grid cell and the default maps: what the suite and the chart
+    /// compare.
+    pub fn lit_by_scene(scene: &Path, out: PathBuf, method: Method, spp: u32, seed: u64, printed: bool) -> Self {
+        Self {
+            scene: scene.to_owned(),
+            method,
+            spp: Some(spp.max(1)),
+            seed,
+            out,
+            passes: 1,
+            no_environment: true,
+            rr_depth: 32,
+            printed_backscatter: printed,
+            cell: PAPER_CELL,
+            aov: None,
+            layers: None,
+            map_resolution: 512,
+        }
+    }
+}
+
 /// Why `reference`, `compare` or `export` failed; each names its file.
 #[derive(Debug, Error)]
 pub enum ReferenceCliError {

@@ -10,13 +10,15 @@
 //! Each point is a scene written under `<out>/scenes/` (`<sweep>_<value>.scene.ron`) and the suite renders and
 //! compares them with the path tracer, so the outputs are the suite's (`suite.csv`, `suite.md`, `suite.svg`, a
 //! heat map of bias by point and method) plus `stability.csv`: sweep, value, method, bias, block RMSE and whether
-//! every number was finite.
+//! every number was finite. The temporal sweeps (`light-orbit`, `camera-orbit`: [`super::temporal`]) add
+//! `temporal.csv` and `temporal.md`.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use super::reference::ReferenceCliError;
 use super::suite::{self, SuiteArgs, SuiteMethod, SuiteRow, write_err};
+use super::temporal::{Orbit, frames_csv, orbit_frames, steps};
 
 /// Arguments of `stability`.
 #[derive(clap::Args, Clone, Debug, PartialEq)]
@@ -33,9 +35,15 @@ pub struct StabilityArgs {
     /// Image width (the canonical scene is square).
     #[arg(long, default_value_t = 64)]
     pub width: u32,
-    /// Only these sweeps (default all): absorption, width, inclination, density.
+    /// Only these sweeps (default all): absorption, width, inclination, density, light-orbit, camera-orbit.
     #[arg(long, num_args = 1..)]
     pub sweeps: Vec<String>,
+    /// Degrees between the frames of the temporal sweeps (`light-orbit`, `camera-orbit`, 90° each).
+    #[arg(long, default_value_t = 1.0)]
+    pub temporal_step: f32,
+    /// Path-traced samples per pixel of each temporal frame (one seed for all frames).
+    #[arg(long, default_value_t = 256)]
+    pub temporal_spp: u32,
     /// Output folder (created).
     #[arg(long)]
     pub out: PathBuf,
@@ -80,17 +88,29 @@ fn light_at(deg: f32) -> String {
     format!("({:.5}, {:.5}, {:.5})", 0.0, -s, c)
 }
 
-/// Every sweep point: (sweep, value, scene text). The other parameters stay at σ_a 0.15 (blond-ish grey),
-/// β_m 0.3, light at 20°, 2000 strands.
+/// The canonical scene at σ_a `sigma` (grey), β_m `beta_m`, the light `light_deg` above the horizontal and
+/// `strands` strands.
+fn canonical(sigma: f32, beta_m: f32, light_deg: f32, strands: u32) -> String {
+    CANONICAL
+        .replace("{SIGMA}", &format!("{sigma}"))
+        .replace("{BETA_M}", &format!("{beta_m}"))
+        .replace("{LIGHT}", &light_at(light_deg))
+        .replace("{STRANDS}", &strands.to_string())
+}
+
+/// The sweeps' fixed values: σ_a 0.15 (blond-ish grey), β_m 0.3, light at 20°, 2000 strands.
+const DEFAULTS: (f32, f32, f32, u32) = (0.15, 0.3, 20.0, 2000);
+
+/// The canonical scene at the sweeps' fixed values (the temporal sweeps' scene).
+pub fn canonical_scene() -> String {
+    let (sigma, beta, light, strands) = DEFAULTS;
+    canonical(sigma, beta, light, strands)
+}
+
+/// Every sweep point: (sweep, value, scene text), the other parameters at [`DEFAULTS`].
 pub fn sweep_points() -> Vec<(&'static str, f32, String)> {
-    let scene = |sigma: f32, beta_m: f32, light_deg: f32, strands: u32| {
-        CANONICAL
-            .replace("{SIGMA}", &format!("{sigma}"))
-            .replace("{BETA_M}", &format!("{beta_m}"))
-            .replace("{LIGHT}", &light_at(light_deg))
-            .replace("{STRANDS}", &strands.to_string())
-    };
-    let (sigma, beta, light, strands) = (0.15, 0.3, 20.0, 2000);
+    let scene = canonical;
+    let (sigma, beta, light, strands) = DEFAULTS;
     let mut points = Vec::new();
     for v in [0.0, 0.01, 0.03, 0.1, 0.3, 1.0, 3.0] {
         points.push(("absorption", v, scene(v, beta, light, strands)));
@@ -113,16 +133,42 @@ fn file_stem(sweep: &str, value: f32) -> String {
     format!("{sweep}_{value}")
 }
 
+/// Whether `--sweeps` selects `sweep` (all when empty).
+fn selected(args: &StabilityArgs, sweep: &str) -> bool {
+    args.sweeps.is_empty() || args.sweeps.iter().any(|s| s == sweep)
+}
+
 /// Runs the sweeps; returns the suite's rows.
 pub fn run_to(args: &StabilityArgs, out: &mut dyn std::io::Write) -> Result<Vec<SuiteRow>, ReferenceCliError> {
     let dir = args.out.join("scenes");
     std::fs::create_dir_all(&dir).map_err(write_err(&dir))?;
     let points: Vec<_> = sweep_points()
         .into_iter()
-        .filter(|(sweep, _, _)| args.sweeps.is_empty() || args.sweeps.iter().any(|s| s == sweep))
+        .filter(|(sweep, _, _)| selected(args, sweep))
         .collect();
+    let rows = match points.is_empty() {
+        true => Vec::new(),
+        false => static_sweeps(args, &dir, &points, out)?,
+    };
+    let orbits: Vec<Orbit> = Orbit::ALL
+        .into_iter()
+        .filter(|o| args.temporal_step > 0.0 && selected(args, o.name()))
+        .collect();
+    if !orbits.is_empty() {
+        temporal_sweeps(args, &dir, &orbits, out)?;
+    }
+    Ok(rows)
+}
+
+/// The parameter sweeps through the suite; writes `stability.csv`.
+fn static_sweeps(
+    args: &StabilityArgs,
+    dir: &std::path::Path,
+    points: &[(&'static str, f32, String)],
+    out: &mut dyn std::io::Write,
+) -> Result<Vec<SuiteRow>, ReferenceCliError> {
     let mut files = Vec::new();
-    for (sweep, value, text) in &points {
+    for (sweep, value, text) in points {
         let path = dir.join(format!("{}.scene.ron", file_stem(sweep, *value)));
         crate::presets::write_atomically(&path, text.as_bytes()).map_err(write_err(&path))?;
         files.push(path);
@@ -141,7 +187,7 @@ pub fn run_to(args: &StabilityArgs, out: &mut dyn std::io::Write) -> Result<Vec<
     };
     let rows = suite::run_to(&suite, out)?;
     let mut csv = String::from("sweep,value,method,bias,block_rmse,finite\n");
-    for (sweep, value, _) in &points {
+    for (sweep, value, _) in points {
         let stem = file_stem(sweep, *value);
         for r in rows.iter().filter(|r| r.scene == stem) {
             let finite = r.bias.is_finite() && r.block_rmse.is_finite() && r.bias_rgb.is_finite();
@@ -151,6 +197,42 @@ pub fn run_to(args: &StabilityArgs, out: &mut dyn std::io::Write) -> Result<Vec<
     let path = args.out.join("stability.csv");
     crate::presets::write_atomically(&path, csv.as_bytes()).map_err(write_err(&path))?;
     Ok(rows)
+}
+
+/// The orbits of the canonical scene; writes `temporal.csv` and `temporal.md` and prints each orbit's steps.
+fn temporal_sweeps(
+    args: &StabilityArgs,
+    dir: &std::path::Path,
+    orbits: &[Orbit],
+    out: &mut dyn std::io::Write,
+) -> Result<(), ReferenceCliError> {
+    let scene = dir.join("temporal.scene.ron");
+    crate::presets::write_atomically(&scene, canonical_scene().as_bytes()).map_err(write_err(&scene))?;
+    let mut all = Vec::new();
+    let mut md = String::from(
+        "| orbit | path tracer's largest step | real-time's largest step | worst step ratio (at) |\n|---|---|---|---|\n",
+    );
+    for &orbit in orbits {
+        let frames = orbit_frames(orbit, &scene, args.width, args.temporal_step, args.temporal_spp)?;
+        if let Some(s) = steps(&frames) {
+            let line = format!(
+                "| {} | {:.2} % | {:.2} % | {:.2} ({}°) |",
+                orbit.name(),
+                100.0 * s.path_worst,
+                100.0 * s.realtime_worst,
+                s.worst_ratio,
+                s.at_deg
+            );
+            writeln!(out, "{line}").map_err(ReferenceCliError::Stdout)?;
+            let _ = writeln!(md, "{line}");
+        }
+        all.push((orbit, frames));
+    }
+    for (file, text) in [("temporal.csv", frames_csv(&all)), ("temporal.md", md)] {
+        let path = args.out.join(file);
+        crate::presets::write_atomically(&path, text.as_bytes()).map_err(write_err(&path))?;
+    }
+    Ok(())
 }
 
 /// Runs `stability`, printing to stdout.

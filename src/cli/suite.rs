@@ -19,7 +19,6 @@ use super::suite_report::{csv, heat_map, markdown};
 use crate::linear_image::Image;
 use crate::reference::attribution::{Aovs, Split};
 use crate::reference::metrics::{BLOCK, MASK_THRESHOLD, block_rel_rmse, compare};
-use crate::reference::shadow_grid::PAPER_CELL;
 use crate::reference::{ReferenceScene, Rendered, render};
 use crate::render::headless::RenderRequest;
 use crate::scene::Scene;
@@ -181,15 +180,17 @@ fn scene_files(args: &SuiteArgs) -> Result<Vec<PathBuf>, ReferenceCliError> {
     Ok(files)
 }
 
-fn stem(path: &Path) -> String {
+/// A scene file's name without `.scene.ron`.
+pub fn stem(path: &Path) -> String {
     let name = path
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     name.trim_end_matches(".scene.ron").to_string()
 }
 
-/// Loads a scene at the suite's resolution: (reference scene, cache key).
-fn load(
+/// Loads a scene at `width` pixels across (height keeping the aspect; None: its own): (scene, reference scene,
+/// cache key of its path-traced reference at `reference_spp`).
+pub fn load(
     path: &Path,
     width: Option<u32>,
     reference_spp: u32,
@@ -213,24 +214,6 @@ fn load(
     }
     let traced = ReferenceScene::new(&scene, &strands, fiber);
     Ok((scene, traced, key))
-}
-
-fn path_args(scene: &Path, out: PathBuf, method: Method, spp: u32, seed: u64, printed: bool) -> ReferenceArgs {
-    ReferenceArgs {
-        scene: scene.to_owned(),
-        method,
-        spp: Some(spp.max(1)),
-        seed,
-        out,
-        passes: 1,
-        no_environment: true,
-        rr_depth: 32,
-        printed_backscatter: printed,
-        cell: PAPER_CELL,
-        aov: None,
-        layers: None,
-        map_resolution: 512,
-    }
 }
 
 /// Averages two renders of equal sample counts (image, coverage and AOVs).
@@ -292,7 +275,7 @@ fn reference(
     let mut halves = Vec::new();
     for seed in [0x5eed, 0x5eee] {
         eprintln!("  reference: path, {half} spp, seed {seed:#x}");
-        let args = path_args(path, dir.join("reference.exr"), Method::Path, half, seed, false);
+        let args = ReferenceArgs::lit_by_scene(path, dir.join("reference.exr"), Method::Path, half, seed, false);
         halves.push(render(scene, integrator(&args, scene)?.as_ref(), half, seed, 1, |_| {}));
     }
     let b = halves.pop().expect("two halves");
@@ -348,7 +331,7 @@ fn run_scene(
                 let a = ReferenceArgs {
                     layers: args.layers,
                     map_resolution: args.map_resolution,
-                    ..path_args(path, file.clone(), m, args.spp, 1, printed)
+                    ..ReferenceArgs::lit_by_scene(path, file.clone(), m, args.spp, 1, printed)
                 };
                 let test = render(&scene, integrator(&a, &scene)?.as_ref(), args.spp, 1, 1, |_| {});
                 (test.image, test.aovs.sums(hair))

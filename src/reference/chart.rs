@@ -1,5 +1,6 @@
 //! The speed-versus-error chart: each method's wall time (x) against its relative RMSE versus the path-traced
-//! ground truth (y), both on log axes, one line per method through its sample counts, as a standalone SVG.
+//! ground truth (y), both on log axes, one line per method through its sample counts, as a standalone SVG,
+//! with the Pareto front (the points no other point beats on both cost and error) drawn as a dashed staircase.
 
 use std::fmt::Write;
 
@@ -21,7 +22,52 @@ pub struct ChartPoint {
 const WIDTH: f64 = 720.0;
 const HEIGHT: f64 = 480.0;
 const MARGIN: (f64, f64, f64, f64) = (70.0, 20.0, 30.0, 50.0); // left, right, top, bottom
-const COLOURS: [&str; 4] = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd"];
+const COLOURS: [&str; 10] = [
+    "#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf",
+];
+
+/// Indices of the Pareto front, fastest first: the points that no other point matches or beats on both wall
+/// time and relative RMSE while beating it on one.
+pub fn pareto_front(points: &[ChartPoint]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (a, b) = (&points[a], &points[b]);
+        a.seconds.total_cmp(&b.seconds).then(a.rel_rmse.total_cmp(&b.rel_rmse))
+    });
+    let mut best = f64::INFINITY;
+    order.retain(|&k| {
+        let keep = points[k].rel_rmse < best;
+        best = best.min(points[k].rel_rmse);
+        keep
+    });
+    order
+}
+
+/// The suite's points from each scene's: one per method and sample count measured on every scene, its time
+/// the sum over the scenes, its error the worst scene's (a method's figure is its worst scene) and its bias
+/// that scene's.
+pub fn suite_points(scenes: &[Vec<ChartPoint>]) -> Vec<ChartPoint> {
+    let Some(first) = scenes.first() else {
+        return Vec::new();
+    };
+    first
+        .iter()
+        .filter_map(|p| {
+            let same: Vec<&ChartPoint> = scenes
+                .iter()
+                .map(|s| s.iter().find(|q| q.method == p.method && q.spp == p.spp))
+                .collect::<Option<_>>()?;
+            let worst = same.iter().max_by(|a, b| a.rel_rmse.total_cmp(&b.rel_rmse))?;
+            Some(ChartPoint {
+                method: p.method.clone(),
+                spp: p.spp,
+                seconds: same.iter().map(|q| q.seconds).sum(),
+                rel_rmse: worst.rel_rmse,
+                bias: worst.bias,
+            })
+        })
+        .collect()
+}
 
 /// Decades [10^lo, 10^hi] covering every value (> 0).
 fn decades(values: impl Iterator<Item = f64>) -> (i32, i32) {
@@ -122,6 +168,24 @@ pub fn speed_error_svg(title: &str, points: &[ChartPoint]) -> String {
             escape(method)
         );
     }
+    let front: Vec<String> = pareto_front(points)
+        .windows(2)
+        .flat_map(|w| {
+            let (a, b) = (&points[w[0]], &points[w[1]]);
+            [
+                format!("{:.1},{:.1}", x(a.seconds), y(a.rel_rmse)),
+                format!("{:.1},{:.1}", x(b.seconds), y(a.rel_rmse)),
+                format!("{:.1},{:.1}", x(b.seconds), y(b.rel_rmse)),
+            ]
+        })
+        .collect();
+    let _ = writeln!(
+        svg,
+        r#"<polyline class="pareto" points="{}" fill="none" stroke="black" stroke-dasharray="5 3"/><text x="{:.1}" y="{:.1}">Pareto front (dashed)</text>"#,
+        front.join(" "),
+        WIDTH - r - 170.0,
+        t + 16.0 * (methods.len() + 1) as f64
+    );
     svg.push_str("</svg>\n");
     svg
 }
@@ -139,14 +203,20 @@ fn escape(text: &str) -> String {
     text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
-/// The points as CSV: `method,spp,seconds,rel_rmse,bias`.
+/// The points as CSV: `method,spp,seconds,rel_rmse,bias,pareto` (`pareto` 1 on the front).
 pub fn points_csv(points: &[ChartPoint]) -> String {
-    let mut csv = String::from("method,spp,seconds,rel_rmse,bias\n");
-    for p in points {
+    let front = pareto_front(points);
+    let mut csv = String::from("method,spp,seconds,rel_rmse,bias,pareto\n");
+    for (k, p) in points.iter().enumerate() {
         let _ = writeln!(
             csv,
-            "{},{},{:.4},{:.5},{:+.5}",
-            p.method, p.spp, p.seconds, p.rel_rmse, p.bias
+            "{},{},{:.4},{:.5},{:+.5},{}",
+            p.method,
+            p.spp,
+            p.seconds,
+            p.rel_rmse,
+            p.bias,
+            u8::from(front.contains(&k))
         );
     }
     csv
@@ -172,7 +242,9 @@ mod tests {
             p("path", 64, 30.0, 0.3),
         ];
         let svg = speed_error_svg("a <test>", &points);
-        assert!(svg.starts_with("<svg") && svg.contains("a &lt;test&gt;") && svg.matches("<polyline").count() == 2);
+        assert!(
+            svg.starts_with("<svg") && svg.contains("a &lt;test&gt;") && svg.matches("<polyline points=").count() == 2
+        );
         let circles: Vec<(f64, f64)> = svg
             .lines()
             .filter_map(|l| l.strip_prefix("<circle cx=\""))
@@ -193,5 +265,43 @@ mod tests {
         );
         assert!(circles[2].1 < circles[3].1, "larger error higher");
         assert_eq!(points_csv(&points).lines().count(), 5);
+    }
+
+    fn point(method: &str, spp: u32, seconds: f64, rel_rmse: f64) -> ChartPoint {
+        ChartPoint {
+            method: method.into(),
+            spp,
+            seconds,
+            rel_rmse,
+            bias: -rel_rmse,
+        }
+    }
+
+    #[test]
+    fn pareto_front_keeps_only_undominated_points_fastest_first() {
+        let points = [
+            point("a", 1, 1.0, 0.5),
+            point("a", 4, 4.0, 0.2),
+            point("b", 1, 2.0, 0.6),  // slower and worse than a/1
+            point("b", 4, 0.5, 0.9),  // fastest
+            point("c", 1, 4.0, 0.25), // as slow as a/4, worse
+            point("c", 4, 9.0, 0.1),
+        ];
+        assert_eq!(pareto_front(&points), vec![3, 0, 1, 5]);
+        let csv = points_csv(&points);
+        let flags: Vec<&str> = csv.lines().skip(1).map(|l| l.rsplit(',').next().unwrap()).collect();
+        assert_eq!(flags, ["1", "1", "0", "1", "0", "1"]);
+        assert_eq!(speed_error_svg("t", &points).matches("class=\"pareto\"").count(), 1);
+    }
+
+    #[test]
+    fn suite_points_sum_the_time_and_take_the_worst_scene() {
+        let scenes = [
+            vec![point("dual", 4, 1.0, 0.2), point("path", 4, 3.0, 0.9)],
+            vec![point("dual", 4, 2.0, 0.3), point("single", 4, 1.0, 0.5)],
+        ];
+        let suite = suite_points(&scenes);
+        assert_eq!(suite.len(), 1, "only what every scene measured");
+        assert_eq!((suite[0].seconds, suite[0].rel_rmse, suite[0].bias), (3.0, 0.3, -0.3));
     }
 }

@@ -5,18 +5,15 @@
 //! full frame does not swamp them. A converged frame (the hair no longer drawn) is timed on this groom and on
 //! every k-th strand of it, to show that an idle frame does not depend on the groom.
 
-use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use bevy::prelude::*;
-use bevy::render::render_resource::PollType;
-use bevy::render::renderer::RenderDevice;
-use bevy::render::{Render, RenderApp, RenderSystems};
 
 use super::deep_opacity::{DeepOpacityMaps, DeepOpacityRebuilds, DomAccumulate};
-use super::headless::{RenderError, RenderRequest, headless_app, settle};
+use super::headless::{RenderError, RenderRequest, settle};
 use super::luts::{HairLook, TableBakes};
 use super::progressive::Progressive;
+use super::session::timed_app;
 use crate::dual::Terms;
 
 /// Median frame times over the rounds, milliseconds, and what happened during the idle frames.
@@ -61,29 +58,10 @@ fn converged_frame_ms(app: &mut App, frames: usize) -> f32 {
     mean_frame_ms(app, frames)
 }
 
-/// A settled headless app for the request, its GPU waited on at the end of every frame.
-fn settled_app(request: RenderRequest) -> Result<App, RenderError> {
-    let mut app = headless_app(request.checked()?, Arc::new(Mutex::new(None)));
-    if let Some(render_app) = app.get_sub_app_mut(RenderApp) {
-        render_app.add_systems(
-            Render,
-            wait_for_gpu.after(RenderSystems::Render).before(RenderSystems::Cleanup),
-        );
-    }
-    app.finish();
-    app.cleanup();
-    settle(&mut app)?;
-    Ok(app)
-}
-
 /// The median of a non-empty list.
 fn median(mut values: Vec<f32>) -> f32 {
     values.sort_by(f32::total_cmp);
     values[values.len() / 2]
-}
-
-fn wait_for_gpu(device: Res<RenderDevice>) {
-    let _ = device.poll(PollType::wait_indefinitely());
 }
 
 fn mean_frame_ms(app: &mut App, frames: usize) -> f32 {
@@ -163,7 +141,7 @@ pub fn measure_rebuilds(
         .map(|&resolution| {
             let mut deep_opacity = request.deep_opacity.clone();
             deep_opacity.resolution = resolution;
-            let mut app = settled_app(RenderRequest {
+            let mut app = timed_app(RenderRequest {
                 deep_opacity,
                 ..request.clone()
             })?;
@@ -193,7 +171,7 @@ pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<F
         ..request.clone()
     };
     let small_segments = small.strands.segment_count();
-    let mut app = settled_app(request)?;
+    let mut app = timed_app(request)?;
     let counters = |app: &App| {
         (
             app.world().resource::<TableBakes>().started,
@@ -216,7 +194,7 @@ pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<F
     }
     let converged_ms = converged_frame_ms(&mut app, frames);
     drop(app);
-    let converged_small_ms = converged_frame_ms(&mut settled_app(small)?, frames);
+    let converged_small_ms = converged_frame_ms(&mut timed_app(small)?, frames);
     let column = |k: usize| median(rows.iter().map(|r| r[k]).collect());
     Ok(FrameCosts {
         dual_ms: column(0),

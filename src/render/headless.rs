@@ -308,6 +308,12 @@ fn setup(
     ));
 }
 
+/// The camera target of a headless app and its resolution.
+pub(super) fn target_of(world: &World) -> (Handle<Image>, (u32, u32)) {
+    let pending = world.resource::<Pending>();
+    (pending.target.clone(), pending.request.camera.resolution)
+}
+
 /// True once every progressive camera holds all its samples.
 pub fn converged(world: &mut World) -> bool {
     let mut cameras = world.query::<&Progressive>();
@@ -329,8 +335,21 @@ fn drive(world: &mut World) {
         return;
     }
     pending.asked = true;
-    let (w, h) = pending.request.camera.resolution;
-    let (slot, target) = (pending.result.clone(), pending.target.clone());
+    let (target, resolution, slot) = (
+        pending.target.clone(),
+        pending.request.camera.resolution,
+        pending.result.clone(),
+    );
+    read_back(world, target, resolution, slot);
+}
+
+/// Spawns a one-off readback of the camera target; its observer decodes the Rgba32Float rows into `slot`.
+pub(super) fn read_back(
+    world: &mut World,
+    target: Handle<Image>,
+    (w, h): (u32, u32),
+    slot: Arc<Mutex<Option<Capture>>>,
+) {
     world
         .spawn(Readback::texture(target))
         .observe(move |event: On<ReadbackComplete>, mut commands: Commands| {

@@ -11,6 +11,7 @@ pub mod headless;
 pub mod luts;
 pub mod material;
 pub mod progressive;
+pub mod session;
 pub mod shaders;
 
 use std::sync::atomic::Ordering;

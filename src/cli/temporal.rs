@@ -1,0 +1,234 @@
+//! `stability`'s temporal sweeps: the canonical groom with its lights orbiting it (`light-orbit`, about the
+//! vertical axis, from the camera's side to the side) or the camera orbiting it (`camera-orbit`), in steps of
+//! `--temporal-step` degrees over [`ORBIT_DEG`]. Every frame is path traced with one fixed seed (so that the
+//! change from frame to frame is the scene's, not the noise's) and drawn by the real-time renderer, converged,
+//! in one session that only moves the light or the camera, as an artist dragging it would. Writes
+//! `temporal.csv` (orbit, angle, both frames' mean hair radiance) and returns each orbit's [`Steps`].
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use glam::Quat;
+
+use super::reference::{Method, ReferenceArgs, ReferenceCliError, integrator};
+use crate::linear_image::Image;
+use crate::reference::{Camera, ReferenceScene, render};
+use crate::render::headless::RenderRequest;
+use crate::render::session::Session;
+use crate::scene::{Light, Scene};
+
+/// How far each orbit turns, degrees.
+pub const ORBIT_DEG: f32 = 90.0;
+/// The path tracer's seed, the same for every frame.
+const SEED: u64 = 0x7e39;
+
+/// What moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Orbit {
+    /// The light turns about the vertical axis.
+    Light,
+    /// The camera turns about the vertical axis through its target.
+    Camera,
+}
+
+impl Orbit {
+    /// Both orbits.
+    pub const ALL: [Orbit; 2] = [Orbit::Light, Orbit::Camera];
+
+    /// The sweep's name (`--sweeps`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Orbit::Light => "light-orbit",
+            Orbit::Camera => "camera-orbit",
+        }
+    }
+}
+
+/// One frame of an orbit: the mean hair radiance of both renderers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// Turn from the start, degrees.
+    pub angle_deg: f32,
+    /// Path tracer.
+    pub path: f64,
+    /// Real-time renderer, converged.
+    pub realtime: f64,
+}
+
+/// How an orbit's frames change from one to the next. A step is Δ_k = (m_{k+1} − m_k) / m̄, the change of
+/// mean hair radiance relative to the orbit's mean; the ratio at a step is |Δ^rt_k| / max(|Δ^path_k|,
+/// median_j |Δ^path_j|): the real-time step against the reference's own, floored at the reference's typical
+/// step so that a step where the reference happens to stand still does not divide by zero.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Steps {
+    /// The path tracer's largest |Δ|.
+    pub path_worst: f64,
+    /// The real-time renderer's largest |Δ|.
+    pub realtime_worst: f64,
+    /// The largest ratio.
+    pub worst_ratio: f64,
+    /// The angle the worst step starts from, degrees.
+    pub at_deg: f32,
+}
+
+/// The steps of an orbit (None with fewer than two frames).
+pub fn steps(frames: &[Frame]) -> Option<Steps> {
+    let relative = |m: fn(&Frame) -> f64| -> Vec<f64> {
+        let mean = frames.iter().map(m).sum::<f64>() / frames.len() as f64;
+        frames.windows(2).map(|w| (m(&w[1]) - m(&w[0])) / mean).collect()
+    };
+    let (path, realtime) = (relative(|f| f.path), relative(|f| f.realtime));
+    let mut sorted: Vec<f64> = path.iter().map(|d| d.abs()).collect();
+    sorted.sort_by(f64::total_cmp);
+    let floor = *sorted.get(sorted.len() / 2)?;
+    let worst = |d: &[f64]| d.iter().fold(0.0f64, |w, d| w.max(d.abs()));
+    let (k, worst_ratio) = realtime
+        .iter()
+        .zip(&path)
+        .map(|(r, p)| r.abs() / p.abs().max(floor).max(1e-12))
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+    Some(Steps {
+        path_worst: worst(&path),
+        realtime_worst: worst(&realtime),
+        worst_ratio,
+        at_deg: frames[k].angle_deg,
+    })
+}
+
+/// Mean hair radiance: the image's summed RGB mean over the hair's area (the path tracer's coverage), on a
+/// black background.
+pub fn hair_mean(image: &Image, coverage: &[f32]) -> f64 {
+    let area: f64 = coverage.iter().map(|&c| c as f64).sum();
+    let total: f64 = image.pixels.iter().map(|p| (p.x + p.y + p.z) as f64 / 3.0).sum();
+    total / area.max(1e-12)
+}
+
+/// Renders one orbit of the scene at `path` at `width`², `spp` path samples and
+/// the real-time renderer's default samples, reporting each frame on stderr.
+pub fn orbit_frames(
+    orbit: Orbit,
+    path: &Path,
+    width: u32,
+    step_deg: f32,
+    spp: u32,
+) -> Result<Vec<Frame>, ReferenceCliError> {
+    let mut desc = Scene::load(path)?;
+    desc.camera.resolution = (width.max(1), width.max(1));
+    let strands = desc.strands(path)?;
+    let fiber = desc.fiber_params(path)?;
+    let mut traced = ReferenceScene::new(&desc, &strands, fiber.clone());
+    let failed = |source| ReferenceCliError::Realtime {
+        path: path.to_owned(),
+        source: Box::new(source),
+    };
+    let mut session = Session::new(RenderRequest::new(&desc, strands, fiber)).map_err(failed)?;
+    let (start_lights, start_eye) = (desc.lights.clone(), desc.camera.position);
+    let path_args = ReferenceArgs::lit_by_scene(path, path.with_extension("exr"), Method::Path, spp, SEED, false);
+    let count = (ORBIT_DEG / step_deg.max(1e-3)).round() as usize;
+    let mut frames = Vec::with_capacity(count + 1);
+    for k in 0..=count {
+        let angle_deg = k as f32 * step_deg;
+        let turn = Quat::from_rotation_y(angle_deg.to_radians());
+        match orbit {
+            Orbit::Light => {
+                let mut drawn = 0; // the real-time renderer's lights: the directional ones, in order
+                for (light, start) in traced.lights.iter_mut().zip(&start_lights) {
+                    *light = match *start {
+                        Light::Directional { direction, irradiance } => {
+                            session.aim_light(drawn, -(turn * direction));
+                            drawn += 1;
+                            Light::Directional {
+                                direction: turn * direction,
+                                irradiance,
+                            }
+                        }
+                        Light::Point { position, intensity } => Light::Point {
+                            position: desc.camera.target + turn * (position - desc.camera.target),
+                            intensity,
+                        },
+                    };
+                }
+            }
+            Orbit::Camera => {
+                let c = &mut desc.camera;
+                c.position = c.target + turn * (start_eye - c.target);
+                traced.camera = Camera::new(c);
+                session.place_camera(c.position, c.target, c.up);
+            }
+        }
+        let r = render(&traced, integrator(&path_args, &traced)?.as_ref(), spp, SEED, 1, |_| {});
+        let realtime = session.converge().map_err(failed)?.capture.to_image();
+        let frame = Frame {
+            angle_deg,
+            path: hair_mean(&r.image, &r.coverage),
+            realtime: hair_mean(&realtime, &r.coverage),
+        };
+        eprintln!(
+            "{} {angle_deg}°: path {:.4}, real-time {:.4}",
+            orbit.name(),
+            frame.path,
+            frame.realtime
+        );
+        frames.push(frame);
+    }
+    Ok(frames)
+}
+
+/// `temporal.csv`: `orbit,angle_deg,path,realtime`.
+pub fn frames_csv(orbits: &[(Orbit, Vec<Frame>)]) -> String {
+    let mut csv = String::from("orbit,angle_deg,path,realtime\n");
+    for (orbit, frames) in orbits {
+        for f in frames {
+            let _ = writeln!(csv, "{},{},{:.6},{:.6}", orbit.name(), f.angle_deg, f.path, f.realtime);
+        }
+    }
+    csv
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    fn frames(path: &[f64], realtime: &[f64]) -> Vec<Frame> {
+        path.iter()
+            .zip(realtime)
+            .enumerate()
+            .map(|(k, (&path, &realtime))| Frame {
+                angle_deg: k as f32,
+                path,
+                realtime,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_pop_stands_out_and_a_smooth_copy_does_not() {
+        let path: Vec<f64> = (0..10).map(|k| 1.0 + 0.01 * k as f64).collect();
+        let scaled: Vec<f64> = path.iter().map(|m| 0.8 * m).collect();
+        let s = steps(&frames(&path, &scaled)).unwrap();
+        assert!(
+            (s.worst_ratio - 1.0).abs() < 0.01,
+            "relative steps ignore a constant scale: {s:?}"
+        );
+        let mut popped = path.clone();
+        for m in &mut popped[6..] {
+            *m += 0.05;
+        }
+        let s = steps(&frames(&path, &popped)).unwrap();
+        assert!(s.worst_ratio > 5.0 && s.at_deg == 5.0, "{s:?}");
+        assert!(s.realtime_worst > 4.0 * s.path_worst, "{s:?}");
+        assert!(steps(&frames(&[1.0], &[1.0])).is_none());
+    }
+
+    #[test]
+    fn hair_mean_divides_by_the_hair_area() {
+        let image = Image {
+            width: 2,
+            height: 1,
+            pixels: vec![Vec3::splat(0.5), Vec3::ZERO],
+        };
+        assert_eq!(hair_mean(&image, &[0.5, 0.0]), 1.0);
+    }
+}

@@ -1,0 +1,20 @@
+//! What the GPU test binaries share.
+
+/// True when a Vulkan driver is installed; otherwise the test skips loudly, or fails under CI's
+/// `HAIR_LOOKDEV_REQUIRE_GPU=1`.
+pub fn have_adapter(test: &str) -> bool {
+    let icds = ["/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d"]
+        .iter()
+        .filter_map(|d| std::fs::read_dir(d).ok())
+        .flatten()
+        .count();
+    if icds > 0 {
+        return true;
+    }
+    assert!(
+        std::env::var("HAIR_LOOKDEV_REQUIRE_GPU").is_err(),
+        "{test}: no Vulkan driver, and HAIR_LOOKDEV_REQUIRE_GPU is set"
+    );
+    eprintln!("\n!!!!! SKIPPED {test}: no Vulkan driver installed (apt-get install mesa-vulkan-drivers) !!!!!\n");
+    false
+}
