@@ -36,6 +36,8 @@ enum Command {
     Reference(cli::reference::ReferenceArgs),
     /// Speed against error of every method (CPU and real-time) versus a path-traced reference: SVG chart, CSV, Pareto front.
     Chart(cli::chart::ChartArgs),
+    /// The cheapest real-time configuration of a scene within a tolerance of the full model, each choice measured.
+    Plan(cli::plan::PlanArgs),
     /// The accuracy suite: every scene with every CPU method against a converged path trace (tables, heat map).
     Suite(cli::suite::SuiteArgs),
     /// Where each CPU method breaks: sweeps of absorption, lobe width, light inclination and density.
@@ -62,6 +64,7 @@ fn main() -> std::process::ExitCode {
         Command::Bench(args) => cli::bench::run(&args).map_err(|e| e.to_string()),
         Command::Reference(args) => cli::reference::run(&args).map_err(|e| e.to_string()),
         Command::Chart(args) => cli::chart::run(&args).map_err(|e| e.to_string()),
+        Command::Plan(args) => cli::plan::run(&args).map_err(|e| e.to_string()),
         Command::Suite(args) => cli::suite::run(&args).map_err(|e| e.to_string()),
         Command::Stability(args) => cli::stability::run(&args).map_err(|e| e.to_string()),
         Command::Compare(args) => cli::compare::run(&args).map_err(|e| e.to_string()),

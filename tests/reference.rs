@@ -507,3 +507,28 @@ fn marschner_hair_is_path_traced_in_a_furnace() {
         "furnace mean {mean}"
     );
 }
+
+#[test]
+fn plan_drops_what_a_scene_does_not_need_and_keeps_what_it_does() {
+    let plan_of = |name: &str, sigma_a: &str, light: &str| {
+        let path = scratch(name);
+        std::fs::write(&path, scene_ron(sigma_a, light, "(0, 0, 0)", 24)).unwrap();
+        hair_lookdev::cli::plan::plan(&path, 0.05, 24, 8).unwrap()
+    };
+    let front = "Directional(direction: (-0.25, -0.35, 1.0), irradiance: (3, 3, 3))";
+    let black = plan_of("plan-black.scene.ron", "(3, 4, 5)", front);
+    assert!(
+        !black.quality.terms.global_forward,
+        "black hair passes almost nothing forward: {black:#?}"
+    );
+    let back = "Directional(direction: (0.0, -0.3, -1.0), irradiance: (3, 3, 3))";
+    let blond = plan_of("plan-blond.scene.ron", "(0.13, 0.21, 0.41)", back);
+    assert!(
+        blond.quality.terms.global_forward,
+        "back-lit blond hair is mostly forward-scattered light: {blond:#?}"
+    );
+    for p in [&black, &blond] {
+        assert!(p.error <= 0.05, "{p:#?}");
+        assert_eq!(p.choices.len(), 7, "{p:#?}");
+    }
+}

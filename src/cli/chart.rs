@@ -63,6 +63,8 @@ pub struct RealtimeConfig {
     pub layers: Option<u32>,
     /// Deep-opacity map resolution, texels a side.
     pub resolution: u32,
+    /// Strand level of detail: every k-th strand, k× wide (`Strands::level_of_detail`).
+    pub strand_step: usize,
     /// Whether it is measured at every `--realtime-samples` count (else at the largest only).
     pub every_count: bool,
 }
@@ -70,7 +72,7 @@ pub struct RealtimeConfig {
 /// The real-time configurations the chart measures: the default at every sample count, then one change at a
 /// time at the largest count: the terms built up from single scattering (local backscatter with the paper's
 /// A_1 + A_3, then global forward scattering: the paper's dual), fewer deep-opacity layers, smaller and larger
-/// maps. (The per-fibre map variant exists on the CPU twin only: `--method dual-maps` measured it.)
+/// maps, half and a quarter of the strands (widened). (The per-fibre map variant exists on the CPU twin only: `--method dual-maps` measured it.)
 pub fn realtime_configs() -> Vec<RealtimeConfig> {
     let paper = |local_backscatter, global_forward| Terms {
         local_backscatter,
@@ -82,7 +84,12 @@ pub fn realtime_configs() -> Vec<RealtimeConfig> {
         terms,
         layers,
         resolution,
+        strand_step: 1,
         every_count: false,
+    };
+    let lod = |name, strand_step| RealtimeConfig {
+        strand_step,
+        ..config(name, Terms::DUAL, None, 512)
     };
     vec![
         RealtimeConfig {
@@ -97,6 +104,8 @@ pub fn realtime_configs() -> Vec<RealtimeConfig> {
         config("realtime-layers-4", Terms::DUAL, Some(4), 512),
         config("realtime-maps-256", Terms::DUAL, None, 256),
         config("realtime-maps-1024", Terms::DUAL, None, 1024),
+        lod("realtime-lod-2", 2),
+        lod("realtime-lod-4", 4),
     ]
 }
 
@@ -229,7 +238,8 @@ fn scene_points(
     }
     let most = args.realtime_samples.iter().copied().max().unwrap_or(1);
     for config in realtime_configs() {
-        let mut request = RenderRequest::new(&desc, scene.strands.clone(), scene.fiber.clone());
+        let strands = scene.strands.level_of_detail(config.strand_step);
+        let mut request = RenderRequest::new(&desc, strands, scene.fiber.clone());
         request.look.terms = config.terms;
         request.deep_opacity.resolution = config.resolution;
         if let Some(layers) = config.layers {

@@ -5,6 +5,7 @@ pub mod chart;
 pub mod compare;
 pub mod export;
 pub mod groom;
+pub mod plan;
 pub mod reference;
 pub mod render;
 pub mod stability;

@@ -144,6 +144,16 @@ impl Strands {
         }
     }
 
+    /// A level of detail: every `k`-th strand, each `k`× as wide, so that the hair covers about as much of each
+    /// pixel and map texel as before with 1/k of the ribbons (Unreal's and TressFX's strand LOD do the same).
+    pub fn level_of_detail(&self, k: usize) -> Strands {
+        let mut lod = self.every_nth(k);
+        for r in &mut lod.radius {
+            *r *= k.max(1) as f32;
+        }
+        lod
+    }
+
     /// Every segment, in order, as (strand, index of its first point); it runs to the next point.
     pub fn segments(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
         self.ranges()
@@ -395,6 +405,15 @@ mod tests {
             (1, s.points[0..3].to_vec())
         );
         assert_eq!(s.every_nth(1), s);
+    }
+
+    #[test]
+    fn level_of_detail_keeps_the_summed_width() {
+        let s = two_strands();
+        let lod = s.level_of_detail(2);
+        assert_eq!(lod.points, s.every_nth(2).points);
+        assert!(lod.radius.iter().all(|&r| r == 1.0), "0.5 × 2: {:?}", lod.radius);
+        assert_eq!(s.level_of_detail(1), s);
     }
 
     #[test]

@@ -1,0 +1,404 @@
+//! `hair-lookdev plan --scene S [--tolerance 0.05]`: the cheapest real-time configuration of a scene whose
+//! image stays within the tolerance of the full model's. Every estimate is measured, not a rule: each candidate
+//! is rendered by offline dual through the deep opacity maps' CPU twin (`dual-maps`, the real-time renderer's
+//! shading and shadows) at a small size with one seed, and set against the full model rendered the same way;
+//! the error is the 8×8-block relative RMSE of the two over hair pixels (it holds the mean bias too).
+//!
+//! The choices are taken greedily, each on top of those taken before and measured against the full model:
+//! first the model on the scene as it is (global forward scattering, local backscatter), then how finely it
+//! is sampled: deep-opacity layers (the look-up), map resolution (the rebuild), table θ samples (the bake) and
+//! strand level of detail (every k-th strand, widened k× to keep the hair's coverage: fewer ribbons to draw
+//! and to walk into the maps). The level of detail goes last because it changes the scene: on fewer, wider
+//! strands light crosses fewer fibres, so a term that a dense groom does not need can matter there (a black
+//! test groom at 8× needed global forward scattering that its full version did not). A_b over all orders
+//! costs nothing at run time and is kept.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use super::reference::ReferenceCliError;
+use crate::dual::Terms;
+use crate::fiber::FiberParams;
+use crate::reference::metrics::block_rel_rmse;
+use crate::reference::offline_dual::OfflineDual;
+use crate::reference::{ReferenceScene, Rendered, render};
+use crate::render::deep_opacity::DeepOpacitySettings;
+use crate::render::headless::RenderRequest;
+use crate::render::session::Session;
+use crate::scene::Scene;
+use crate::strands::Strands;
+
+/// Arguments of `plan`.
+#[derive(clap::Args, Clone, Debug, PartialEq)]
+pub struct PlanArgs {
+    /// Scenes to plan (`*.scene.ron`).
+    #[arg(long, num_args = 1.., required = true)]
+    pub scene: Vec<PathBuf>,
+    /// Largest accepted error against the full model (8×8-block relative RMSE, 0.05 = 5 %).
+    #[arg(long, default_value_t = 0.05)]
+    pub tolerance: f32,
+    /// Width of the estimating renders (height keeps the aspect).
+    #[arg(long, default_value_t = 48)]
+    pub width: u32,
+    /// Samples per pixel of the estimating renders to start from (one seed for all, so their noise mostly
+    /// cancels); doubled until their own noise is at most half the tolerance.
+    #[arg(long, default_value_t = 64)]
+    pub spp: u32,
+    /// Also render the full and the planned configuration with the real-time renderer (converged, at
+    /// `--verify-width`) and print their difference and cost as a Markdown table.
+    #[arg(long)]
+    pub verify: bool,
+    /// Width of the verifying real-time renders.
+    #[arg(long, default_value_t = 64)]
+    pub verify_width: u32,
+    /// Accumulated samples of the verifying real-time renders.
+    #[arg(long, default_value_t = 16)]
+    pub verify_samples: u32,
+}
+
+/// A real-time configuration: what the plan chooses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Quality {
+    /// Shading terms.
+    pub terms: Terms,
+    /// Deep-opacity layers.
+    pub layers: u32,
+    /// Deep-opacity map resolution, texels a side.
+    pub resolution: u32,
+    /// Table samples over θ.
+    pub theta_samples: usize,
+    /// Strand level of detail: every k-th strand, widened k× (1: every strand).
+    pub strand_step: usize,
+}
+
+impl Quality {
+    /// The full model: every term, A_b over all orders, 8 layers, 512² maps, the scene's table, every strand.
+    pub fn full(scene: &Scene) -> Self {
+        Self {
+            terms: Terms::DUAL,
+            layers: DeepOpacitySettings::default().layers,
+            resolution: DeepOpacitySettings::default().resolution,
+            theta_samples: scene.render.theta_samples,
+            strand_step: 1,
+        }
+    }
+}
+
+impl Quality {
+    /// A real-time request for the scene `desc` (its strands and fibre loaded) at this quality.
+    pub fn request(&self, desc: &Scene, strands: &Strands, fiber: FiberParams) -> RenderRequest {
+        let mut r = RenderRequest::new(desc, strands.level_of_detail(self.strand_step), fiber);
+        r.look.terms = self.terms;
+        r.look.dims.theta = self.theta_samples;
+        r.deep_opacity.layers = self.layers;
+        r.deep_opacity.resolution = self.resolution;
+        r
+    }
+}
+
+/// One decision of the plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Choice {
+    /// What was decided, e.g. "global forward scattering: off".
+    pub decision: String,
+    /// Why, with the measured estimate.
+    pub reason: String,
+}
+
+/// The plan: the chosen configuration, its estimated error against the full model and each decision.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The configuration.
+    pub quality: Quality,
+    /// Its estimated error against the full model.
+    pub error: f32,
+    /// The estimates' own noise: the full model against itself with another seed.
+    pub noise: f32,
+    /// Samples per pixel the estimates took.
+    pub spp: u32,
+    /// The decisions, in the order taken.
+    pub choices: Vec<Choice>,
+}
+
+/// Most samples per pixel the estimator raises itself to.
+const MAX_SPP: u32 = 1024;
+
+/// Renders a scene at a [`Quality`] through the maps' CPU twin, one seed, and measures it against the full
+/// model's render.
+struct Estimator<'a> {
+    desc: &'a Scene,
+    strands: Strands,
+    fiber: FiberParams,
+    spp: u32,
+    full: Rendered,
+    /// The full model against itself rendered with another seed: the estimates' own noise.
+    noise: f32,
+}
+
+impl<'a> Estimator<'a> {
+    /// The estimator at `spp` samples, doubled (up to [`MAX_SPP`]) until the estimates' own noise is at most
+    /// half the tolerance, so that a change the tolerance would reject is not lost in noise.
+    fn new(desc: &'a Scene, path: &Path, spp: u32, tolerance: f32) -> Result<Self, ReferenceCliError> {
+        let (strands, fiber) = (desc.strands(path)?, desc.fiber_params(path)?);
+        let mut spp = spp.max(1);
+        loop {
+            let full = render_at(desc, &strands, &fiber, &Quality::full(desc), spp, 1);
+            let mut e = Self {
+                desc,
+                strands: strands.clone(),
+                fiber: fiber.clone(),
+                spp,
+                full,
+                noise: 0.0,
+            };
+            e.noise = e.error(&Quality::full(desc), 2);
+            if e.noise <= 0.5 * tolerance || spp >= MAX_SPP {
+                return Ok(e);
+            }
+            spp *= 2;
+        }
+    }
+
+    /// The error of `q` (rendered with `seed`) against the full model's render.
+    fn error(&self, q: &Quality, seed: u64) -> f32 {
+        let test = render_at(self.desc, &self.strands, &self.fiber, q, self.spp, seed);
+        block_rel_rmse(&test.image, &self.full.image, &self.full.coverage, 8).unwrap_or(f32::INFINITY)
+    }
+
+    /// The estimated error of `q` against the full model. With another strand set (a level of detail) every
+    /// path differs, so the render is as independent of the full one's noise as another seed's would be: that
+    /// seed's error ([`Self::noise`]) is taken out in quadrature. Otherwise both share the seed and the camera
+    /// rays, and their noise mostly cancels.
+    fn estimate(&self, q: &Quality) -> f32 {
+        let e = self.error(q, 1);
+        match q.strand_step {
+            1 => e,
+            _ => (e * e - self.noise * self.noise).max(0.0).sqrt(),
+        }
+    }
+}
+
+/// Offline dual through the maps' CPU twin at quality `q`.
+fn render_at(desc: &Scene, strands: &Strands, fiber: &FiberParams, q: &Quality, spp: u32, seed: u64) -> Rendered {
+    let strands = strands.level_of_detail(q.strand_step);
+    let mut scene = ReferenceScene::new(desc, &strands, fiber.clone());
+    scene.settings.theta_samples = q.theta_samples;
+    let maps = DeepOpacitySettings {
+        layers: q.layers,
+        resolution: q.resolution,
+        ..DeepOpacitySettings::default()
+    };
+    let dual = OfflineDual::new(&scene, q.terms).deep_opacity_maps(&scene, &maps);
+    render(&scene, &dual, spp, seed, 1, |_| {})
+}
+
+/// One candidate change: its name and its options for a configuration, the cheapest first.
+type Candidate = (&'static str, fn(&Quality) -> Vec<(String, Quality)>);
+
+/// The candidates in the order they are decided: the model's terms on the scene as it is, then how finely the
+/// maps, the tables and the strands sample it; each lists its options, the cheapest first.
+fn candidates() -> Vec<Candidate> {
+    vec![
+        ("global forward scattering", |q| {
+            let terms = Terms {
+                global_forward: false,
+                ..q.terms
+            };
+            vec![("off".into(), Quality { terms, ..*q })]
+        }),
+        ("local backscatter", |q| {
+            let terms = Terms {
+                local_backscatter: false,
+                ..q.terms
+            };
+            vec![("off".into(), Quality { terms, ..*q })]
+        }),
+        ("deep-opacity layers", |q| {
+            [1, 2, 4]
+                .into_iter()
+                .filter(|&l| l < q.layers)
+                .map(|l| (format!("{l}"), Quality { layers: l, ..*q }))
+                .collect()
+        }),
+        ("deep-opacity maps", |q| {
+            vec![("256²".into(), Quality { resolution: 256, ..*q })]
+        }),
+        ("table θ samples", |q| {
+            [16, 32]
+                .into_iter()
+                .filter(|&t| t < q.theta_samples)
+                .map(|t| (format!("{t}"), Quality { theta_samples: t, ..*q }))
+                .collect()
+        }),
+        ("strand level of detail", |q| {
+            [8, 4, 2]
+                .into_iter()
+                .map(|k| {
+                    (
+                        format!("every {k}th strand, {k}× wide"),
+                        Quality { strand_step: k, ..*q },
+                    )
+                })
+                .collect()
+        }),
+    ]
+}
+
+/// Plans the scene at `path`: each candidate's cheapest option whose error against the full model (with the
+/// choices before it) is within `tolerance` is taken; otherwise the full setting is kept, with the error that
+/// dropping it would cost as the reason.
+pub fn plan(path: &Path, tolerance: f32, width: u32, spp: u32) -> Result<Plan, ReferenceCliError> {
+    let (desc, _, _) = super::suite::load(path, Some(width), spp)?;
+    let estimator = Estimator::new(&desc, path, spp, tolerance)?;
+    let noise = estimator.noise;
+    let mut quality = Quality::full(&desc);
+    let mut error = 0.0;
+    let mut choices = Vec::new();
+    for (name, options) in candidates() {
+        let mut best: Option<f32> = None;
+        let mut taken = None;
+        for (label, q) in options(&quality) {
+            let e = estimator.estimate(&q);
+            best = Some(best.map_or(e, |b| b.min(e)));
+            if e <= tolerance {
+                taken = Some((label, q, e));
+                break;
+            }
+        }
+        let choice = match (taken, best) {
+            (Some((label, q, e)), _) => {
+                (quality, error) = (q, e);
+                Choice {
+                    decision: format!("{name}: {label}"),
+                    reason: format!("{:.1} % from the full model (≤ {:.1} %)", 100.0 * e, 100.0 * tolerance),
+                }
+            }
+            (None, Some(e)) => Choice {
+                decision: format!("{name}: kept"),
+                reason: format!(
+                    "dropping it costs at least {:.1} % (> {:.1} %)",
+                    100.0 * e,
+                    100.0 * tolerance
+                ),
+            },
+            (None, None) => Choice {
+                decision: format!("{name}: kept"),
+                reason: "already at its cheapest".into(),
+            },
+        };
+        choices.push(choice);
+    }
+    choices.push(Choice {
+        decision: format!(
+            "A_b over all orders: {}",
+            if quality.terms.all_orders { "on" } else { "off" }
+        ),
+        reason: "costs nothing at run time (table content only)".into(),
+    });
+    Ok(Plan {
+        quality,
+        error,
+        noise,
+        spp: estimator.spp,
+        choices,
+    })
+}
+
+/// Runs `plan`, printing each decision and the configuration.
+pub fn run(args: &PlanArgs) -> Result<(), ReferenceCliError> {
+    run_to(args, &mut std::io::stdout().lock()).map(|_| ())
+}
+
+/// The real-time renderer's check of a plan: the planned image against the full model's and both costs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Verified {
+    /// 8×8-block relative RMSE of the planned image against the full model's, over hair pixels.
+    pub error: f32,
+    /// Seconds from a light move to the converged image, full model.
+    pub full_seconds: f64,
+    /// The same, planned configuration.
+    pub planned_seconds: f64,
+}
+
+/// Renders the scene at `path` with the full model and with `planned` on the real-time renderer, converged
+/// over `samples` at `width`, each timed from a light move (maps rebuilt) to its converged image.
+pub fn verify(path: &Path, planned: &Quality, width: u32, samples: u32) -> Result<Verified, ReferenceCliError> {
+    let (desc, _, _) = super::suite::load(path, Some(width), 1)?;
+    let (strands, fiber) = (desc.strands(path)?, desc.fiber_params(path)?);
+    let failed = |source| ReferenceCliError::Realtime {
+        path: path.to_owned(),
+        source: Box::new(source),
+    };
+    let converged = |q: &Quality| {
+        let mut request = q.request(&desc, &strands, fiber.clone());
+        request.samples = samples;
+        let mut session = Session::new(request).map_err(failed)?;
+        session.rebuild_maps();
+        session.converge().map_err(failed)
+    };
+    let (full, plan) = (converged(&Quality::full(&desc))?, converged(planned)?);
+    let coverage: Vec<f32> = full.capture.pixels.iter().map(|p| p[3]).collect();
+    let error = block_rel_rmse(&plan.capture.to_image(), &full.capture.to_image(), &coverage, 8).map_err(|source| {
+        ReferenceCliError::Metrics {
+            path: path.to_owned(),
+            source,
+        }
+    })?;
+    Ok(Verified {
+        error,
+        full_seconds: full.seconds,
+        planned_seconds: plan.seconds,
+    })
+}
+
+/// Runs `plan` on every scene, printing each decision and configuration to `out` (and with `--verify` the
+/// table of each plan against the full model on the real-time renderer); returns the plans.
+pub fn run_to(args: &PlanArgs, out: &mut dyn Write) -> Result<Vec<Plan>, ReferenceCliError> {
+    let mut print = |line: String| writeln!(out, "{line}").map_err(ReferenceCliError::Stdout);
+    let mut plans = Vec::new();
+    let mut table = vec![
+        "| scene | plan | estimated | real-time vs full | full | planned | cost ratio |".to_owned(),
+        "|---|---|---|---|---|---|---|".to_owned(),
+    ];
+    for path in &args.scene {
+        let p = plan(path, args.tolerance, args.width, args.spp)?;
+        print(format!("{}:", path.display()))?;
+        for c in &p.choices {
+            print(format!("  {} ({})", c.decision, c.reason))?;
+        }
+        print(format!(
+            "  estimated error against the full model: {:.1} % (the estimates' own noise: {:.1} % at {} spp)",
+            100.0 * p.error,
+            100.0 * p.noise,
+            p.spp
+        ))?;
+        if args.verify {
+            let v = verify(path, &p.quality, args.verify_width, args.verify_samples)?;
+            let dropped: Vec<&str> = p
+                .choices
+                .iter()
+                .filter(|c| !c.decision.ends_with("kept") && !c.decision.starts_with("A_b"))
+                .map(|c| c.decision.as_str())
+                .collect();
+            table.push(format!(
+                "| {} | {} | {:.1} % | {:.1} % | {:.2} s | {:.2} s | {:.2} |",
+                super::suite::stem(path),
+                if dropped.is_empty() {
+                    "full".to_owned()
+                } else {
+                    dropped.join("; ")
+                },
+                100.0 * p.error,
+                100.0 * v.error,
+                v.full_seconds,
+                v.planned_seconds,
+                v.planned_seconds / v.full_seconds
+            ));
+        }
+        plans.push(p);
+    }
+    if args.verify {
+        print(table.join("\n"))?;
+    }
+    Ok(plans)
+}
