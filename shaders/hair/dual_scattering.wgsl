@@ -113,7 +113,9 @@ fn shade(a: Angles, n: f32, coverage: f32) -> vec3<f32> {
     let s = -exp_m1(vec3<f32>(ln_clear)).x;
     let inv_s = select(0.0, 1.0 / s, s > 0.0);
     let sigma_f_sq = nn * lerp_theta(ROW_BETA_F_SQ, a.theta_i).x * inv_s;
-    let tf = hair.d_f * exp(ln_clear) * exp_m1(m * ln_1p(c * af / (1.0 - c))) * inv_s;
+    // e^{B + d}(1 − e^{−d}) with B = ln_clear, d = m ln(1 + c a_f/(1 − c)): no 0 × ∞ when wide fibres stack.
+    let d = m * ln_1p(c * af / (1.0 - c));
+    let tf = hair.d_f * exp(ln_clear + d) * -exp_m1(-d) * inv_s;
     var local_back = vec3<f32>(0.0);
 #ifdef DUAL_LOCAL_BACKSCATTER
     local_back = hair.d_b * backscatter(a, 0.0);

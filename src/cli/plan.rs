@@ -170,7 +170,10 @@ impl<'a> Estimator<'a> {
     /// seed's error ([`Self::noise`]) is taken out in quadrature. Otherwise both share the seed and the camera
     /// rays, and their noise mostly cancels.
     fn estimate(&self, q: &Quality) -> f32 {
-        let e = self.error(q, 1);
+        let e = match self.error(q, 1) {
+            e if e.is_finite() => e,
+            _ => return f32::INFINITY, // a non-finite pixel rejects the candidate
+        };
         match q.strand_step {
             1 => e,
             _ => (e * e - self.noise * self.noise).max(0.0).sqrt(),
@@ -258,7 +261,9 @@ pub fn plan(path: &Path, tolerance: f32, width: u32, spp: u32) -> Result<Plan, R
         let mut best: Option<f32> = None;
         let mut taken = None;
         for (label, q) in options(&quality) {
-            let e = estimator.estimate(&q);
+            // Never below the estimate before: a change adds its error to the earlier ones', and a drop
+            // below them is the estimates' noise.
+            let e = estimator.estimate(&q).max(error);
             best = Some(best.map_or(e, |b| b.min(e)));
             if e <= tolerance {
                 taken = Some((label, q, e));
@@ -318,6 +323,8 @@ pub struct Verified {
     pub full_seconds: f64,
     /// The same, planned configuration.
     pub planned_seconds: f64,
+    /// Pixels of either image that are not finite (must be 0).
+    pub non_finite: usize,
 }
 
 /// Renders the scene at `path` with the full model and with `planned` on the real-time renderer, converged
@@ -344,10 +351,16 @@ pub fn verify(path: &Path, planned: &Quality, width: u32, samples: u32) -> Resul
             source,
         }
     })?;
+    let non_finite = [&full, &plan]
+        .iter()
+        .flat_map(|c| &c.capture.pixels)
+        .filter(|p| !p.iter().all(|v| v.is_finite()))
+        .count();
     Ok(Verified {
         error,
         full_seconds: full.seconds,
         planned_seconds: plan.seconds,
+        non_finite,
     })
 }
 
@@ -357,8 +370,8 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write) -> Result<Vec<Plan>, Referen
     let mut print = |line: String| writeln!(out, "{line}").map_err(ReferenceCliError::Stdout);
     let mut plans = Vec::new();
     let mut table = vec![
-        "| scene | plan | estimated | real-time vs full | full | planned | cost ratio |".to_owned(),
-        "|---|---|---|---|---|---|---|".to_owned(),
+        "| scene | plan | estimated | real-time vs full | full | planned | cost ratio | non-finite pixels |".to_owned(),
+        "|---|---|---|---|---|---|---|---|".to_owned(),
     ];
     for path in &args.scene {
         let p = plan(path, args.tolerance, args.width, args.spp)?;
@@ -381,7 +394,7 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write) -> Result<Vec<Plan>, Referen
                 .map(|c| c.decision.as_str())
                 .collect();
             table.push(format!(
-                "| {} | {} | {:.1} % | {:.1} % | {:.2} s | {:.2} s | {:.2} |",
+                "| {} | {} | {:.1} % | {:.1} % | {:.2} s | {:.2} s | {:.2} | {} |",
                 super::suite::stem(path),
                 if dropped.is_empty() {
                     "full".to_owned()
@@ -392,7 +405,8 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write) -> Result<Vec<Plan>, Referen
                 100.0 * v.error,
                 v.full_seconds,
                 v.planned_seconds,
-                v.planned_seconds / v.full_seconds
+                v.planned_seconds / v.full_seconds,
+                v.non_finite
             ));
         }
         plans.push(p);

@@ -56,9 +56,10 @@ pub struct Frame {
 }
 
 /// How an orbit's frames change from one to the next. A step is Δ_k = (m_{k+1} − m_k) / m̄, the change of
-/// mean hair radiance relative to the orbit's mean; the ratio at a step is |Δ^rt_k| / max(|Δ^path_k|,
-/// median_j |Δ^path_j|): the real-time step against the reference's own, floored at the reference's typical
-/// step so that a step where the reference happens to stand still does not divide by zero.
+/// mean hair radiance relative to the orbit's mean. The reference's own step at k is the mean |Δ^path| over
+/// the steps within [`STEP_WINDOW`] of it (the path tracer's frames carry some noise even with one seed, and a
+/// single step of it can stand still), floored at the median |Δ^path|; the ratio at a step is |Δ^rt_k| over
+/// that. A pop (a layer boundary, a table cell, coverage) is a real-time step well above its neighbours'.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Steps {
     /// The path tracer's largest |Δ|.
@@ -71,22 +72,31 @@ pub struct Steps {
     pub at_deg: f32,
 }
 
+/// Steps on either side of a step that make up the reference's own step there.
+pub const STEP_WINDOW: usize = 2;
+
 /// The steps of an orbit (None with fewer than two frames).
 pub fn steps(frames: &[Frame]) -> Option<Steps> {
     let relative = |m: fn(&Frame) -> f64| -> Vec<f64> {
         let mean = frames.iter().map(m).sum::<f64>() / frames.len() as f64;
-        frames.windows(2).map(|w| (m(&w[1]) - m(&w[0])) / mean).collect()
+        frames
+            .windows(2)
+            .map(|w| ((m(&w[1]) - m(&w[0])) / mean).abs())
+            .collect()
     };
     let (path, realtime) = (relative(|f| f.path), relative(|f| f.realtime));
-    let mut sorted: Vec<f64> = path.iter().map(|d| d.abs()).collect();
+    let mut sorted = path.clone();
     sorted.sort_by(f64::total_cmp);
     let floor = *sorted.get(sorted.len() / 2)?;
-    let worst = |d: &[f64]| d.iter().fold(0.0f64, |w, d| w.max(d.abs()));
+    let own = |k: usize| {
+        let near = &path[k.saturating_sub(STEP_WINDOW)..(k + STEP_WINDOW + 1).min(path.len())];
+        (near.iter().sum::<f64>() / near.len() as f64).max(floor).max(1e-12)
+    };
+    let worst = |d: &[f64]| d.iter().fold(0.0f64, |w, &d| w.max(d));
     let (k, worst_ratio) = realtime
         .iter()
-        .zip(&path)
-        .map(|(r, p)| r.abs() / p.abs().max(floor).max(1e-12))
         .enumerate()
+        .map(|(k, r)| (k, r / own(k)))
         .max_by(|a, b| a.1.total_cmp(&b.1))?;
     Some(Steps {
         path_worst: worst(&path),
@@ -220,6 +230,22 @@ mod tests {
         assert!(s.worst_ratio > 5.0 && s.at_deg == 5.0, "{s:?}");
         assert!(s.realtime_worst > 4.0 * s.path_worst, "{s:?}");
         assert!(steps(&frames(&[1.0], &[1.0])).is_none());
+    }
+
+    #[test]
+    fn one_small_reference_step_is_not_a_pop() {
+        // Steps growing by 0.001 a frame; one of the reference's is half what it should be (its noise).
+        let series = |steps: &[f64]| {
+            steps.iter().fold(vec![1.0], |mut m, d| {
+                m.push(m.last().unwrap() + d);
+                m
+            })
+        };
+        let smooth: Vec<f64> = (1..14).map(|k| 1e-3 * k as f64).collect();
+        let mut noisy = smooth.clone();
+        noisy[8] *= 0.5;
+        let s = steps(&frames(&series(&noisy), &series(&smooth))).unwrap();
+        assert!(s.worst_ratio < 1.3, "{s:?}");
     }
 
     #[test]

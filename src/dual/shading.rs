@@ -134,10 +134,14 @@ fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32) -> (f32, Vec3, f32) {
             if s <= 0.0 {
                 return (0.0, Vec3::splat(t.d_f), 0.0);
             }
-            // (1 − c + c a)^m − (1 − c)^m = (1 − c)^m ((1 + c a/(1 − c))^m − 1), without cancellation.
+            // (1 − c + c a)^m − (1 − c)^m = e^{B + d}(1 − e^{−d}), B = m ln(1 − c), d = m ln(1 + c a/(1 − c)) ≥ 0:
+            // no cancellation when d is small, and no 0 × ∞ when wide fibres (c near 1) stack (B → −∞, d → ∞).
             let af = lerp_theta(&t.dims, &t.a_f, theta_i);
-            let gain = af.to_array().map(|a| (m * (c * a / (1.0 - c)).ln_1p()).exp_m1());
-            let tf = t.d_f * ln_clear.exp() * Vec3::from_array(gain) / s;
+            let reaching = af.to_array().map(|a| {
+                let d = m * (c * a / (1.0 - c)).ln_1p();
+                (ln_clear + d).exp() * -(-d).exp_m1()
+            });
+            let tf = t.d_f * Vec3::from_array(reaching) / s;
             let beta_f2 = lerp_theta(&t.dims, &t.beta_f2, theta_i).element_sum() / 3.0;
             (s, tf, n * beta_f2 / s)
         }
@@ -306,5 +310,30 @@ mod tests {
         );
         let beta_f2 = lerp_theta(&t.dims, &t.beta_f2, theta).element_sum() / 3.0;
         assert!((sigma - beta_f2 / 0.75).abs() < 1e-5 * sigma);
+    }
+
+    /// Stacks of wide fibres (texel share near 1, as a strand level of detail draws) under many crossings:
+    /// (1 − c)^m underflows while (1 + c a/(1 − c))^m overflows; their product must not become 0 × ∞.
+    #[test]
+    fn count_stays_finite_when_wide_fibres_stack() {
+        let dims = TableDims {
+            theta: 16,
+            phi: 8,
+            h: 8,
+        };
+        let t = bake_tables(&FiberParams::default(), dims);
+        for coverage in [1e-7, 0.3, 0.9, 0.999, 1.0] {
+            for n in [0.0, 0.5, 20.0, 200.0, 5000.0] {
+                let (s, tf, sigma) = resolve(&t, ShadowPath::Count { n, coverage }, 0.4);
+                assert!(
+                    (0.0..=1.0).contains(&s) && tf.is_finite() && sigma.is_finite(),
+                    "n {n}, c {coverage}: s {s}, T_f {tf}, σ² {sigma}"
+                );
+                assert!(
+                    tf.max_element() <= t.d_f * (1.0 + 1e-5),
+                    "n {n}, c {coverage}: T_f {tf}"
+                );
+            }
+        }
     }
 }
