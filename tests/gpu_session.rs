@@ -11,9 +11,7 @@ mod common;
 use common::have_adapter;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hair-lookdev-gpu-session-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::scratch("gpu-session", name)
 }
 
 #[test]

@@ -112,10 +112,10 @@ fn single_scattering_is_the_first_bounce() {
     );
 }
 
+mod common;
+
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hair-lookdev-reference-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    common::scratch("reference", name)
 }
 
 #[test]

@@ -248,7 +248,7 @@ fn candidates() -> Vec<Candidate> {
 }
 
 /// Plans the scene at `path`: each candidate's cheapest option whose error against the full model (with the
-/// choices before it) is within `tolerance` is taken; otherwise the full setting is kept, with the error that
+/// choices before it), plus the estimates' own noise, is within `tolerance` is taken; otherwise the full setting is kept, with the error that
 /// dropping it would cost as the reason.
 pub fn plan(path: &Path, tolerance: f32, width: u32, spp: u32) -> Result<Plan, ReferenceCliError> {
     let (desc, _, _) = super::suite::load(path, Some(width), spp)?;
@@ -265,7 +265,8 @@ pub fn plan(path: &Path, tolerance: f32, width: u32, spp: u32) -> Result<Plan, R
             // below them is the estimates' noise.
             let e = estimator.estimate(&q).max(error);
             best = Some(best.map_or(e, |b| b.min(e)));
-            if e <= tolerance {
+            // Taken only when the estimate plus its own noise is within the tolerance.
+            if e + noise <= tolerance {
                 taken = Some((label, q, e));
                 break;
             }
@@ -275,14 +276,20 @@ pub fn plan(path: &Path, tolerance: f32, width: u32, spp: u32) -> Result<Plan, R
                 (quality, error) = (q, e);
                 Choice {
                     decision: format!("{name}: {label}"),
-                    reason: format!("{:.1} % from the full model (≤ {:.1} %)", 100.0 * e, 100.0 * tolerance),
+                    reason: format!(
+                        "{:.1} % from the full model, {:.1} % with the estimates' noise (≤ {:.1} %)",
+                        100.0 * e,
+                        100.0 * (e + noise),
+                        100.0 * tolerance
+                    ),
                 }
             }
             (None, Some(e)) => Choice {
                 decision: format!("{name}: kept"),
                 reason: format!(
-                    "dropping it costs at least {:.1} % (> {:.1} %)",
+                    "dropping it costs at least {:.1} %, {:.1} % with the estimates' noise (> {:.1} %)",
                     100.0 * e,
+                    100.0 * (e + noise),
                     100.0 * tolerance
                 ),
             },
