@@ -17,6 +17,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::reference::ReferenceCliError;
+use super::suite::scene_at_width;
 use crate::dual::Terms;
 use crate::fiber::FiberParams;
 use crate::reference::metrics::block_rel_rmse;
@@ -251,7 +252,7 @@ fn candidates() -> Vec<Candidate> {
 /// choices before it), plus the estimates' own noise, is within `tolerance` is taken; otherwise the full setting is kept, with the error that
 /// dropping it would cost as the reason.
 pub fn plan(path: &Path, tolerance: f32, width: u32, spp: u32) -> Result<Plan, ReferenceCliError> {
-    let (desc, _, _) = super::suite::load(path, Some(width), spp)?;
+    let desc = scene_at_width(path, Some(width))?;
     let estimator = Estimator::new(&desc, path, spp, tolerance)?;
     let noise = estimator.noise;
     let mut quality = Quality::full(&desc);
@@ -271,27 +272,26 @@ pub fn plan(path: &Path, tolerance: f32, width: u32, spp: u32) -> Result<Plan, R
                 break;
             }
         }
+        // "e %<what>, e + noise % with the estimates' noise (<cmp> tolerance %)".
+        let measured = |e: f32, what: &str, cmp: &str| {
+            format!(
+                "{:.1} %{what}, {:.1} % with the estimates' noise ({cmp} {:.1} %)",
+                100.0 * e,
+                100.0 * (e + noise),
+                100.0 * tolerance
+            )
+        };
         let choice = match (taken, best) {
             (Some((label, q, e)), _) => {
                 (quality, error) = (q, e);
                 Choice {
                     decision: format!("{name}: {label}"),
-                    reason: format!(
-                        "{:.1} % from the full model, {:.1} % with the estimates' noise (≤ {:.1} %)",
-                        100.0 * e,
-                        100.0 * (e + noise),
-                        100.0 * tolerance
-                    ),
+                    reason: measured(e, " from the full model", "≤"),
                 }
             }
             (None, Some(e)) => Choice {
                 decision: format!("{name}: kept"),
-                reason: format!(
-                    "dropping it costs at least {:.1} %, {:.1} % with the estimates' noise (> {:.1} %)",
-                    100.0 * e,
-                    100.0 * (e + noise),
-                    100.0 * tolerance
-                ),
+                reason: format!("dropping it costs at least {}", measured(e, "", ">")),
             },
             (None, None) => Choice {
                 decision: format!("{name}: kept"),
@@ -337,7 +337,7 @@ pub struct Verified {
 /// Renders the scene at `path` with the full model and with `planned` on the real-time renderer, converged
 /// over `samples` at `width`, each timed from a light move (maps rebuilt) to its converged image.
 pub fn verify(path: &Path, planned: &Quality, width: u32, samples: u32) -> Result<Verified, ReferenceCliError> {
-    let (desc, _, _) = super::suite::load(path, Some(width), 1)?;
+    let desc = scene_at_width(path, Some(width))?;
     let (strands, fiber) = (desc.strands(path)?, desc.fiber_params(path)?);
     let failed = |source| ReferenceCliError::Realtime {
         path: path.to_owned(),

@@ -188,6 +188,16 @@ pub fn stem(path: &Path) -> String {
     name.trim_end_matches(".scene.ron").to_string()
 }
 
+/// The scene file at `width` pixels across (height keeping the aspect; None: its own).
+pub fn scene_at_width(path: &Path, width: Option<u32>) -> Result<Scene, crate::scene::SceneError> {
+    let mut scene = Scene::load(path)?;
+    if let Some(w) = width {
+        let (w0, h0) = scene.camera.resolution;
+        scene.camera.resolution = (w.max(1), ((h0 as u64 * w as u64) / w0.max(1) as u64).max(1) as u32);
+    }
+    Ok(scene)
+}
+
 /// Loads a scene at `width` pixels across (height keeping the aspect; None: its own): (scene, reference scene,
 /// cache key of its path-traced reference at `reference_spp`).
 pub fn load(
@@ -195,11 +205,7 @@ pub fn load(
     width: Option<u32>,
     reference_spp: u32,
 ) -> Result<(Scene, ReferenceScene, u64), ReferenceCliError> {
-    let mut scene = Scene::load(path)?;
-    if let Some(w) = width {
-        let (w0, h0) = scene.camera.resolution;
-        scene.camera.resolution = (w.max(1), ((h0 as u64 * w as u64) / w0.max(1) as u64).max(1) as u32);
-    }
+    let scene = scene_at_width(path, width)?;
     let strands = scene.strands(path)?;
     let fiber = scene.fiber_params(path)?;
     // The path tracer does not read the deep-opacity layer count: a change of it keeps the reference.

@@ -11,11 +11,12 @@ use std::path::Path;
 use glam::Quat;
 
 use super::reference::{Method, ReferenceArgs, ReferenceCliError, integrator};
+use super::suite::scene_at_width;
 use crate::linear_image::Image;
 use crate::reference::{Camera, ReferenceScene, render};
 use crate::render::headless::RenderRequest;
 use crate::render::session::Session;
-use crate::scene::{Light, Scene};
+use crate::scene::Light;
 
 /// How far each orbit turns, degrees.
 pub const ORBIT_DEG: f32 = 90.0;
@@ -114,7 +115,7 @@ pub fn hair_mean(image: &Image, coverage: &[f32]) -> f64 {
     total / area.max(1e-12)
 }
 
-/// Renders one orbit of the scene at `path` at `width`², `spp` path samples and
+/// Renders one orbit of the scene at `path` at `width` pixels across, `spp` path samples and
 /// the real-time renderer's default samples, reporting each frame on stderr.
 pub fn orbit_frames(
     orbit: Orbit,
@@ -123,8 +124,7 @@ pub fn orbit_frames(
     step_deg: f32,
     spp: u32,
 ) -> Result<Vec<Frame>, ReferenceCliError> {
-    let mut desc = Scene::load(path)?;
-    desc.camera.resolution = (width.max(1), width.max(1));
+    let mut desc = scene_at_width(path, Some(width))?;
     let strands = desc.strands(path)?;
     let fiber = desc.fiber_params(path)?;
     let mut traced = ReferenceScene::new(&desc, &strands, fiber.clone());
@@ -135,6 +135,7 @@ pub fn orbit_frames(
     let mut session = Session::new(RenderRequest::new(&desc, strands, fiber)).map_err(failed)?;
     let (start_lights, start_eye) = (desc.lights.clone(), desc.camera.position);
     let path_args = ReferenceArgs::lit_by_scene(path, path.with_extension("exr"), Method::Path, spp, SEED, false);
+    let tracer = integrator(&path_args, &traced)?; // the fibre's alone: the same for every frame
     let count = (ORBIT_DEG / step_deg.max(1e-3)).round() as usize;
     let mut frames = Vec::with_capacity(count + 1);
     for k in 0..=count {
@@ -167,7 +168,7 @@ pub fn orbit_frames(
                 session.place_camera(c.position, c.target, c.up);
             }
         }
-        let r = render(&traced, integrator(&path_args, &traced)?.as_ref(), spp, SEED, 1, |_| {});
+        let r = render(&traced, tracer.as_ref(), spp, SEED, 1, |_| {});
         let realtime = session.converge().map_err(failed)?.capture.to_image();
         let frame = Frame {
             angle_deg,

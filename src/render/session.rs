@@ -46,8 +46,6 @@ pub struct Converged {
     pub capture: Capture,
     /// Wall time from the change to the converged image, seconds (readback excluded).
     pub seconds: f64,
-    /// Frames drawn in that time.
-    pub frames: u32,
 }
 
 /// A headless app that renders one view again and again as its lights and camera move.
@@ -61,11 +59,6 @@ impl Session {
         Ok(Self {
             app: timed_app(request)?,
         })
-    }
-
-    /// The app, for a caller that edits resources directly (the look, the deep-opacity settings).
-    pub fn app(&mut self) -> &mut App {
-        &mut self.app
     }
 
     /// Points light `index` (in spawn order) along `towards` (unit, towards the light); its maps are rebuilt.
@@ -123,11 +116,7 @@ impl Session {
         for _ in 0..64 {
             self.app.update();
             if let Some(capture) = slot.lock().map_err(|_| RenderError::NoImage)?.take() {
-                return Ok(Converged {
-                    capture,
-                    seconds,
-                    frames,
-                });
+                return Ok(Converged { capture, seconds });
             }
         }
         Err(RenderError::NoImage)
