@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use bevy::camera::Hdr;
 use bevy::core_pipeline::prepass::DepthPrepass;
+use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Screenshot, save_to_disk};
@@ -17,6 +18,7 @@ use crate::render::hair::{HairAssets, spawn_hair, spawn_head};
 use crate::render::headless::{RenderError, RenderRequest};
 use crate::render::progressive::{DEFAULT_SAMPLES, progressive_camera};
 use crate::rig::{LightControl, LightRig, ViewRig, from_angles};
+use crate::ui::reference_view::{ReferenceSource, ReferenceView, ReferenceViewPlugin};
 use crate::ui::{self, LookEditor};
 
 /// How to start the app.
@@ -24,20 +26,35 @@ use crate::ui::{self, LookEditor};
 pub struct AppOptions {
     /// Scene to open; the embedded default when `None`.
     pub scene: Option<PathBuf>,
-    /// Self-test: screenshot, change β_R as the slider does, screenshot again, exit.
-    pub screenshot_test: Option<(PathBuf, PathBuf)>,
+    /// Self-test: screenshot, change β_R as the slider does, screenshot again, then (given a third path) turn the
+    /// Reference view on, wait for its samples and error, flip to it, screenshot it, exit.
+    pub screenshot_test: Option<ScreenshotPaths>,
 }
 
 #[derive(Resource)]
 struct StartupRequest(RenderRequest);
 
+/// Where the window self-test writes its screenshots.
+#[derive(Clone, Debug)]
+pub struct ScreenshotPaths {
+    /// The converged first image.
+    pub before: PathBuf,
+    /// After the β change.
+    pub after: PathBuf,
+    /// The Reference view flipped in, if asked for.
+    pub reference: Option<PathBuf>,
+}
+
+/// Samples per pixel the self-test's reference waits for.
+const SELF_TEST_REFERENCE_SPP: u32 = 4;
+
 #[derive(Resource)]
 struct ScreenshotTest {
-    before: PathBuf,
-    after: PathBuf,
+    paths: ScreenshotPaths,
     /// Frames since everything was drawn (or since the last step).
     frame: u32,
-    /// 0: waiting for the first image, 1: the slider change, 2: waiting for the new tables, 3: for the files.
+    /// 0: waiting for the first image, 1: the slider change, 2: waiting for the new tables, 3: for the files (and
+    /// the reference's samples), 4: the flipped reference's file.
     phase: u8,
 }
 
@@ -73,7 +90,7 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
         auto_create_primary_context: false,
         ..default()
     })
-    .add_plugins(HairRenderPlugin)
+    .add_plugins((HairRenderPlugin, ReferenceViewPlugin))
     .insert_resource(request.look.clone())
     .insert_resource(request.deep_opacity.clone())
     .insert_resource(LookEditor::new(&request.look.fiber))
@@ -86,12 +103,11 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
     .insert_resource(lights)
     .insert_resource(StartupRequest(request))
     .add_systems(Startup, setup)
-    .add_systems(Update, (orbit_with_mouse, apply_view, apply_lights))
+    .add_systems(Update, (orbit_with_mouse, apply_view, apply_lights, flip_reference))
     .add_systems(EguiPrimaryContextPass, ui::panel);
-    if let Some((before, after)) = options.screenshot_test {
+    if let Some(paths) = options.screenshot_test {
         app.insert_resource(ScreenshotTest {
-            before,
-            after,
+            paths,
             frame: 0,
             phase: 0,
         })
@@ -114,6 +130,7 @@ fn setup(
         segments: r.strands.segment_count(),
     });
     spawn_hair(&mut commands, &mut assets, &r.strands, &r.lights, &settings);
+    commands.insert_resource(ReferenceSource::new(&r.strands, r.head, r.background));
     if let Some(head) = r.head {
         spawn_head(&mut commands, &mut assets, &mut standard, head);
     }
@@ -121,6 +138,8 @@ fn setup(
         Camera3d::default(),
         Camera { order: 0, ..default() },
         Hdr,
+        // x/(1 + x) per channel: what `render` writes as PNG, and the Reference view's flip shows like for like.
+        Tonemapping::Reinhard,
         Msaa::Off,
         DepthPrepass,
         progressive_camera(DEFAULT_SAMPLES),
@@ -154,6 +173,13 @@ fn orbit_with_mouse(
     }
     if scroll.delta.y != 0.0 {
         rig.distance = (rig.distance * (1.0 - 0.1 * scroll.delta.y)).clamp(0.05, 50.0);
+    }
+}
+
+/// R (not while typing in the panel) flips the window between the real-time image and the reference.
+fn flip_reference(keys: Res<ButtonInput<KeyCode>>, egui: Option<Res<EguiWantsInput>>, mut view: ResMut<ReferenceView>) {
+    if keys.just_pressed(KeyCode::KeyR) && !egui.is_some_and(|e| e.wants_any_keyboard_input()) {
+        view.flip();
     }
 }
 
@@ -194,6 +220,7 @@ fn screenshot_test(
     settled: Res<crate::render::deep_opacity::PipelinesSettled>,
     maps: Query<&crate::render::deep_opacity::DeepOpacityMaps>,
     cameras: Query<&crate::render::progressive::Progressive>,
+    mut reference: ResMut<ReferenceView>,
     mut exit: MessageWriter<AppExit>,
 ) {
     let drawn = settled.0.load(std::sync::atomic::Ordering::Relaxed)
@@ -207,7 +234,7 @@ fn screenshot_test(
         0 if bakes.finished >= 1 => {
             commands
                 .spawn(Screenshot::primary_window())
-                .observe(save_to_disk(test.before.clone()));
+                .observe(save_to_disk(test.paths.before.clone()));
             (test.phase, test.frame) = (1, 0);
         }
         1 => {
@@ -223,10 +250,38 @@ fn screenshot_test(
         2 if bakes.finished >= 2 && drawn => {
             commands
                 .spawn(Screenshot::primary_window())
-                .observe(save_to_disk(test.after.clone()));
+                .observe(save_to_disk(test.paths.after.clone()));
             (test.phase, test.frame) = (3, 0);
+            if test.paths.reference.is_some() {
+                (reference.enabled, reference.settle_s) = (true, 0.0);
+                reference.target_spp = SELF_TEST_REFERENCE_SPP;
+            }
         }
-        3 if test.frame > 60 => {
+        3 if test.paths.reference.is_none() && test.frame > 60 => {
+            exit.write(AppExit::Success);
+        }
+        3 if reference
+            .reference
+            .as_ref()
+            .is_some_and(|r| r.spp >= SELF_TEST_REFERENCE_SPP)
+            && (reference.error.is_some() || reference.problem.is_some()) =>
+        {
+            match (reference.error, &reference.problem) {
+                (Some(e), _) => println!(
+                    "reference view: {SELF_TEST_REFERENCE_SPP} spp, real-time bias {:+.4}, 8x8-block RMSE {:.4}",
+                    e.bias, e.block_rmse
+                ),
+                (None, p) => println!("reference view: no error ({p:?})"),
+            }
+            reference.flip();
+            (test.phase, test.frame) = (4, 0);
+        }
+        4 if test.frame == 20 => {
+            if let Some(path) = test.paths.reference.clone() {
+                commands.spawn(Screenshot::primary_window()).observe(save_to_disk(path));
+            }
+        }
+        4 if test.frame > 80 => {
             exit.write(AppExit::Success);
         }
         _ => {}

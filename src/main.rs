@@ -20,8 +20,9 @@ enum Command {
         /// Scene file (`*.scene.ron`).
         #[arg(long)]
         scene: Option<PathBuf>,
-        /// Self-test: write a screenshot, change β as the slider does, write a second one, exit.
-        #[arg(long, num_args = 2, value_names = ["BEFORE", "AFTER"])]
+        /// Self-test: write a screenshot, change β as the slider does, write a second one; given a third path, turn
+        /// the Reference view on, wait for a few samples, print its error, flip to it and write a third; exit.
+        #[arg(long, num_args = 2..=3, value_names = ["BEFORE", "AFTER", "REFERENCE"])]
         screenshot_test: Option<Vec<PathBuf>>,
     },
     /// Bake a fibre's dual-scattering tables and print them (CSV).
@@ -55,7 +56,11 @@ fn main() -> std::process::ExitCode {
     });
     let result = match command {
         Command::Gui { scene, screenshot_test } => {
-            let screenshot_test = screenshot_test.map(|v| (v[0].clone(), v[1].clone()));
+            let screenshot_test = screenshot_test.map(|v| app::ScreenshotPaths {
+                before: v[0].clone(),
+                after: v[1].clone(),
+                reference: v.get(2).cloned(),
+            });
             app::run(app::AppOptions { scene, screenshot_test }).map_err(|e| e.to_string())
         }
         Command::Tables(args) => cli::tables::run(&args).map_err(|e| e.to_string()),

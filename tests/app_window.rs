@@ -1,5 +1,6 @@
-//! The lookdev window under Xvfb: it opens, shows the panel and the hair, and a slider change (through the
-//! panel's own commit path) alters the image. Skips loudly without Xvfb or Vulkan, unless CI requires it.
+//! The lookdev window under Xvfb: it opens, shows the panel and the hair, a slider change (through the panel's
+//! own commit path) alters the image, and the Reference view path traces the view, reports the real-time
+//! image's error and flips to it. Skips loudly without Xvfb or Vulkan, unless CI requires it.
 
 use std::path::Path;
 use std::process::{Child, Command};
@@ -46,7 +47,7 @@ fn window_opens_shows_panel_and_hair_and_a_slider_change_alters_the_image() {
     std::thread::sleep(std::time::Duration::from_secs(2));
     let dir = std::env::temp_dir().join(format!("hair-lookdev-window-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let (before, after) = (dir.join("before.png"), dir.join("after.png"));
+    let (before, after, reference) = (dir.join("before.png"), dir.join("after.png"), dir.join("reference.png"));
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/small_window.scene.ron");
     let mut app = Command::new(env!("CARGO_BIN_EXE_hair-lookdev"))
         .args([
@@ -56,8 +57,10 @@ fn window_opens_shows_panel_and_hair_and_a_slider_change_alters_the_image() {
             "--screenshot-test",
             before.to_str().unwrap(),
             after.to_str().unwrap(),
+            reference.to_str().unwrap(),
         ])
         .env("DISPLAY", &display)
+        .stdout(std::process::Stdio::piped())
         .spawn()
         .unwrap();
     // A stuck app fails the test instead of hanging CI (the self-test takes 1–4 minutes on lavapipe here).
@@ -73,6 +76,8 @@ fn window_opens_shows_panel_and_hair_and_a_slider_change_alters_the_image() {
         }
         std::thread::sleep(std::time::Duration::from_millis(200));
     };
+    let mut stdout = String::new();
+    std::io::Read::read_to_string(&mut app.stdout.take().unwrap(), &mut stdout).unwrap();
     assert!(status.success(), "the app exits cleanly");
     let (a, b) = (load(&before), load(&after));
     assert_eq!(a.dimensions(), b.dimensions());
@@ -103,6 +108,30 @@ fn window_opens_shows_panel_and_hair_and_a_slider_change_alters_the_image() {
     assert!(
         changed > hair / 20,
         "the β change alters the image: {changed} pixels changed"
+    );
+    // The Reference view: its error line, with finite numbers of a sane size, and the flipped image shows hair
+    // where the real-time one does, about as bright, but not the same pixels.
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("reference view:"))
+        .unwrap_or_else(|| panic!("no reference-view line in the app's output:\n{stdout}"));
+    eprintln!("{line}");
+    let numbers: Vec<f32> = line.split([' ', ',']).filter_map(|w| w.parse::<f32>().ok()).collect();
+    let [_spp, bias, block] = numbers[..] else {
+        panic!("no error in {line:?}");
+    };
+    assert!(bias.abs() < 0.5 && block.is_finite() && block < 1.5, "{line}");
+    let vr = view(&load(&reference));
+    let bright = |v: &[f32]| v.iter().map(|x| (x - bg).abs()).sum::<f32>() / v.len() as f32;
+    let (rt, pt) = (bright(&vb), bright(&vr));
+    assert!(
+        pt > 0.5 * rt && pt < 2.0 * rt,
+        "reference {pt} vs real-time {rt} away from the background"
+    );
+    let flipped = vb.iter().zip(&vr).filter(|(x, y)| (**x - **y).abs() > 6.0).count();
+    assert!(
+        flipped > hair / 20,
+        "the flip shows another image: {flipped} pixels differ"
     );
 }
 

@@ -1,6 +1,6 @@
 //! Headless ECS tests of the lookdev logic (no renderer): bakes happen once per edit and never while idle,
 //! deep opacity maps rebuild once per light move, presets load and save without harming the current look, and a
-//! progressive camera converges, idles, and restarts on any change.
+//! progressive camera converges, idles, and restarts on any change, and the Reference view follows the view.
 
 use std::time::{Duration, Instant};
 
@@ -14,9 +14,10 @@ use hair_lookdev::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySetting
 use hair_lookdev::render::hair::{HairAssets, HairGroom, HairMaterialHandle, spawn_hair};
 use hair_lookdev::render::luts::{HairLook, LobeConstants, TableBakes};
 use hair_lookdev::render::material::HairMaterial;
-use hair_lookdev::render::progressive::Progressive;
+use hair_lookdev::render::progressive::{Progressive, SampleSums};
 use hair_lookdev::strands::Strands;
 use hair_lookdev::ui::LookEditor;
+use hair_lookdev::ui::reference_view::{ReferenceSource, ReferenceView, ReferenceViewPlugin};
 
 fn app() -> App {
     let mut app = App::new();
@@ -393,4 +394,107 @@ fn any_change_restarts_accumulation() {
         assert!(restarted, "{what}: accumulation did not restart");
         assert!(hair_shown(&mut app), "{what}: the hair is drawn again");
     }
+}
+
+/// The lookdev app with a window-sized camera (as the render world would size its sums), the Reference view on
+/// and the groom as its source.
+fn app_with_reference() -> App {
+    let mut app = app_with_camera(4);
+    app.add_plugins(ReferenceViewPlugin);
+    let lines: Vec<Vec<Vec3>> = (0..200)
+        .map(|k| {
+            let x = -0.06 + 0.0006 * k as f32;
+            vec![
+                Vec3::new(x, 0.0, 0.0),
+                Vec3::new(x, -0.1, 0.0),
+                Vec3::new(x + 0.01, -0.2, 0.0),
+            ]
+        })
+        .collect();
+    let strands = Strands::from_polylines(lines.iter().map(Vec::as_slice), 4e-4);
+    app.insert_resource(ReferenceSource::new(&strands, None, Vec3::splat(0.05)));
+    let world = app.world_mut();
+    let entity = world
+        .query_filtered::<Entity, With<Progressive>>()
+        .single(world)
+        .unwrap();
+    let transform = Transform::from_xyz(0.0, -0.1, -0.25).looking_at(Vec3::new(0.0, -0.1, 0.0), Vec3::Y);
+    world.entity_mut(entity).insert((
+        transform,
+        GlobalTransform::from(transform),
+        SampleSums {
+            size: UVec2::new(24, 16),
+            buffer: Handle::default(),
+        },
+    ));
+    let mut view = world.resource_mut::<ReferenceView>();
+    (view.enabled, view.settle_s, view.target_spp) = (true, 0.0, 8);
+    app
+}
+
+fn reference_spp(app: &App) -> u32 {
+    app.world()
+        .resource::<ReferenceView>()
+        .reference
+        .as_ref()
+        .map_or(0, |r| r.spp)
+}
+
+/// On: the path tracer fills in the view pass by pass while frames go on; a real-time image handed in is compared
+/// over the hair (itself: no error; 10 % brighter: +10 %); a light move cancels it and starts a new reference of
+/// the new view; off: nothing is kept.
+#[test]
+fn reference_view_converges_compares_and_restarts_on_change() {
+    let mut app = app_with_reference();
+    update_until(&mut app, |w| {
+        w.resource::<ReferenceView>()
+            .reference
+            .as_ref()
+            .is_some_and(|r| r.spp == 8)
+    });
+    let view = app.world().resource::<ReferenceView>();
+    let (first, generation) = (view.reference.clone().unwrap(), view.generation);
+    assert_eq!((first.image.width, first.image.height), (24, 16));
+    let hair = first.coverage.iter().filter(|c| **c >= 0.5).count();
+    assert!(hair > 20, "the groom is in view: {hair} hair pixels");
+    for (scale, expected) in [(1.0, 0.0), (1.1, 0.1)] {
+        let mut realtime = first.image.clone();
+        realtime.pixels.iter_mut().for_each(|p| *p *= scale);
+        let mut view = app.world_mut().resource_mut::<ReferenceView>();
+        view.set_realtime(&realtime);
+        let e = view.error.expect("an error once both images are in");
+        assert!((e.bias - expected).abs() < 1e-4, "×{scale}: bias {}", e.bias);
+    }
+    app.world_mut()
+        .query::<&mut HairLight>()
+        .iter_mut(app.world_mut())
+        .next()
+        .unwrap()
+        .direction = Vec3::new(0.0, 0.8, 0.6);
+    app.update();
+    let view = app.world().resource::<ReferenceView>();
+    assert!(view.generation > generation, "a new view");
+    assert!(
+        view.reference.is_none() && view.error.is_none(),
+        "the old reference is dropped"
+    );
+    update_until(&mut app, |w| {
+        w.resource::<ReferenceView>()
+            .reference
+            .as_ref()
+            .is_some_and(|r| r.spp == 8)
+    });
+    let second = app.world().resource::<ReferenceView>().reference.clone().unwrap();
+    assert_ne!(
+        first.image.pixels, second.image.pixels,
+        "the new light is in the new reference"
+    );
+    app.world_mut().resource_mut::<ReferenceView>().enabled = false;
+    app.update();
+    let view = app.world().resource::<ReferenceView>();
+    assert!(
+        !view.rendering() && view.reference.is_none(),
+        "off keeps nothing running"
+    );
+    assert_eq!(reference_spp(&app), 0);
 }

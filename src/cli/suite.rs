@@ -420,7 +420,7 @@ fn write_side_by_side(
 /// loaded in `scene`), converged over `--realtime-samples`, with the suite's deep-opacity layers and map
 /// resolution, and no head sphere (the CPU renderers have none).
 fn realtime(path: &Path, desc: &Scene, scene: &ReferenceScene, args: &SuiteArgs) -> Result<Image, ReferenceCliError> {
-    let mut request = RenderRequest::new(desc, scene.strands.clone(), scene.fiber.clone());
+    let mut request = RenderRequest::new(desc, (*scene.strands).clone(), scene.fiber.clone());
     request.samples = args.realtime_samples;
     request.deep_opacity.resolution = args.map_resolution;
     if let Some(layers) = args.layers {

@@ -7,6 +7,7 @@
 //! the image is bit-identical whatever the thread count and however the samples are split into passes.
 
 pub mod attribution;
+pub mod background;
 pub mod bvh;
 pub mod chart;
 pub mod metrics;
@@ -18,6 +19,7 @@ pub mod traced_fiber;
 pub mod tracer;
 
 use std::path::Path;
+use std::sync::Arc;
 use std::time::Instant;
 
 use glam::Vec3;
@@ -64,6 +66,25 @@ impl Camera {
         }
     }
 
+    /// The camera whose `w`×`h` image covers the region of this one's pixels from (`x0`, `y0`) that is `k`·`w` ×
+    /// `k`·`h` wide, each of its pixels `k`×`k` of these: its pixel (x, y) is this one's (x0 + k x, y0 + k y), so a
+    /// box average of this camera's image over those blocks is what the window's pixel integrates.
+    pub fn window(&self, (x0, y0): (u32, u32), (w, h): (u32, u32), k: u32) -> Self {
+        let (sx, sy) = ((k * w) as f32 / self.width as f32, (k * h) as f32 / self.height as f32);
+        let (cx, cy) = (
+            2.0 * x0 as f32 / self.width as f32 - 1.0 + sx,
+            1.0 - 2.0 * y0 as f32 / self.height as f32 - sy,
+        );
+        Self {
+            origin: self.origin,
+            forward: self.forward + cx * self.right + cy * self.up,
+            right: self.right * sx,
+            up: self.up * sy,
+            width: w,
+            height: h,
+        }
+    }
+
     /// The ray through image point (x, y) in pixels from the top-left corner (pixel centres at +0.5).
     pub fn ray(&self, x: f32, y: f32) -> Ray {
         let sx = 2.0 * x / self.width as f32 - 1.0;
@@ -80,8 +101,8 @@ impl Camera {
 pub struct ReferenceScene {
     /// The camera.
     pub camera: Camera,
-    /// The fibres.
-    pub bvh: SegmentBvh,
+    /// The fibres (shared: views of one groom, such as the app's background reference, build it once).
+    pub bvh: Arc<SegmentBvh>,
     /// The lights.
     pub lights: Vec<Light>,
     /// Background radiance, W/(m²·sr), RGB: seen by camera rays that miss, and lighting the hair from every
@@ -92,7 +113,7 @@ pub struct ReferenceScene {
     /// The scene's quality settings (default sample count, table size).
     pub settings: crate::scene::RenderSettings,
     /// The strands the BVH was built from (the deep-opacity twin rasterises them).
-    pub strands: Strands,
+    pub strands: Arc<Strands>,
 }
 
 impl ReferenceScene {
@@ -108,12 +129,12 @@ impl ReferenceScene {
     pub fn new(scene: &Scene, strands: &Strands, fiber: FiberParams) -> Self {
         Self {
             camera: Camera::new(&scene.camera),
-            bvh: SegmentBvh::new(strands),
+            bvh: Arc::new(SegmentBvh::new(strands)),
             lights: scene.lights.clone(),
             background: scene.background,
             fiber,
             settings: scene.render.clone(),
-            strands: strands.clone(),
+            strands: Arc::new(strands.clone()),
         }
     }
 }
@@ -182,6 +203,22 @@ pub fn render(
     passes: u32,
     mut after_pass: impl FnMut(&Rendered),
 ) -> Rendered {
+    render_while(scene, method, spp, seed, passes, |r| {
+        after_pass(r);
+        true
+    })
+}
+
+/// [`render`], stopping after the first pass for which `go_on` returns false (a cancelled background render);
+/// the result holds the samples rendered so far.
+pub fn render_while(
+    scene: &ReferenceScene,
+    method: &dyn Integrator,
+    spp: u32,
+    seed: u64,
+    passes: u32,
+    mut go_on: impl FnMut(&Rendered) -> bool,
+) -> Rendered {
     let cam = scene.camera;
     let n = (cam.width * cam.height) as usize;
     let mut sum = vec![(Vec3::ZERO, 0u32, Split::default()); n];
@@ -224,7 +261,9 @@ pub fn render(
             out.aovs.set_mean(i, split, k1);
         }
         (out.rays, out.seconds) = (rays, start.elapsed().as_secs_f64());
-        after_pass(&out);
+        if !go_on(&out) {
+            break;
+        }
     }
     out
 }
@@ -247,6 +286,12 @@ mod tests {
         // Top edge is 45° up; the right edge is to the camera's right (forward × up = -x here).
         assert!((cam.ray(100.0, 0.0).dir - Vec3::new(0.0, 1.0, 1.0).normalize()).length() < 1e-6);
         assert!(cam.ray(200.0, 50.0).dir.x < 0.0);
+        // A window of 3×2-pixel blocks, off centre: its rays are the full camera's at the matching points.
+        let window = cam.window((10, 4), (60, 40), 3);
+        for (x, y) in [(0.0, 0.0), (0.5, 0.5), (60.0, 40.0), (17.25, 33.5)] {
+            let (a, b) = (window.ray(x, y).dir, cam.ray(10.0 + 3.0 * x, 4.0 + 3.0 * y).dir);
+            assert!((a - b).length() < 1e-5, "({x}, {y}): {a} vs {b}");
+        }
         assert!(
             (light_sample(
                 &Light::Point {

@@ -92,6 +92,11 @@ pub fn spawn_hair(
         .id()
 }
 
+/// The head sphere is drawn this much smaller than the scalp the strands grow from (so roots are not hidden).
+pub const HEAD_SCALE: f32 = 0.97;
+/// The head's radiance, linear RGB: unlit and dark, so it hides the hair behind it without lighting it.
+pub const HEAD_RADIANCE: Vec3 = Vec3::new(0.03, 0.025, 0.022);
+
 /// Spawns the head: a dark unlit sphere slightly inside the scalp, in the main view only, so hair behind the
 /// head is depth-tested away (it casts no deep-opacity shadow).
 pub fn spawn_head(
@@ -101,12 +106,12 @@ pub fn spawn_head(
     (centre, radius): (Vec3, f32),
 ) {
     let material = StandardMaterial {
-        base_color: Color::linear_rgb(0.03, 0.025, 0.022),
+        base_color: Color::linear_rgb(HEAD_RADIANCE.x, HEAD_RADIANCE.y, HEAD_RADIANCE.z),
         unlit: true,
         ..default()
     };
     commands.spawn((
-        Mesh3d(assets.meshes.add(Sphere::new(0.97 * radius).mesh().uv(64, 32))),
+        Mesh3d(assets.meshes.add(Sphere::new(HEAD_SCALE * radius).mesh().uv(64, 32))),
         MeshMaterial3d(standard.add(material)),
         Transform::from_translation(centre),
     ));

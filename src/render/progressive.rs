@@ -11,22 +11,25 @@
 use std::borrow::Cow;
 
 use bevy::asset::AssetEvent;
-use bevy::camera::CameraMainTextureUsages;
+use bevy::asset::RenderAssetUsages;
+use bevy::camera::{CameraMainTextureUsages, CameraUpdateSystems};
 use bevy::core_pipeline::{Core3d, Core3dSystems};
 use bevy::prelude::*;
 use bevy::render::camera::TemporalJitter;
 use bevy::render::extract_component::{ExtractComponent, ExtractComponentPlugin};
+use bevy::render::render_asset::RenderAssets;
 use bevy::render::render_resource::binding_types::{
     storage_buffer_sized, texture_2d, texture_storage_2d, uniform_buffer,
 };
 use bevy::render::render_resource::{
-    BindGroupEntries, BindGroupLayoutDescriptor, BindGroupLayoutEntries, Buffer, BufferDescriptor, BufferUsages,
-    CachedComputePipelineId, ComputePassDescriptor, ComputePipelineDescriptor, PipelineCache, ShaderStages, ShaderType,
-    StorageTextureAccess, TextureFormat, TextureSampleType, TextureUsages, UniformBuffer,
+    BindGroupEntries, BindGroupLayoutDescriptor, BindGroupLayoutEntries, CachedComputePipelineId,
+    ComputePassDescriptor, ComputePipelineDescriptor, PipelineCache, ShaderStages, ShaderType, StorageTextureAccess,
+    TextureFormat, TextureSampleType, TextureUsages, UniformBuffer,
 };
 use bevy::render::renderer::{RenderContext, RenderDevice, RenderQueue, ViewQuery};
+use bevy::render::storage::{GpuShaderBuffer, ShaderBuffer};
 use bevy::render::view::ViewTarget;
-use bevy::render::{Render, RenderApp, RenderStartup, RenderSystems};
+use bevy::render::{RenderApp, RenderStartup};
 
 use super::deep_opacity::{DeepOpacityMaps, PipelinesSettled};
 use super::hair::HairGroom;
@@ -70,6 +73,16 @@ impl Progressive {
         }
         Vec2::new(radical_inverse(k, 2), radical_inverse(k, 3)) - 0.5
     }
+}
+
+/// A progressive camera's running sum of its samples: RGBA f32 per pixel of its target, row-major from the top
+/// (the mean is the sum over [`Progressive::samples`]); the Reference view reads it back.
+#[derive(Component, ExtractComponent, Clone, Debug)]
+pub struct SampleSums {
+    /// Target size, pixels.
+    pub size: UVec2,
+    /// The sums.
+    pub buffer: Handle<ShaderBuffer>,
 }
 
 /// What a camera needs to average jittered samples: [`Progressive`], its jitter, and a main texture the
@@ -147,19 +160,20 @@ pub struct ProgressivePlugin;
 
 impl Plugin for ProgressivePlugin {
     fn build(&self, app: &mut App) {
-        app.add_plugins(ExtractComponentPlugin::<Progressive>::default());
+        app.add_plugins((
+            ExtractComponentPlugin::<Progressive>::default(),
+            ExtractComponentPlugin::<SampleSums>::default(),
+        ))
+        .add_systems(PostUpdate, size_sample_sums.after(CameraUpdateSystems));
         let Some(render_app) = app.get_sub_app_mut(RenderApp) else {
             return;
         };
-        render_app
-            .add_systems(RenderStartup, init_pipeline)
-            .add_systems(Render, prepare_sums.in_set(RenderSystems::PrepareResources))
-            .add_systems(
-                Core3d,
-                accumulate_samples
-                    .after(Core3dSystems::MainPass)
-                    .before(Core3dSystems::PostProcess),
-            );
+        render_app.add_systems(RenderStartup, init_pipeline).add_systems(
+            Core3d,
+            accumulate_samples
+                .after(Core3dSystems::MainPass)
+                .before(Core3dSystems::PostProcess),
+        );
     }
 }
 
@@ -175,13 +189,6 @@ struct AccumulateInfo {
 struct AccumulatePipeline {
     layout: BindGroupLayoutDescriptor,
     pipeline: CachedComputePipelineId,
-}
-
-/// A view's running sum, RGBA f32 per pixel.
-#[derive(Component)]
-struct SampleSums {
-    size: UVec2,
-    buffer: Buffer,
 }
 
 fn init_pipeline(mut commands: Commands, cache: Res<PipelineCache>) {
@@ -207,24 +214,22 @@ fn init_pipeline(mut commands: Commands, cache: Res<PipelineCache>) {
     commands.insert_resource(AccumulatePipeline { layout, pipeline });
 }
 
-/// Gives each progressive view a sum buffer of its size (a new one, zeroed, when the size changes).
-fn prepare_sums(
+/// Gives each progressive camera a sum buffer of its target's size (a new one, zeroed, when the size changes).
+/// It lives in the main world so that it can be read back ([`SampleSums`]).
+fn size_sample_sums(
     mut commands: Commands,
-    device: Res<RenderDevice>,
-    views: Query<(Entity, &ViewTarget, Option<&SampleSums>), With<Progressive>>,
+    mut buffers: ResMut<Assets<ShaderBuffer>>,
+    cameras: Query<(Entity, &Camera, Option<&SampleSums>), With<Progressive>>,
 ) {
-    for (entity, target, sums) in &views {
-        let texture = target.main_texture();
-        let size = UVec2::new(texture.width(), texture.height());
+    for (entity, camera, sums) in &cameras {
+        let Some(size) = camera.physical_target_size() else {
+            continue;
+        };
         if sums.is_some_and(|s| s.size == size) {
             continue;
         }
-        let buffer = device.create_buffer(&BufferDescriptor {
-            label: Some("hair_progressive_sums"),
-            size: (size.x as u64 * size.y as u64 * 16).max(16),
-            usage: BufferUsages::STORAGE,
-            mapped_at_creation: false,
-        });
+        let bytes = (size.x as usize * size.y as usize * 16).max(16);
+        let buffer = buffers.add(ShaderBuffer::with_size(bytes, RenderAssetUsages::RENDER_WORLD));
         commands.entity(entity).insert(SampleSums { size, buffer });
     }
 }
@@ -234,18 +239,24 @@ fn accumulate_samples(
     view: ViewQuery<(&Progressive, &ViewTarget, &SampleSums)>,
     pipeline: Res<AccumulatePipeline>,
     cache: Res<PipelineCache>,
+    buffers: Res<RenderAssets<GpuShaderBuffer>>,
     device: Res<RenderDevice>,
     queue: Res<RenderQueue>,
     mut ctx: RenderContext,
 ) {
     let (progressive, target, sums) = view.into_inner();
-    let Some(compute) = cache.get_compute_pipeline(pipeline.pipeline) else {
+    let (Some(compute), Some(buffer)) = (cache.get_compute_pipeline(pipeline.pipeline), buffers.get(&sums.buffer))
+    else {
         return;
     };
-    if target.main_texture_format() != TextureFormat::Rgba16Float || progressive.samples == 0 {
+    let texture = target.main_texture();
+    let size = sums.size;
+    if target.main_texture_format() != TextureFormat::Rgba16Float
+        || progressive.samples == 0
+        || UVec2::new(texture.width(), texture.height()) != size
+    {
         return;
     }
-    let size = sums.size;
     let mut uniform = UniformBuffer::from(AccumulateInfo {
         info: UVec4::new(size.x, size.y, progressive.samples, progressive.adding as u32),
     });
@@ -254,7 +265,12 @@ fn accumulate_samples(
     let bind_group = device.create_bind_group(
         "hair_progressive",
         &cache.get_bind_group_layout(&pipeline.layout),
-        &BindGroupEntries::sequential((&uniform, post.source, sums.buffer.as_entire_binding(), post.destination)),
+        &BindGroupEntries::sequential((
+            &uniform,
+            post.source,
+            buffer.buffer.as_entire_binding(),
+            post.destination,
+        )),
     );
     let mut pass = ctx.command_encoder().begin_compute_pass(&ComputePassDescriptor {
         label: Some("hair_progressive"),

@@ -1,6 +1,8 @@
 //! The lookdev panel (egui). Sliders edit a draft of the look; a valid draft that differs from the current
 //! look is committed once (so a drag of n steps bakes at most n times, and an idle frame bakes nothing).
 
+pub mod reference_view;
+
 use std::path::PathBuf;
 
 use bevy::prelude::*;
@@ -14,6 +16,7 @@ use crate::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySettings};
 use crate::render::luts::{HairLook, TableBakes};
 use crate::render::progressive::Progressive;
 use crate::rig::LightRig;
+use reference_view::ReferenceView;
 
 /// Strand and segment counts for the stats line.
 #[derive(Resource, Clone, Copy, Debug, Default)]
@@ -216,7 +219,74 @@ fn preset_controls(ui: &mut egui::Ui, editor: &mut LookEditor) -> bool {
     changed
 }
 
-/// The side panel: look, terms, deep opacity, lights, presets and the stats line.
+/// The Reference section: the toggle and how far the reference and the real-time image's error against it are.
+fn reference_controls(ui: &mut egui::Ui, view: &mut ReferenceView) {
+    let mut enabled = view.enabled;
+    if ui
+        .checkbox(&mut enabled, "path trace this view on the CPU (R flips the image)")
+        .changed()
+    {
+        view.enabled = enabled;
+    }
+    if !view.enabled {
+        return;
+    }
+    let progress = match &view.reference {
+        None if view.rendering() => "reference: first sample…".to_string(),
+        None => "reference: starts once the view stays still".to_string(),
+        Some(r) => format!(
+            "reference: {} spp in {:.0} s{}",
+            r.spp,
+            r.seconds,
+            if view.rendering() { "" } else { " (done)" }
+        ),
+    };
+    ui.label(progress);
+    ui.label(match (view.error, &view.problem) {
+        (Some(e), _) => format!(
+            "real-time vs reference: mean bias {:+.1} %, 8×8-block RMSE {:.1} % (includes the reference's noise)",
+            100.0 * e.bias,
+            100.0 * e.block_rmse
+        ),
+        (None, Some(p)) => format!("no error to show: {p}"),
+        (None, None) => "real-time vs reference: waiting for both images".to_string(),
+    });
+    if view.showing {
+        ui.colored_label(
+            egui::Color32::from_rgb(120, 200, 255),
+            "showing the reference (R: real-time)",
+        );
+    }
+}
+
+/// Paints the reference over the whole window when the flip key shows it; `texture` keeps its upload.
+fn reference_overlay(ui: &egui::Ui, view: &ReferenceView, texture: &mut Option<(u64, u32, egui::TextureHandle)>) {
+    let Some(r) = view.reference.as_ref().filter(|_| view.showing) else {
+        return;
+    };
+    let stamp = (view.generation, r.spp);
+    if texture.as_ref().is_none_or(|(g, s, _)| (*g, *s) != stamp) {
+        let rgb = r.image.tonemapped();
+        let image = egui::ColorImage::from_rgb([r.image.width as usize, r.image.height as usize], &rgb);
+        match texture {
+            Some((g, s, handle)) => {
+                handle.set(image, egui::TextureOptions::LINEAR);
+                (*g, *s) = stamp;
+            }
+            None => {
+                let handle = ui.ctx().load_texture("reference", image, egui::TextureOptions::LINEAR);
+                *texture = Some((stamp.0, stamp.1, handle));
+            }
+        }
+    }
+    if let Some((_, _, handle)) = texture {
+        let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+        ui.painter()
+            .image(handle.id(), ui.ctx().viewport_rect(), uv, egui::Color32::WHITE);
+    }
+}
+
+/// The side panel: look, terms, deep opacity, lights, presets, the Reference view and the stats line.
 #[allow(clippy::too_many_arguments)]
 pub fn panel(
     mut contexts: EguiContexts,
@@ -229,6 +299,8 @@ pub fn panel(
     stats: Option<Res<GroomStats>>,
     progressive: Query<&Progressive>,
     time: Res<Time>,
+    mut reference: Option<ResMut<ReferenceView>>,
+    mut reference_texture: Local<Option<(u64, u32, egui::TextureHandle)>>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     let mut draft_changed = false;
@@ -243,6 +315,9 @@ pub fn panel(
             .layer_id(egui::LayerId::background())
             .max_rect(ctx.viewport_rect()),
     );
+    if let Some(view) = reference.as_deref() {
+        reference_overlay(&root, view, &mut reference_texture);
+    }
     egui::Panel::left("lookdev").resizable(true).show(&mut root, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
             ui.heading("Fibre");
@@ -272,6 +347,10 @@ pub fn panel(
                 slider(ui, "azimuth (°)", &mut l.azimuth_deg, -180.0..=180.0);
                 slider(ui, "elevation (°)", &mut l.elevation_deg, -89.0..=89.0);
                 slider(ui, "intensity (W/m²)", &mut l.intensity, 0.0..=20.0);
+            }
+            if let Some(view) = reference.as_deref_mut() {
+                ui.heading("Reference");
+                reference_controls(ui, view);
             }
             ui.heading("Presets");
             draft_changed |= preset_controls(ui, &mut editor);

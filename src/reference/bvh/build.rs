@@ -55,18 +55,39 @@ fn area(min: Vec3, max: Vec3) -> f32 {
     d.x * d.y + d.y * d.z + d.z * d.x
 }
 
-/// Best binned-SAH split: (axis, bin boundary) or `None` when a leaf is cheaper or nothing separates.
-fn best_split(prims: &[Prim], cmin: Vec3, cmax: Vec3) -> Option<(usize, f32)> {
-    let mut best = (f32::INFINITY, 0, 0.0);
+/// A split: pieces whose centroid falls in bins `..=last` along `axis` go left.
+#[derive(Clone, Copy)]
+struct Split {
+    axis: usize,
+    lo: f32,
+    scale: f32,
+    last: usize,
+}
+
+impl Split {
+    /// The bin of a centroid: the one function both the cost and the partition use, so they agree.
+    fn bin(&self, centroid: Vec3) -> usize {
+        (((centroid[self.axis] - self.lo) * self.scale) as usize).min(BINS - 1)
+    }
+}
+
+/// Best binned-SAH split, or `None` when a leaf is cheaper or nothing separates.
+fn best_split(prims: &[Prim], cmin: Vec3, cmax: Vec3) -> Option<Split> {
+    let mut best: (f32, Option<Split>) = (f32::INFINITY, None);
     for axis in 0..3 {
         let (lo, hi) = (cmin[axis], cmax[axis]);
         if hi - lo <= 1e-12 {
             continue;
         }
-        let scale = BINS as f32 / (hi - lo);
+        let mut split = Split {
+            axis,
+            lo,
+            scale: BINS as f32 / (hi - lo),
+            last: 0,
+        };
         let mut bins = [(0usize, Vec3::INFINITY, Vec3::NEG_INFINITY); BINS];
         for p in prims {
-            let b = (((p.centroid[axis] - lo) * scale) as usize).min(BINS - 1);
+            let b = split.bin(p.centroid);
             bins[b] = (bins[b].0 + 1, bins[b].1.min(p.min), bins[b].2.max(p.max));
         }
         let mut right = [0.0f32; BINS];
@@ -80,11 +101,12 @@ fn best_split(prims: &[Prim], cmin: Vec3, cmax: Vec3) -> Option<(usize, f32)> {
             (n, bmin, bmax) = (n + bins[b].0, bmin.min(bins[b].1), bmax.max(bins[b].2));
             let cost = n as f32 * area(bmin, bmax) + right[b + 1];
             if n > 0 && n < prims.len() && cost < best.0 {
-                best = (cost, axis, lo + (b + 1) as f32 / scale);
+                split.last = b;
+                best = (cost, Some(split));
             }
         }
     }
-    best.0.is_finite().then_some((best.1, best.2))
+    best.1
 }
 
 /// Builds the subtree of `prims` (whose first element is segment slot `base`); node indices are local.
@@ -99,18 +121,24 @@ fn build_binary(prims: &mut [Prim], base: u32) -> Vec<BinaryNode> {
     if prims.len() <= MAX_LEAF {
         return leaf;
     }
+    // Both sides non-empty, or the recursion would never end.
     let mid = match best_split(prims, cmin, cmax) {
-        Some((axis, at)) => {
+        Some(split) => {
             let mut i = 0;
             for j in 0..prims.len() {
-                if prims[j].centroid[axis] < at {
+                if split.bin(prims[j].centroid) <= split.last {
                     prims.swap(i, j);
                     i += 1;
                 }
             }
             i
         }
-        None => prims.len() / 2,
+        None => 0,
+    };
+    let mid = if mid == 0 || mid == prims.len() {
+        prims.len() / 2
+    } else {
+        mid
     };
     let (l, r) = prims.split_at_mut(mid);
     let mid = mid as u32;

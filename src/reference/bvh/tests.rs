@@ -180,3 +180,29 @@ fn offset_is_signed_distance_over_radius() {
     };
     assert!(bvh.intersect(&miss, 10.0, NO_SEGMENT).is_none());
 }
+
+/// Evenly spaced parallel strands put centroids exactly on bin boundaries: the build once partitioned by a
+/// different rounding than it binned by, got an empty side and recursed until the stack overflowed. Now it
+/// builds, and every strand is found.
+#[test]
+fn evenly_spaced_strands_build() {
+    let lines: Vec<Vec<Vec3>> = (0..30)
+        .map(|k| {
+            let x = -0.015 + 0.001 * k as f32;
+            vec![
+                Vec3::new(x, 0.0, 0.0),
+                Vec3::new(x, -0.1, 0.0),
+                Vec3::new(x + 0.01, -0.2, 0.0),
+            ]
+        })
+        .collect();
+    let strands = crate::strands::Strands::from_polylines(lines.iter().map(Vec::as_slice), 2e-4);
+    let bvh = SegmentBvh::new(&strands);
+    for k in 0..30 {
+        let ray = Ray {
+            origin: Vec3::new(-0.015 + 0.001 * k as f32, -0.05, -1.0),
+            dir: Vec3::Z,
+        };
+        assert!(bvh.intersect(&ray, 10.0, NO_SEGMENT).is_some(), "strand {k}");
+    }
+}
