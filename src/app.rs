@@ -18,6 +18,7 @@ use crate::render::hair::{HairAssets, spawn_hair, spawn_head};
 use crate::render::headless::{RenderError, RenderRequest};
 use crate::render::progressive::{DEFAULT_SAMPLES, progressive_camera};
 use crate::rig::{LightControl, LightRig, ViewRig, from_angles};
+use crate::ui::auto_quality::{AutoQuality, AutoQualityPlugin};
 use crate::ui::reference_view::{ReferenceSource, ReferenceView, ReferenceViewPlugin};
 use crate::ui::{self, LookEditor};
 
@@ -27,7 +28,8 @@ pub struct AppOptions {
     /// Scene to open; the embedded default when `None`.
     pub scene: Option<PathBuf>,
     /// Self-test: screenshot, change β_R as the slider does, screenshot again, then (given a third path) turn the
-    /// Reference view on, wait for its samples and error, flip to it, screenshot it, exit.
+    /// Reference view on, wait for its samples and error, flip to it, screenshot it, turn Auto on, wait for its
+    /// plan, exit.
     pub screenshot_test: Option<ScreenshotPaths>,
 }
 
@@ -54,7 +56,7 @@ struct ScreenshotTest {
     /// Frames since everything was drawn (or since the last step).
     frame: u32,
     /// 0: waiting for the first image, 1: the slider change, 2: waiting for the new tables, 3: for the files (and
-    /// the reference's samples), 4: the flipped reference's file.
+    /// the reference's samples), 4: the flipped reference's file, 5: Auto's plan, 6: its redraw.
     phase: u8,
 }
 
@@ -90,7 +92,7 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
         auto_create_primary_context: false,
         ..default()
     })
-    .add_plugins((HairRenderPlugin, ReferenceViewPlugin))
+    .add_plugins((HairRenderPlugin, ReferenceViewPlugin, AutoQualityPlugin))
     .insert_resource(request.look.clone())
     .insert_resource(request.deep_opacity.clone())
     .insert_resource(LookEditor::new(&request.look.fiber))
@@ -101,6 +103,7 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
     )))
     .insert_resource(rig)
     .insert_resource(lights)
+    .insert_resource(AutoQuality::with_full_theta(request.look.dims.theta))
     .insert_resource(StartupRequest(request))
     .add_systems(Startup, setup)
     .add_systems(Update, (orbit_with_mouse, apply_view, apply_lights, flip_reference))
@@ -125,10 +128,6 @@ fn setup(
     mut standard: ResMut<Assets<StandardMaterial>>,
 ) {
     let r = &start.0;
-    commands.insert_resource(ui::GroomStats {
-        strands: r.strands.strand_count(),
-        segments: r.strands.segment_count(),
-    });
     spawn_hair(&mut commands, &mut assets, &r.strands, &r.lights, &settings);
     commands.insert_resource(ReferenceSource::new(&r.strands, r.head, r.background));
     if let Some(head) = r.head {
@@ -221,6 +220,7 @@ fn screenshot_test(
     maps: Query<&crate::render::deep_opacity::DeepOpacityMaps>,
     cameras: Query<&crate::render::progressive::Progressive>,
     mut reference: ResMut<ReferenceView>,
+    mut auto: ResMut<AutoQuality>,
     mut exit: MessageWriter<AppExit>,
 ) {
     let drawn = settled.0.load(std::sync::atomic::Ordering::Relaxed)
@@ -282,6 +282,18 @@ fn screenshot_test(
             }
         }
         4 if test.frame > 80 => {
+            reference.enabled = false;
+            auto.enabled = true;
+            (test.phase, test.frame) = (5, 0);
+        }
+        5 if auto.plan.is_some() => {
+            if let Some(plan) = &auto.plan {
+                let decisions: Vec<&str> = plan.choices.iter().map(|c| c.decision.as_str()).collect();
+                println!("auto plan: {:.4} error; {}", plan.error, decisions.join("; "));
+            }
+            (test.phase, test.frame) = (6, 0);
+        }
+        6 if test.frame > 20 => {
             exit.write(AppExit::Success);
         }
         _ => {}

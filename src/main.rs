@@ -21,7 +21,8 @@ enum Command {
         #[arg(long)]
         scene: Option<PathBuf>,
         /// Self-test: write a screenshot, change β as the slider does, write a second one; given a third path, turn
-        /// the Reference view on, wait for a few samples, print its error, flip to it and write a third; exit.
+        /// the Reference view on, wait for a few samples, print its error, flip to it and write a third, then turn
+        /// Auto on and print its plan; exit.
         #[arg(long, num_args = 2..=3, value_names = ["BEFORE", "AFTER", "REFERENCE"])]
         screenshot_test: Option<Vec<PathBuf>>,
     },

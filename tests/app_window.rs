@@ -1,6 +1,6 @@
 //! The lookdev window under Xvfb: it opens, shows the panel and the hair, a slider change (through the panel's
-//! own commit path) alters the image, and the Reference view path traces the view, reports the real-time
-//! image's error and flips to it. Skips loudly without Xvfb or Vulkan, unless CI requires it.
+//! own commit path) alters the image, the Reference view path traces the view, reports the real-time
+//! image's error and flips to it, and Auto plans the view. Skips loudly without Xvfb or Vulkan, unless CI requires it.
 
 use std::path::Path;
 use std::process::{Child, Command};

@@ -7,17 +7,20 @@ use std::time::{Duration, Instant};
 use bevy::asset::AssetPlugin;
 use bevy::prelude::*;
 use bevy::render::camera::TemporalJitter;
+use hair_lookdev::dual::Terms;
 use hair_lookdev::fiber::FiberModel;
 use hair_lookdev::presets;
 use hair_lookdev::render::LookPlugin;
-use hair_lookdev::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySettings, HairLight};
-use hair_lookdev::render::hair::{HairAssets, HairGroom, HairMaterialHandle, spawn_hair};
+use hair_lookdev::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySettings, HairBounds, HairLight};
+use hair_lookdev::render::hair::{HairAssets, HairGroom, HairMaterialHandle, StrandDetail, spawn_hair};
 use hair_lookdev::render::luts::{HairLook, LobeConstants, TableBakes};
 use hair_lookdev::render::material::HairMaterial;
 use hair_lookdev::render::progressive::{Progressive, SampleSums};
 use hair_lookdev::strands::Strands;
 use hair_lookdev::ui::LookEditor;
+use hair_lookdev::ui::auto_quality::{AutoQuality, AutoQualityPlugin};
 use hair_lookdev::ui::reference_view::{ReferenceSource, ReferenceView, ReferenceViewPlugin};
+use hair_lookdev::ui::view_chart::ViewChart;
 
 fn app() -> App {
     let mut app = App::new();
@@ -49,9 +52,14 @@ fn app() -> App {
 
 /// Updates until `done` holds (bakes run on the async compute pool), at most 10 s.
 fn update_until(app: &mut App, done: impl Fn(&World) -> bool) {
+    update_until_s(app, 10, done);
+}
+
+/// Updates until `done` holds, at most `seconds`.
+fn update_until_s(app: &mut App, seconds: u64, done: impl Fn(&World) -> bool) {
     let start = Instant::now();
     while !done(app.world()) {
-        assert!(start.elapsed() < Duration::from_secs(10), "timed out");
+        assert!(start.elapsed() < Duration::from_secs(seconds), "timed out");
         app.update();
         std::thread::sleep(Duration::from_millis(2));
     }
@@ -497,4 +505,125 @@ fn reference_view_converges_compares_and_restarts_on_change() {
         "off keeps nothing running"
     );
     assert_eq!(reference_spp(&app), 0);
+}
+
+/// Auto: a plan of the view lands off the frame and is applied (terms, layers, maps, table, strand detail);
+/// orbiting at the same distance keeps it, a light move plans again (with the camera turned away from the hair:
+/// nothing to measure, nothing dropped), and Auto turned off stops planning.
+#[test]
+fn auto_quality_plans_applies_and_replans_on_change() {
+    let mut app = app_with_reference();
+    app.world_mut().resource_mut::<ReferenceView>().enabled = false;
+    app.add_plugins(AutoQualityPlugin);
+    {
+        let mut auto = app.world_mut().resource_mut::<AutoQuality>();
+        (auto.enabled, auto.width, auto.spp) = (true, 20, 16);
+    }
+    let landed = |w: &World| w.resource::<AutoQuality>().plan.is_some();
+    update_until_s(&mut app, 120, landed);
+    let plan = app.world().resource::<AutoQuality>().plan.clone().unwrap();
+    let q = plan.quality;
+    assert_eq!(plan.choices.len(), 7, "{:?}", plan.choices);
+    assert!(plan.error + plan.noise <= 0.05 + 1e-6, "{plan:?}");
+    let world = app.world();
+    assert_eq!(world.resource::<HairLook>().terms, q.terms);
+    assert_eq!(world.resource::<HairLook>().dims.theta, q.theta_samples);
+    let dom = world.resource::<DeepOpacitySettings>();
+    assert_eq!((dom.layers, dom.resolution), (q.layers, q.resolution));
+    assert_eq!(world.resource::<StrandDetail>().step, q.strand_step);
+    let move_camera = |app: &mut App, t: Transform| {
+        app.world_mut()
+            .query_filtered::<&mut GlobalTransform, With<Progressive>>()
+            .iter_mut(app.world_mut())
+            .for_each(|mut g| *g = GlobalTransform::from(t));
+    };
+    // Half a turn about the hair at the same distance.
+    let hair = {
+        let b = app.world().resource::<HairBounds>();
+        0.5 * (b.min + b.max)
+    };
+    let eye = hair + Vec3::new(0.0, 0.0, 0.25);
+    move_camera(&mut app, Transform::from_translation(eye).looking_at(hair, Vec3::Y));
+    app.update();
+    assert!(landed(app.world()), "an orbit keeps the plan");
+    move_camera(
+        &mut app,
+        Transform::from_translation(eye).looking_at(eye + Vec3::Z, Vec3::Y),
+    );
+    app.world_mut()
+        .query::<&mut HairLight>()
+        .iter_mut(app.world_mut())
+        .next()
+        .unwrap()
+        .direction = Vec3::new(0.0, 0.8, 0.6);
+    app.update();
+    let auto = app.world().resource::<AutoQuality>();
+    assert!(
+        auto.plan.is_none() && auto.progress().is_some(),
+        "a light move plans again"
+    );
+    update_until_s(&mut app, 120, landed);
+    let plan = app.world().resource::<AutoQuality>().plan.clone().unwrap();
+    assert_eq!(plan.choices[0].decision, "everything kept", "{plan:?}");
+    assert_eq!(app.world().resource::<StrandDetail>().step, 1);
+    app.world_mut().resource_mut::<AutoQuality>().turn_off("manual");
+    app.update();
+    let auto = app.world().resource::<AutoQuality>();
+    assert!(!auto.enabled && auto.progress().is_none(), "off stops planning");
+}
+
+/// The view's chart: each configuration, once converged and read back, is a point (its time to converge, its
+/// block error against the latest reference); the current one is named; a new view starts a new chart.
+#[test]
+fn view_chart_measures_each_configuration() {
+    let mut app = app_with_reference();
+    update_until(&mut app, |w| {
+        w.resource::<ReferenceView>()
+            .reference
+            .as_ref()
+            .is_some_and(|r| r.spp == 8)
+    });
+    let reference = app.world().resource::<ReferenceView>().reference.clone().unwrap();
+    for (terms, scale) in [(Terms::DUAL, 1.1), (Terms::SINGLE, 0.5)] {
+        if app.world().resource::<HairLook>().terms != terms {
+            app.world_mut().resource_mut::<HairLook>().terms = terms;
+            update_until(&mut app, |w| {
+                let mut q = w.try_query::<&Progressive>().unwrap();
+                !q.iter(w).all(Progressive::converged)
+            });
+        }
+        converge(&mut app);
+        let mut realtime = reference.image.clone();
+        realtime.pixels.iter_mut().for_each(|p| *p *= scale);
+        app.world_mut().resource_mut::<ReferenceView>().set_realtime(&realtime);
+        app.update();
+    }
+    let world = app.world();
+    let (chart, view) = (world.resource::<ViewChart>(), world.resource::<ReferenceView>());
+    let points = chart.points(view);
+    assert_eq!(
+        points.len(),
+        2,
+        "{:?}",
+        chart.measured.iter().map(|m| &m.label).collect::<Vec<_>>()
+    );
+    assert!(chart.current.starts_with("single") && points[1].method == chart.current);
+    // Block errors of scaled copies: |scale − 1| × rms/mean of the reference's block sums (≥ |scale − 1|).
+    assert!(points.iter().all(|p| p.seconds > 0.0), "{points:?}");
+    assert!(points[0].rel_rmse >= 0.1 - 1e-4, "{points:?}");
+    assert!(
+        (points[1].rel_rmse / points[0].rel_rmse - 5.0).abs() < 1e-3,
+        "{points:?}"
+    );
+    app.world_mut()
+        .query::<&mut HairLight>()
+        .iter_mut(app.world_mut())
+        .next()
+        .unwrap()
+        .direction = Vec3::new(0.0, 0.8, 0.6);
+    app.update();
+    assert!(
+        app.world().resource::<ViewChart>().measured.is_empty(),
+        "a new view, a new chart"
+    );
 }

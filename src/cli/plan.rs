@@ -15,11 +15,13 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use super::reference::ReferenceCliError;
 use super::suite::scene_at_width;
 use crate::dual::Terms;
 use crate::fiber::FiberParams;
+use crate::reference::bvh::SegmentBvh;
 use crate::reference::metrics::block_rel_rmse;
 use crate::reference::offline_dual::OfflineDual;
 use crate::reference::{ReferenceScene, Rendered, render};
@@ -73,13 +75,14 @@ pub struct Quality {
 }
 
 impl Quality {
-    /// The full model: every term, A_b over all orders, 8 layers, 512² maps, the scene's table, every strand.
-    pub fn full(scene: &Scene) -> Self {
+    /// The full model: every term, A_b over all orders, 8 layers, 512² maps, a table of `theta_samples` over θ
+    /// (the scene's), every strand.
+    pub fn full(theta_samples: usize) -> Self {
         Self {
             terms: Terms::DUAL,
             layers: DeepOpacitySettings::default().layers,
             resolution: DeepOpacitySettings::default().resolution,
-            theta_samples: scene.render.theta_samples,
+            theta_samples,
             strand_step: 1,
         }
     }
@@ -124,68 +127,83 @@ pub struct Plan {
 /// Most samples per pixel the estimator raises itself to.
 const MAX_SPP: u32 = 1024;
 
-/// Renders a scene at a [`Quality`] through the maps' CPU twin, one seed, and measures it against the full
-/// model's render.
+/// Renders a view at a [`Quality`] through the maps' CPU twin, one seed, and measures it against the full
+/// model's render; counts its renders for the progress report.
 struct Estimator<'a> {
-    desc: &'a Scene,
-    strands: Strands,
-    fiber: FiberParams,
+    base: &'a ReferenceScene,
     spp: u32,
     full: Rendered,
     /// The full model against itself rendered with another seed: the estimates' own noise.
     noise: f32,
+    go_on: &'a mut dyn FnMut(usize) -> bool,
+    renders: usize,
 }
 
 impl<'a> Estimator<'a> {
     /// The estimator at `spp` samples, doubled (up to [`MAX_SPP`]) until the estimates' own noise is at most
-    /// half the tolerance, so that a change the tolerance would reject is not lost in noise.
-    fn new(desc: &'a Scene, path: &Path, spp: u32, tolerance: f32) -> Result<Self, ReferenceCliError> {
-        let (strands, fiber) = (desc.strands(path)?, desc.fiber_params(path)?);
-        let mut spp = spp.max(1);
+    /// half the tolerance, so that a change the tolerance would reject is not lost in noise. `None` once
+    /// `go_on` (told the renders so far) says stop.
+    fn new(
+        base: &'a ReferenceScene,
+        spp: u32,
+        tolerance: f32,
+        go_on: &'a mut dyn FnMut(usize) -> bool,
+    ) -> Option<Self> {
+        let full_quality = Quality::full(base.settings.theta_samples);
+        let mut e = Self {
+            base,
+            spp: spp.max(1),
+            full: render_at(base, &full_quality, spp.max(1), 1),
+            noise: 0.0,
+            go_on,
+            renders: 1,
+        };
         loop {
-            let full = render_at(desc, &strands, &fiber, &Quality::full(desc), spp, 1);
-            let mut e = Self {
-                desc,
-                strands: strands.clone(),
-                fiber: fiber.clone(),
-                spp,
-                full,
-                noise: 0.0,
-            };
-            e.noise = e.error(&Quality::full(desc), 2);
-            if e.noise <= 0.5 * tolerance || spp >= MAX_SPP {
-                return Ok(e);
+            e.noise = e.error(&full_quality, 2)?;
+            // Infinite: no hair pixel to measure, which more samples do not change.
+            if e.noise <= 0.5 * tolerance || e.spp >= MAX_SPP || e.noise.is_infinite() {
+                return Some(e);
             }
-            spp *= 2;
+            e.spp *= 2;
+            e.full = render_at(base, &full_quality, e.spp, 1);
+            e.renders += 1;
         }
     }
 
-    /// The error of `q` (rendered with `seed`) against the full model's render.
-    fn error(&self, q: &Quality, seed: u64) -> f32 {
-        let test = render_at(self.desc, &self.strands, &self.fiber, q, self.spp, seed);
-        block_rel_rmse(&test.image, &self.full.image, &self.full.coverage, 8).unwrap_or(f32::INFINITY)
+    /// The error of `q` (rendered with `seed`) against the full model's render; `None` when told to stop.
+    fn error(&mut self, q: &Quality, seed: u64) -> Option<f32> {
+        if !(self.go_on)(self.renders) {
+            return None;
+        }
+        let test = render_at(self.base, q, self.spp, seed);
+        self.renders += 1;
+        Some(block_rel_rmse(&test.image, &self.full.image, &self.full.coverage, 8).unwrap_or(f32::INFINITY))
     }
 
     /// The estimated error of `q` against the full model. With another strand set (a level of detail) every
     /// path differs, so the render is as independent of the full one's noise as another seed's would be: that
     /// seed's error ([`Self::noise`]) is taken out in quadrature. Otherwise both share the seed and the camera
     /// rays, and their noise mostly cancels.
-    fn estimate(&self, q: &Quality) -> f32 {
-        let e = match self.error(q, 1) {
+    fn estimate(&mut self, q: &Quality) -> Option<f32> {
+        let e = match self.error(q, 1)? {
             e if e.is_finite() => e,
-            _ => return f32::INFINITY, // a non-finite pixel rejects the candidate
+            _ => return Some(f32::INFINITY), // a non-finite pixel rejects the candidate
         };
-        match q.strand_step {
+        Some(match q.strand_step {
             1 => e,
             _ => (e * e - self.noise * self.noise).max(0.0).sqrt(),
-        }
+        })
     }
 }
 
-/// Offline dual through the maps' CPU twin at quality `q`.
-fn render_at(desc: &Scene, strands: &Strands, fiber: &FiberParams, q: &Quality, spp: u32, seed: u64) -> Rendered {
-    let strands = strands.level_of_detail(q.strand_step);
-    let mut scene = ReferenceScene::new(desc, &strands, fiber.clone());
+/// Offline dual through the maps' CPU twin at quality `q` (the view's fibres replaced by the level of detail).
+fn render_at(base: &ReferenceScene, q: &Quality, spp: u32, seed: u64) -> Rendered {
+    let mut scene = base.clone();
+    if q.strand_step > 1 {
+        let strands = base.strands.level_of_detail(q.strand_step);
+        scene.bvh = Arc::new(SegmentBvh::new(&strands));
+        scene.strands = Arc::new(strands);
+    }
     scene.settings.theta_samples = q.theta_samples;
     let maps = DeepOpacitySettings {
         layers: q.layers,
@@ -194,6 +212,18 @@ fn render_at(desc: &Scene, strands: &Strands, fiber: &FiberParams, q: &Quality, 
     };
     let dual = OfflineDual::new(&scene, q.terms).deep_opacity_maps(&scene, &maps);
     render(&scene, &dual, spp, seed, 1, |_| {})
+}
+
+/// "2nd", "3rd", "4th", "21st", …
+pub fn ordinal(k: usize) -> String {
+    let suffix = match (k % 10, k % 100) {
+        (_, 11..=13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{k}{suffix}")
 }
 
 /// One candidate change: its name and its options for a configuration, the cheapest first.
@@ -239,7 +269,7 @@ fn candidates() -> Vec<Candidate> {
                 .into_iter()
                 .map(|k| {
                     (
-                        format!("every {k}th strand, {k}× wide"),
+                        format!("every {} strand, {k}× wide", ordinal(k)),
                         Quality { strand_step: k, ..*q },
                     )
                 })
@@ -248,14 +278,49 @@ fn candidates() -> Vec<Candidate> {
     ]
 }
 
-/// Plans the scene at `path`: each candidate's cheapest option whose error against the full model (with the
-/// choices before it), plus the estimates' own noise, is within `tolerance` is taken; otherwise the full setting is kept, with the error that
-/// dropping it would cost as the reason.
+/// Estimating renders a plan starting at `spp` takes at most: the full model and its noise render at each
+/// sample count up to [`MAX_SPP`], then every option of every candidate.
+pub fn most_renders(spp: u32) -> usize {
+    let counts = (MAX_SPP / spp.clamp(1, MAX_SPP)).ilog2() as usize + 1;
+    2 * counts
+        + candidates()
+            .iter()
+            .map(|(_, options)| options(&Quality::full(64)).len())
+            .sum::<usize>()
+}
+
+/// Plans the scene at `path` at `width` ([`plan_view`]).
 pub fn plan(path: &Path, tolerance: f32, width: u32, spp: u32) -> Result<Plan, ReferenceCliError> {
     let desc = scene_at_width(path, Some(width))?;
-    let estimator = Estimator::new(&desc, path, spp, tolerance)?;
+    let base = ReferenceScene::new(&desc, &desc.strands(path)?, desc.fiber_params(path)?);
+    Ok(plan_view(&base, tolerance, spp, &mut |_| true).expect("never cancelled"))
+}
+
+/// Plans a view (its camera at the estimating renders' size): each candidate's cheapest option whose error
+/// against the full model (with the choices before it), plus the estimates' own noise, is within `tolerance` is
+/// taken; otherwise the full setting is kept, with the error that dropping it would cost as the reason. Before
+/// each render `go_on` is told how many were done; `None` when it said stop.
+pub fn plan_view(
+    base: &ReferenceScene,
+    tolerance: f32,
+    spp: u32,
+    go_on: &mut dyn FnMut(usize) -> bool,
+) -> Option<Plan> {
+    let mut estimator = Estimator::new(base, spp, tolerance, go_on)?;
     let noise = estimator.noise;
-    let mut quality = Quality::full(&desc);
+    let mut quality = Quality::full(base.settings.theta_samples);
+    if !noise.is_finite() {
+        return Some(Plan {
+            quality,
+            error: 0.0,
+            noise,
+            spp: estimator.spp,
+            choices: vec![Choice {
+                decision: "everything kept".into(),
+                reason: "no hair in the estimating view, so nothing to measure a change by".into(),
+            }],
+        });
+    }
     let mut error = 0.0;
     let mut choices = Vec::new();
     for (name, options) in candidates() {
@@ -264,7 +329,7 @@ pub fn plan(path: &Path, tolerance: f32, width: u32, spp: u32) -> Result<Plan, R
         for (label, q) in options(&quality) {
             // Never below the estimate before: a change adds its error to the earlier ones', and a drop
             // below them is the estimates' noise.
-            let e = estimator.estimate(&q).max(error);
+            let e = estimator.estimate(&q)?.max(error);
             best = Some(best.map_or(e, |b| b.min(e)));
             // Taken only when the estimate plus its own noise is within the tolerance.
             if e + noise <= tolerance {
@@ -307,7 +372,7 @@ pub fn plan(path: &Path, tolerance: f32, width: u32, spp: u32) -> Result<Plan, R
         ),
         reason: "costs nothing at run time (table content only)".into(),
     });
-    Ok(Plan {
+    Some(Plan {
         quality,
         error,
         noise,
@@ -350,7 +415,10 @@ pub fn verify(path: &Path, planned: &Quality, width: u32, samples: u32) -> Resul
         session.rebuild_maps();
         session.converge().map_err(failed)
     };
-    let (full, plan) = (converged(&Quality::full(&desc))?, converged(planned)?);
+    let (full, plan) = (
+        converged(&Quality::full(desc.render.theta_samples))?,
+        converged(planned)?,
+    );
     let coverage: Vec<f32> = full.capture.pixels.iter().map(|p| p[3]).collect();
     let error = block_rel_rmse(&plan.capture.to_image(), &full.capture.to_image(), &coverage, 8).map_err(|source| {
         ReferenceCliError::Metrics {

@@ -23,6 +23,58 @@ pub struct HairMaterialHandle(pub Handle<HairMaterial>);
 #[derive(Component)]
 pub struct HairGroom;
 
+/// The groom as loaded and the assets drawn from it: the ribbons and the segments deep-opacity pass 2 walks,
+/// both of the strands [`StrandDetail`] keeps.
+#[derive(Resource, Clone)]
+pub struct HairGeometry {
+    /// Every strand of the groom.
+    pub strands: std::sync::Arc<Strands>,
+    /// The ribbon mesh.
+    pub mesh: Handle<Mesh>,
+    /// The segments buffer.
+    pub segments: Handle<ShaderBuffer>,
+    /// Strands and segments drawn now.
+    pub drawn: (usize, usize),
+}
+
+/// Strand level of detail: every `step`-th strand is drawn, `step`× as wide, so the hair keeps its coverage
+/// (1: every strand).
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StrandDetail {
+    /// Keep every `step`-th strand.
+    pub step: usize,
+}
+
+impl Default for StrandDetail {
+    fn default() -> Self {
+        Self { step: 1 }
+    }
+}
+
+/// Redraws the groom's ribbons and segments at a new [`StrandDetail`] (same asset handles, so the material,
+/// the maps and the progressive camera see a modified mesh: the maps rebuild, accumulation restarts).
+pub fn apply_strand_detail(
+    detail: Res<StrandDetail>,
+    geometry: Option<ResMut<HairGeometry>>,
+    mut assets: HairAssets,
+    mut bounds: Option<ResMut<HairBounds>>,
+) -> Result {
+    let Some(mut geometry) = geometry.filter(|_| detail.is_changed() && !detail.is_added()) else {
+        return Ok(());
+    };
+    let strands = geometry.strands.level_of_detail(detail.step);
+    assets.meshes.insert(
+        &geometry.mesh,
+        ribbon_mesh(&ribbons(&strands), RenderAssetUsages::RENDER_WORLD),
+    )?;
+    assets.buffers.insert(&geometry.segments, segments_buffer(&strands))?;
+    geometry.drawn = (strands.strand_count(), strands.segment_count());
+    if let Some(b) = bounds.as_mut() {
+        b.set_changed(); // every light's maps are drawn again
+    }
+    Ok(())
+}
+
 /// The asset collections spawning a groom writes to.
 #[derive(SystemParam)]
 pub struct HairAssets<'w> {
@@ -53,6 +105,12 @@ pub fn spawn_hair(
         .meshes
         .add(ribbon_mesh(&ribbons(strands), RenderAssetUsages::RENDER_WORLD));
     let segments = assets.buffers.add(segments_buffer(strands));
+    commands.insert_resource(HairGeometry {
+        strands: std::sync::Arc::new(strands.clone()),
+        mesh: mesh.clone(),
+        segments: segments.clone(),
+        drawn: (strands.strand_count(), strands.segment_count()),
+    });
     let (placeholder, no_counts) = (
         assets.images.add(float_target(1, 1)),
         assets.buffers.add(counts_buffer(1)),

@@ -61,11 +61,13 @@ impl Plugin for LookPlugin {
             .init_resource::<BakeQueue>()
             .init_resource::<DeepOpacitySettings>()
             .init_resource::<DeepOpacityRebuilds>()
+            .init_resource::<hair::StrandDetail>()
             .configure_sets(
                 Update,
                 (HairSystems::Bake, HairSystems::DeepOpacity, HairSystems::Material).chain(),
             )
             .add_systems(Update, (start_bake, finish_bake).chain().in_set(HairSystems::Bake))
+            .add_systems(Update, hair::apply_strand_detail.in_set(HairSystems::Bake))
             .add_systems(
                 Update,
                 (settle_rebuilds, request_rebuilds, time_rebuilds)

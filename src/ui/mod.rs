@@ -1,7 +1,9 @@
 //! The lookdev panel (egui). Sliders edit a draft of the look; a valid draft that differs from the current
 //! look is committed once (so a drag of n steps bakes at most n times, and an idle frame bakes nothing).
 
+pub mod auto_quality;
 pub mod reference_view;
+pub mod view_chart;
 
 use std::path::PathBuf;
 
@@ -13,19 +15,12 @@ use crate::dual::Terms;
 use crate::fiber::{Absorption, ChiangLobes, FiberModel, FiberParams, MarschnerLobes};
 use crate::presets;
 use crate::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySettings};
+use crate::render::hair::{HairGeometry, StrandDetail};
 use crate::render::luts::{HairLook, TableBakes};
 use crate::render::progressive::Progressive;
 use crate::rig::LightRig;
+use auto_quality::AutoQuality;
 use reference_view::ReferenceView;
-
-/// Strand and segment counts for the stats line.
-#[derive(Resource, Clone, Copy, Debug, Default)]
-pub struct GroomStats {
-    /// Strands drawn.
-    pub strands: usize,
-    /// Segments drawn.
-    pub segments: usize,
-}
 
 /// What the panel edits before it reaches the look.
 #[derive(Resource, Clone, Debug)]
@@ -219,73 +214,6 @@ fn preset_controls(ui: &mut egui::Ui, editor: &mut LookEditor) -> bool {
     changed
 }
 
-/// The Reference section: the toggle and how far the reference and the real-time image's error against it are.
-fn reference_controls(ui: &mut egui::Ui, view: &mut ReferenceView) {
-    let mut enabled = view.enabled;
-    if ui
-        .checkbox(&mut enabled, "path trace this view on the CPU (R flips the image)")
-        .changed()
-    {
-        view.enabled = enabled;
-    }
-    if !view.enabled {
-        return;
-    }
-    let progress = match &view.reference {
-        None if view.rendering() => "reference: first sample…".to_string(),
-        None => "reference: starts once the view stays still".to_string(),
-        Some(r) => format!(
-            "reference: {} spp in {:.0} s{}",
-            r.spp,
-            r.seconds,
-            if view.rendering() { "" } else { " (done)" }
-        ),
-    };
-    ui.label(progress);
-    ui.label(match (view.error, &view.problem) {
-        (Some(e), _) => format!(
-            "real-time vs reference: mean bias {:+.1} %, 8×8-block RMSE {:.1} % (includes the reference's noise)",
-            100.0 * e.bias,
-            100.0 * e.block_rmse
-        ),
-        (None, Some(p)) => format!("no error to show: {p}"),
-        (None, None) => "real-time vs reference: waiting for both images".to_string(),
-    });
-    if view.showing {
-        ui.colored_label(
-            egui::Color32::from_rgb(120, 200, 255),
-            "showing the reference (R: real-time)",
-        );
-    }
-}
-
-/// Paints the reference over the whole window when the flip key shows it; `texture` keeps its upload.
-fn reference_overlay(ui: &egui::Ui, view: &ReferenceView, texture: &mut Option<(u64, u32, egui::TextureHandle)>) {
-    let Some(r) = view.reference.as_ref().filter(|_| view.showing) else {
-        return;
-    };
-    let stamp = (view.generation, r.spp);
-    if texture.as_ref().is_none_or(|(g, s, _)| (*g, *s) != stamp) {
-        let rgb = r.image.tonemapped();
-        let image = egui::ColorImage::from_rgb([r.image.width as usize, r.image.height as usize], &rgb);
-        match texture {
-            Some((g, s, handle)) => {
-                handle.set(image, egui::TextureOptions::LINEAR);
-                (*g, *s) = stamp;
-            }
-            None => {
-                let handle = ui.ctx().load_texture("reference", image, egui::TextureOptions::LINEAR);
-                *texture = Some((stamp.0, stamp.1, handle));
-            }
-        }
-    }
-    if let Some((_, _, handle)) = texture {
-        let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
-        ui.painter()
-            .image(handle.id(), ui.ctx().viewport_rect(), uv, egui::Color32::WHITE);
-    }
-}
-
 /// The side panel: look, terms, deep opacity, lights, presets, the Reference view and the stats line.
 #[allow(clippy::too_many_arguments)]
 pub fn panel(
@@ -296,11 +224,14 @@ pub fn panel(
     mut lights: ResMut<LightRig>,
     bakes: Res<TableBakes>,
     rebuilds: Res<DeepOpacityRebuilds>,
-    stats: Option<Res<GroomStats>>,
+    geometry: Option<Res<HairGeometry>>,
     progressive: Query<&Progressive>,
     time: Res<Time>,
     mut reference: Option<ResMut<ReferenceView>>,
     mut reference_texture: Local<Option<(u64, u32, egui::TextureHandle)>>,
+    mut auto: Option<ResMut<AutoQuality>>,
+    mut detail: ResMut<StrandDetail>,
+    chart: Option<Res<view_chart::ViewChart>>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     let mut draft_changed = false;
@@ -308,6 +239,7 @@ pub fn panel(
     let mut layers = settings.layers;
     let mut dom = settings.clone();
     let mut rig = lights.0.clone();
+    let mut step = detail.step;
     let mut root = egui::Ui::new(
         ctx.clone(),
         "lookdev_root".into(),
@@ -316,7 +248,7 @@ pub fn panel(
             .max_rect(ctx.viewport_rect()),
     );
     if let Some(view) = reference.as_deref() {
-        reference_overlay(&root, view, &mut reference_texture);
+        reference_view::overlay(&root, view, &mut reference_texture);
     }
     egui::Panel::left("lookdev").resizable(true).show(&mut root, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
@@ -341,6 +273,11 @@ pub fn panel(
                     }
                 }
             }
+            ui.heading("Quality");
+            ui.add(egui::Slider::new(&mut step, 1..=8).text("strand detail: every k-th strand, k× wide"));
+            if let Some(auto) = auto.as_deref_mut() {
+                auto_quality::controls(ui, auto);
+            }
             ui.heading("Lights");
             for (k, l) in rig.iter_mut().enumerate() {
                 ui.label(format!("light {k}"));
@@ -350,7 +287,10 @@ pub fn panel(
             }
             if let Some(view) = reference.as_deref_mut() {
                 ui.heading("Reference");
-                reference_controls(ui, view);
+                reference_view::controls(ui, view);
+                if let (true, Some(chart)) = (view.enabled, chart.as_deref()) {
+                    view_chart::show(ui, chart, view);
+                }
             }
             ui.heading("Presets");
             draft_changed |= preset_controls(ui, &mut editor);
@@ -358,7 +298,7 @@ pub fn panel(
                 ui.colored_label(egui::Color32::from_rgb(230, 160, 60), m);
             }
             ui.separator();
-            let s = stats.as_deref().copied().unwrap_or_default();
+            let (strands, segments) = geometry.as_deref().map_or((0, 0), |g| g.drawn);
             if let Some(p) = progressive.iter().next() {
                 ui.label(if p.converged() {
                     format!("{} samples: converged (the hair is not redrawn until something changes)", p.samples)
@@ -373,8 +313,8 @@ pub fn panel(
                 bakes.finished,
                 rebuilds.last_ms,
                 rebuilds.count,
-                s.strands,
-                s.segments
+                strands,
+                segments
             ));
         });
     });
@@ -382,10 +322,15 @@ pub fn panel(
         editor.message = None;
         editor.commit(&mut look);
     }
+    dom.layers = layers;
+    let manual = terms != look.terms || dom != *settings || step != detail.step;
+    if let (true, Some(auto)) = (manual, auto.as_deref_mut()) {
+        auto.turn_off("Auto is off: a planned setting was changed by hand");
+    }
     if terms != look.terms {
         look.terms = terms;
     }
-    dom.layers = layers;
+    detail.set_if_neq(StrandDetail { step });
     settings.set_if_neq(dom);
     lights.set_if_neq(LightRig(rig));
     Ok(())

@@ -13,6 +13,7 @@ use std::sync::{Arc, Mutex};
 
 use bevy::prelude::*;
 use bevy::render::gpu_readback::{Readback, ReadbackComplete};
+use bevy_egui::egui;
 
 use crate::fiber::FiberParams;
 use crate::linear_image::Image as LinearImage;
@@ -42,6 +43,29 @@ pub struct ReferenceSource {
 }
 
 impl ReferenceSource {
+    /// The view of this groom from `camera` under directional `lights` (direction towards each, irradiance) with
+    /// `fiber`; builds the BVH the first time (call it off the frame).
+    pub fn scene(&self, camera: RefCamera, lights: &[(Vec3, Vec3)], fiber: FiberParams) -> ReferenceScene {
+        ReferenceScene {
+            camera,
+            bvh: self
+                .bvh
+                .get_or_init(|| Arc::new(SegmentBvh::new(&self.strands)))
+                .clone(),
+            lights: lights
+                .iter()
+                .map(|&(towards, irradiance)| Light::Directional {
+                    direction: -towards,
+                    irradiance,
+                })
+                .collect(),
+            background: self.background,
+            fiber,
+            settings: RenderSettings::default(),
+            strands: self.strands.clone(),
+        }
+    }
+
     /// The source for a groom.
     pub fn new(strands: &Strands, head: Option<(Vec3, f32)>, background: Vec3) -> Self {
         Self {
@@ -55,12 +79,32 @@ impl ReferenceSource {
 
 /// What the reference depends on: a change of any part cancels it.
 #[derive(Clone, Debug, PartialEq)]
-struct ViewKey {
-    fiber: FiberParams,
+pub struct ViewKey {
+    /// The look's fibre.
+    pub fiber: FiberParams,
     /// Direction towards each light and its irradiance.
-    lights: Vec<(Vec3, Vec3)>,
+    pub lights: Vec<(Vec3, Vec3)>,
     /// The window's camera at its full size.
-    camera: CameraDesc,
+    pub camera: CameraDesc,
+}
+
+impl ViewKey {
+    /// The view of the first progressive camera (of target size `size`), the look and the real-time lights.
+    pub fn of<'a>(
+        look: &HairLook,
+        lights: impl Iterator<Item = &'a HairLight>,
+        transform: &GlobalTransform,
+        projection: &Projection,
+        size: UVec2,
+    ) -> Option<Self> {
+        Some(Self {
+            fiber: look.fiber.clone(),
+            lights: lights
+                .map(|l| (l.direction.normalize_or(Vec3::Y), l.irradiance))
+                .collect(),
+            camera: camera_desc(transform, projection, size)?,
+        })
+    }
 }
 
 /// The real-time image against the reference, over the reference's hair pixels.
@@ -248,7 +292,7 @@ impl Integrator for BehindHead {
 }
 
 /// The window camera as a scene camera of its full size.
-fn camera_desc(transform: &GlobalTransform, projection: &Projection, size: UVec2) -> Option<CameraDesc> {
+pub fn camera_desc(transform: &GlobalTransform, projection: &Projection, size: UVec2) -> Option<CameraDesc> {
     let Projection::Perspective(p) = projection else {
         return None;
     };
@@ -313,38 +357,29 @@ pub fn track_reference(
     }
 }
 
+/// All cores but one (at least one): background work leaves a core to the frame.
+pub fn spare_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1).max(1))
+}
+
 /// Starts the path trace of the current view on all cores but one.
 fn start(view: &ReferenceView, source: &ReferenceSource) -> Option<BackgroundRender> {
     let key = view.key.clone()?;
     let (k, size, origin) = reduction(key.camera.resolution, view.max_pixels);
     let camera = RefCamera::new(&key.camera).window(origin, size, k);
-    let lights = key
-        .lights
-        .iter()
-        .map(|&(towards, irradiance)| Light::Directional {
-            direction: -towards,
-            irradiance,
-        })
-        .collect();
     let tracer = BehindHead {
         tracer: PathTracer::new(&key.fiber).environment(false),
         head: source.head,
     };
-    let (source, fiber) = (source.clone(), key.fiber);
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1).max(1));
-    let scene = move || ReferenceScene {
-        camera,
-        bvh: source
-            .bvh
-            .get_or_init(|| Arc::new(SegmentBvh::new(&source.strands)))
-            .clone(),
-        lights,
-        background: source.background,
-        fiber,
-        settings: RenderSettings::default(),
-        strands: source.strands.clone(),
-    };
-    Some(BackgroundRender::start(scene, tracer, view.target_spp, 1, threads))
+    let source = source.clone();
+    let scene = move || source.scene(camera, &key.lights, key.fiber);
+    Some(BackgroundRender::start(
+        scene,
+        tracer,
+        view.target_spp,
+        1,
+        spare_threads(),
+    ))
 }
 
 /// Reads the window's converged real-time image back (its sample sums over the sample count) for the Reference
@@ -377,13 +412,86 @@ pub fn read_back_realtime(
     );
 }
 
+/// The Reference section: the toggle and how far the reference and the real-time image's error against it are.
+pub fn controls(ui: &mut egui::Ui, view: &mut ReferenceView) {
+    let mut enabled = view.enabled;
+    if ui
+        .checkbox(&mut enabled, "path trace this view on the CPU (R flips the image)")
+        .changed()
+    {
+        view.enabled = enabled;
+    }
+    if !view.enabled {
+        return;
+    }
+    let progress = match &view.reference {
+        None if view.rendering() => "reference: first sample…".to_string(),
+        None => "reference: starts once the view stays still".to_string(),
+        Some(r) => format!(
+            "reference: {} spp in {:.0} s{}",
+            r.spp,
+            r.seconds,
+            if view.rendering() { "" } else { " (done)" }
+        ),
+    };
+    ui.label(progress);
+    ui.label(match (view.error, &view.problem) {
+        (Some(e), _) => format!(
+            "real-time vs reference: mean bias {:+.1} %, 8×8-block RMSE {:.1} % (includes the reference's noise)",
+            100.0 * e.bias,
+            100.0 * e.block_rmse
+        ),
+        (None, Some(p)) => format!("no error to show: {p}"),
+        (None, None) => "real-time vs reference: waiting for both images".to_string(),
+    });
+    if view.showing {
+        ui.colored_label(
+            egui::Color32::from_rgb(120, 200, 255),
+            "showing the reference (R: real-time)",
+        );
+    }
+}
+
+/// Paints the reference over the whole window when the flip key shows it; `texture` keeps its upload.
+pub fn overlay(ui: &egui::Ui, view: &ReferenceView, texture: &mut Option<(u64, u32, egui::TextureHandle)>) {
+    let Some(r) = view.reference.as_ref().filter(|_| view.showing) else {
+        return;
+    };
+    let stamp = (view.generation, r.spp);
+    if texture.as_ref().is_none_or(|(g, s, _)| (*g, *s) != stamp) {
+        let rgb = r.image.tonemapped();
+        let image = egui::ColorImage::from_rgb([r.image.width as usize, r.image.height as usize], &rgb);
+        match texture {
+            Some((g, s, handle)) => {
+                handle.set(image, egui::TextureOptions::LINEAR);
+                (*g, *s) = stamp;
+            }
+            None => {
+                let handle = ui.ctx().load_texture("reference", image, egui::TextureOptions::LINEAR);
+                *texture = Some((stamp.0, stamp.1, handle));
+            }
+        }
+    }
+    if let Some((_, _, handle)) = texture {
+        let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+        ui.painter()
+            .image(handle.id(), ui.ctx().viewport_rect(), uv, egui::Color32::WHITE);
+    }
+}
+
 /// The Reference view: [`track_reference`] always (it needs no renderer); the readback where there is one.
 pub struct ReferenceViewPlugin;
 
 impl Plugin for ReferenceViewPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<ReferenceView>()
-            .add_systems(Update, track_reference.after(crate::render::HairSystems::Material));
+            .init_resource::<super::view_chart::ViewChart>()
+            .add_systems(
+                Update,
+                (track_reference, super::view_chart::record_configurations)
+                    .chain()
+                    .after(crate::render::HairSystems::Material),
+            );
         if app.get_sub_app(bevy::render::RenderApp).is_some() {
             app.add_systems(
                 Update,

@@ -1,0 +1,179 @@
+//! This view's speed-against-error chart, in the panel: every real-time configuration shown since the Reference
+//! view started on this view is a point at (seconds from its last change to its converged image, measured in the
+//! window; its 8×8-block relative RMSE against the reference), all against the latest reference pass, so the
+//! points stay comparable as the reference converges. The current configuration is marked and the Pareto front
+//! drawn (the points no other beats on both). A new view (the reference restarts) starts a new chart.
+
+use std::time::Instant;
+
+use bevy::prelude::*;
+use bevy_egui::egui;
+use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
+
+use super::reference_view::ReferenceView;
+use crate::dual::Terms;
+use crate::linear_image::Image as LinearImage;
+use crate::reference::chart::{ChartPoint, pareto_front};
+use crate::reference::metrics::{BLOCK, block_rel_rmse};
+use crate::render::deep_opacity::DeepOpacitySettings;
+use crate::render::hair::StrandDetail;
+use crate::render::luts::HairLook;
+use crate::render::progressive::Progressive;
+
+/// One configuration's converged real-time image of this view and what it cost.
+#[derive(Clone, Debug)]
+pub struct Measured {
+    /// The configuration, e.g. "dual · 8 layers · 512² · every strand".
+    pub label: String,
+    /// Seconds from its last change to its converged image, as the window measured it.
+    pub seconds: f64,
+    /// Its converged image at the reference's size.
+    pub image: LinearImage,
+}
+
+/// The chart of the current view.
+#[derive(Resource, Default)]
+pub struct ViewChart {
+    /// Every configuration measured on this view, one per label (the latest measurement).
+    pub measured: Vec<Measured>,
+    /// The configuration shown now.
+    pub current: String,
+    generation: u64,
+    restarted_at: Option<Instant>,
+    seconds: Option<f64>,
+    recorded: bool,
+}
+
+impl ViewChart {
+    /// The points against `view`'s latest reference (configurations whose error cannot be measured left out).
+    pub fn points(&self, view: &ReferenceView) -> Vec<ChartPoint> {
+        let Some(r) = &view.reference else {
+            return Vec::new();
+        };
+        self.measured
+            .iter()
+            .filter_map(|m| {
+                let e = block_rel_rmse(&m.image, &r.image, &r.coverage, BLOCK).ok()?;
+                Some(ChartPoint {
+                    method: m.label.clone(),
+                    spp: r.spp,
+                    seconds: m.seconds,
+                    rel_rmse: e as f64,
+                    bias: 0.0,
+                })
+            })
+            .collect()
+    }
+}
+
+/// The configuration as the chart names it.
+pub fn configuration(terms: Terms, settings: &DeepOpacitySettings, detail: StrandDetail) -> String {
+    let model = match (terms.local_backscatter, terms.global_forward) {
+        (true, true) => "dual",
+        (false, true) => "dual without local backscatter",
+        (true, false) => "single + local backscatter",
+        (false, false) => "single",
+    };
+    let strands = match detail.step {
+        1 => "every strand".to_string(),
+        k => format!("every {} strand", crate::cli::plan::ordinal(k)),
+    };
+    format!(
+        "{model}{} · {} layers · {}² · {strands}",
+        if terms.all_orders { "" } else { " (A_1+A_3)" },
+        settings.layers,
+        settings.resolution
+    )
+}
+
+/// Times each configuration from its last restart to convergence and records its image once the Reference view
+/// has read it back; clears the chart when the view changes.
+pub fn record_configurations(
+    mut chart: ResMut<ViewChart>,
+    view: Res<ReferenceView>,
+    look: Res<HairLook>,
+    settings: Res<DeepOpacitySettings>,
+    detail: Res<StrandDetail>,
+    cameras: Query<&Progressive>,
+) {
+    if chart.generation != view.generation {
+        (chart.generation, chart.measured) = (view.generation, Vec::new());
+    }
+    chart.current = configuration(look.terms, &settings, *detail);
+    let Some(p) = cameras.iter().next() else {
+        return;
+    };
+    if p.samples <= 1 && p.adding {
+        (chart.restarted_at, chart.seconds, chart.recorded) = (Some(Instant::now()), None, false);
+    } else if p.converged()
+        && let Some(t) = chart.restarted_at.take()
+    {
+        chart.seconds = Some(t.elapsed().as_secs_f64());
+    }
+    let (Some(seconds), Some(image), false) = (chart.seconds, &view.realtime, chart.recorded) else {
+        return;
+    };
+    let label = chart.current.clone();
+    chart.measured.retain(|m| m.label != label);
+    chart.measured.push(Measured {
+        label,
+        seconds,
+        image: image.clone(),
+    });
+    chart.recorded = true;
+}
+
+/// The chart in the panel (log axes), once the Reference view has a reference and a configuration is measured.
+pub fn show(ui: &mut egui::Ui, chart: &ViewChart, view: &ReferenceView) {
+    let points = chart.points(view);
+    if points.is_empty() {
+        ui.label("chart: shows each configuration once it has converged against the reference");
+        return;
+    }
+    let front = pareto_front(&points);
+    let at = |p: &ChartPoint| [p.seconds.max(1e-6).log10(), p.rel_rmse.max(1e-6).log10()];
+    Plot::new("view_chart")
+        .height(180.0)
+        .legend(Legend::default())
+        .x_axis_label("log₁₀ seconds to converge")
+        .y_axis_label("log₁₀ block RMSE vs reference")
+        .show(ui, |plot| {
+            let line: PlotPoints = front.iter().map(|&k| at(&points[k])).collect();
+            plot.line(Line::new("Pareto front", line).style(egui_plot::LineStyle::dashed_loose()));
+            for p in &points {
+                let current = p.method == chart.current;
+                let marker = Points::new(p.method.clone(), vec![at(p)]).radius(if current { 6.0 } else { 3.5 });
+                plot.points(if current {
+                    marker.shape(egui_plot::MarkerShape::Diamond).filled(true)
+                } else {
+                    marker
+                });
+            }
+        });
+    for p in &points {
+        let mark = if p.method == chart.current { "▶" } else { " " };
+        ui.label(format!(
+            "{mark} {}: {:.2} s, {:.1} %",
+            p.method,
+            p.seconds,
+            100.0 * p.rel_rmse
+        ));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn configurations_are_named_by_what_differs() {
+        let s = DeepOpacitySettings::default();
+        let full = configuration(Terms::DUAL, &s, StrandDetail::default());
+        assert!(full.starts_with("dual ·") && full.contains("every strand"), "{full}");
+        let lod = configuration(Terms::SINGLE, &s, StrandDetail { step: 2 });
+        assert!(lod.starts_with("single") && lod.contains("every 2nd strand"), "{lod}");
+        let ordinals = [1, 2, 3, 4, 11, 12, 21, 22].map(crate::cli::plan::ordinal);
+        assert_eq!(ordinals.join(" "), "1st 2nd 3rd 4th 11th 12th 21st 22nd");
+        assert_ne!(full, lod);
+    }
+}
