@@ -152,6 +152,8 @@ fn chart_measures_every_method_against_the_reference() {
         .collect();
     assert_eq!(rows.len(), 8, "{text}");
     assert!(text.lines().last().unwrap().starts_with("pareto front of"), "{text}");
+    let png = image::open(scratch("chart.png")).expect("the chart's PNG beside its SVG");
+    assert_eq!((png.width(), png.height()), hair_lookdev::reference::chart::SIZE);
     let error = |method: &str, spp: &str| {
         rows.iter().find(|r| r[0] == method && r[1] == spp).unwrap()[3]
             .parse::<f32>()

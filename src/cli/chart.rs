@@ -17,7 +17,10 @@ use super::reference::{
 };
 use super::suite::stem;
 use crate::dual::Terms;
-use crate::reference::chart::{ChartPoint, pareto_front, points_csv, speed_error_svg, suite_points};
+use crate::linear_image::write_rgb8_png;
+use crate::reference::chart::{
+    ChartPoint, SIZE, pareto_front, points_csv, speed_error_rgb, speed_error_svg, suite_points,
+};
 use crate::reference::metrics::{Metrics, compare};
 use crate::reference::render;
 use crate::render::headless::RenderRequest;
@@ -160,21 +163,28 @@ pub fn run_to(args: &ChartArgs, out: &mut dyn Write) -> Result<(), ReferenceCliE
     Ok(())
 }
 
-/// Writes a chart's SVG and CSV and prints its Pareto front.
+/// Writes a chart's SVG, PNG (beside it) and CSV and prints its Pareto front.
 fn write_chart(
     path: &PathBuf,
     title: &str,
     points: &[ChartPoint],
     out: &mut dyn Write,
 ) -> Result<(), ReferenceCliError> {
-    let write = |path: &PathBuf, text: String| {
-        crate::presets::write_atomically(path, text.as_bytes()).map_err(|source| ReferenceCliError::Write {
+    let write = |path: &PathBuf, bytes: Vec<u8>| {
+        crate::presets::write_atomically(path, &bytes).map_err(|source| ReferenceCliError::Write {
             path: path.clone(),
             source,
         })
     };
-    write(path, speed_error_svg(title, points))?;
-    write(&sidecar(path, "csv"), points_csv(points))?;
+    let drawn = |source| ReferenceCliError::Chart {
+        path: path.clone(),
+        source,
+    };
+    write(path, speed_error_svg(title, points).map_err(drawn)?.into_bytes())?;
+    let (rgb, _) = speed_error_rgb(title, points).map_err(drawn)?;
+    let png = sidecar(path, "png");
+    write_rgb8_png(&png, SIZE.0, SIZE.1, &rgb)?;
+    write(&sidecar(path, "csv"), points_csv(points).into_bytes())?;
     let front: Vec<String> = pareto_front(points)
         .into_iter()
         .map(|k| {

@@ -144,6 +144,14 @@ pub enum ReferenceCliError {
     /// Stdout could not be written.
     #[error("<stdout>: {0}")]
     Stdout(std::io::Error),
+    /// A chart could not be drawn.
+    #[error("{path}: {source}")]
+    Chart {
+        /// The chart file.
+        path: PathBuf,
+        /// Why.
+        source: crate::reference::chart::ChartError,
+    },
     /// The voxel grid cannot be built at this cell size.
     #[error(transparent)]
     Grid(#[from] GridError),

@@ -1,8 +1,15 @@
 //! The speed-versus-error chart: each method's wall time (x) against its relative RMSE versus the path-traced
-//! ground truth (y), both on log axes, one line per method through its sample counts, as a standalone SVG,
-//! with the Pareto front (the points no other point beats on both cost and error) drawn as a dashed staircase.
+//! ground truth (y), both on log axes, one line per method through its sample counts, with the Pareto front
+//! (the points no other point beats on both cost and error) drawn as a dashed staircase. One drawing (plotters)
+//! on two backends: SVG, and RGB pixels for a PNG (text in the embedded Ubuntu Light font, so no system font is
+//! needed).
 
 use std::fmt::Write;
+use std::sync::OnceLock;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::{FontStyle, register_font};
 
 /// One measured render.
 #[derive(Clone, Debug, PartialEq)]
@@ -19,12 +26,8 @@ pub struct ChartPoint {
     pub bias: f64,
 }
 
-const WIDTH: f64 = 720.0;
-const HEIGHT: f64 = 480.0;
-const MARGIN: (f64, f64, f64, f64) = (70.0, 20.0, 30.0, 50.0); // left, right, top, bottom
-const COLOURS: [&str; 10] = [
-    "#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf",
-];
+/// Chart size, pixels.
+pub const SIZE: (u32, u32) = (720, 480);
 
 /// Indices of the Pareto front, fastest first: the points that no other point matches or beats on both wall
 /// time and relative RMSE while beating it on one.
@@ -81,126 +84,137 @@ fn decades(values: impl Iterator<Item = f64>) -> (i32, i32) {
     (lo, hi.max(lo + 1))
 }
 
-/// The chart as SVG text: log–log axes with a gridline per decade, a polyline and labelled dots per method.
-pub fn speed_error_svg(title: &str, points: &[ChartPoint]) -> String {
+/// Everything drawing the chart can fail with, as text (a backend's error names what it could not do).
+#[derive(Debug, thiserror::Error)]
+#[error("drawing the chart: {0}")]
+pub struct ChartError(String);
+
+fn drawing<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> ChartError {
+    ChartError(e.to_string())
+}
+
+/// Registers the embedded font plotters measures (both backends) and draws (the bitmap) text with, once.
+fn font() -> Result<(), ChartError> {
+    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+    FONT.get_or_init(|| {
+        register_font("sans-serif", FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT)
+            .map_err(|_| "the embedded font does not parse".to_string())
+    })
+    .clone()
+    .map_err(ChartError)
+}
+
+/// Draws the chart on any plotters backend: log–log axes with a gridline per decade, a line and labelled dots
+/// per method (labels: spp), the Pareto front as a dashed staircase, a legend. Returns each point's position on
+/// the backend, pixels from the top left.
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    points: &[ChartPoint],
+) -> Result<Vec<(i32, i32)>, ChartError>
+where
+    DB::ErrorType: 'static,
+{
     let (xd, yd) = (
         decades(points.iter().map(|p| p.seconds)),
         decades(points.iter().map(|p| p.rel_rmse)),
     );
-    let (l, r, t, b) = MARGIN;
-    let x = |s: f64| l + (s.max(1e-12).log10() - xd.0 as f64) / (xd.1 - xd.0) as f64 * (WIDTH - l - r);
-    let y = |e: f64| HEIGHT - b - (e.max(1e-12).log10() - yd.0 as f64) / (yd.1 - yd.0) as f64 * (HEIGHT - t - b);
-    let mut svg = String::new();
-    let _ = writeln!(
-        svg,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(
-        svg,
-        r#"<rect width="100%" height="100%" fill="white"/><text x="{l}" y="18" font-size="14">{}</text>"#,
-        escape(title)
-    );
-    for d in xd.0..=xd.1 {
-        let px = x(10f64.powi(d));
-        let _ = writeln!(
-            svg,
-            r##"<line x1="{px:.1}" y1="{t}" x2="{px:.1}" y2="{:.1}" stroke="#ddd"/><text x="{px:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
-            HEIGHT - b,
-            HEIGHT - b + 16.0,
-            tick(d)
-        );
-    }
-    for d in yd.0..=yd.1 {
-        let py = y(10f64.powi(d));
-        let _ = writeln!(
-            svg,
-            r##"<line x1="{l}" y1="{py:.1}" x2="{:.1}" y2="{py:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
-            WIDTH - r,
-            l - 6.0,
-            py + 4.0,
-            tick(d)
-        );
-    }
-    let _ = writeln!(
-        svg,
-        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">wall time (s)</text>"#,
-        0.5 * (l + WIDTH - r),
-        HEIGHT - 12.0
-    );
-    let _ = writeln!(
-        svg,
-        r#"<text transform="translate(16 {:.1}) rotate(-90)" text-anchor="middle">relative RMSE vs path-traced reference</text>"#,
-        0.5 * (t + HEIGHT - b)
-    );
+    root.fill(&WHITE).map_err(drawing)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 16))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(
+            (10f64.powi(xd.0)..10f64.powi(xd.1)).log_scale(),
+            (10f64.powi(yd.0)..10f64.powi(yd.1)).log_scale(),
+        )
+        .map_err(drawing)?;
+    chart
+        .configure_mesh()
+        .x_desc("wall time (s)")
+        .y_desc("relative RMSE vs path-traced reference")
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(drawing)?;
     let mut methods: Vec<&str> = Vec::new();
     for p in points {
         if !methods.contains(&p.method.as_str()) {
             methods.push(&p.method);
         }
     }
+    let at = |p: &ChartPoint| (p.seconds.max(1e-12), p.rel_rmse.max(1e-12));
     for (k, method) in methods.iter().enumerate() {
-        let colour = COLOURS[k % COLOURS.len()];
+        let colour = Palette99::pick(k).to_rgba();
         let mine: Vec<&ChartPoint> = points.iter().filter(|p| p.method == *method).collect();
-        let line: Vec<String> = mine
-            .iter()
-            .map(|p| format!("{:.1},{:.1}", x(p.seconds), y(p.rel_rmse)))
-            .collect();
-        let _ = writeln!(
-            svg,
-            r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2"/>"#,
-            line.join(" ")
-        );
-        for p in &mine {
-            let (px, py) = (x(p.seconds), y(p.rel_rmse));
-            let _ = writeln!(
-                svg,
-                r#"<circle cx="{px:.1}" cy="{py:.1}" r="4" fill="{colour}"/><text x="{:.1}" y="{:.1}" fill="{colour}">{}</text>"#,
-                px + 6.0,
-                py - 6.0,
-                p.spp
-            );
-        }
-        let _ = writeln!(
-            svg,
-            r#"<text x="{:.1}" y="{:.1}" fill="{colour}">{} (labels: spp)</text>"#,
-            WIDTH - r - 170.0,
-            t + 16.0 * (k + 1) as f64,
-            escape(method)
-        );
+        chart
+            .draw_series(LineSeries::new(mine.iter().map(|p| at(p)), colour.stroke_width(2)))
+            .map_err(drawing)?
+            .label(format!("{method} (labels: spp)"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2)));
+        chart
+            .draw_series(mine.iter().map(|p| {
+                EmptyElement::at(at(p))
+                    + Circle::new((0, 0), 4, colour.filled())
+                    + Text::new(
+                        p.spp.to_string(),
+                        (6, -14),
+                        ("sans-serif", 11).into_font().color(&colour),
+                    )
+            }))
+            .map_err(drawing)?;
     }
-    let front: Vec<String> = pareto_front(points)
+    let front = pareto_front(points);
+    let staircase: Vec<(f64, f64)> = front
         .windows(2)
         .flat_map(|w| {
-            let (a, b) = (&points[w[0]], &points[w[1]]);
-            [
-                format!("{:.1},{:.1}", x(a.seconds), y(a.rel_rmse)),
-                format!("{:.1},{:.1}", x(b.seconds), y(a.rel_rmse)),
-                format!("{:.1},{:.1}", x(b.seconds), y(b.rel_rmse)),
-            ]
+            let (a, b) = (at(&points[w[0]]), at(&points[w[1]]));
+            [a, (b.0, a.1), b]
         })
         .collect();
-    let _ = writeln!(
-        svg,
-        r#"<polyline class="pareto" points="{}" fill="none" stroke="black" stroke-dasharray="5 3"/><text x="{:.1}" y="{:.1}">Pareto front (dashed)</text>"#,
-        front.join(" "),
-        WIDTH - r - 170.0,
-        t + 16.0 * (methods.len() + 1) as f64
-    );
-    svg.push_str("</svg>\n");
-    svg
+    chart
+        .draw_series(DashedLineSeries::new(staircase, 5, 3, BLACK.stroke_width(1)))
+        .map_err(drawing)?
+        .label("Pareto front (dashed)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 12))
+        .draw()
+        .map_err(drawing)?;
+    let positions = points.iter().map(|p| chart.backend_coord(&at(p))).collect();
+    root.present().map_err(drawing)?;
+    Ok(positions)
 }
 
-fn tick(decade: i32) -> String {
-    let v = 10f64.powi(decade);
-    if decade >= 0 {
-        format!("{v:.0}")
-    } else {
-        format!("{v:.*}", (-decade) as usize)
-    }
+/// The chart as SVG text ([`draw`]).
+pub fn speed_error_svg(title: &str, points: &[ChartPoint]) -> Result<String, ChartError> {
+    font()?; // plotters measures label sizes with it
+    let mut svg = String::new();
+    draw(
+        SVGBackend::with_string(&mut svg, SIZE).into_drawing_area(),
+        title,
+        points,
+    )?;
+    Ok(svg)
 }
 
-fn escape(text: &str) -> String {
-    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+/// A drawn chart: RGB8 pixels, row-major, [`SIZE`], and each point's pixel.
+pub type ChartPixels = (Vec<u8>, Vec<(i32, i32)>);
+
+/// The chart as pixels ([`draw`]).
+pub fn speed_error_rgb(title: &str, points: &[ChartPoint]) -> Result<ChartPixels, ChartError> {
+    font()?;
+    let mut rgb = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    let positions = draw(
+        BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area(),
+        title,
+        points,
+    )?;
+    Ok((rgb, positions))
 }
 
 /// The points as CSV: `method,spp,seconds,rel_rmse,bias,pareto` (`pareto` 1 on the front).
@@ -241,29 +255,25 @@ mod tests {
             p("path", 4, 2.0, 1.2),
             p("path", 64, 30.0, 0.3),
         ];
-        let svg = speed_error_svg("a <test>", &points);
-        assert!(
-            svg.starts_with("<svg") && svg.contains("a &lt;test&gt;") && svg.matches("<polyline points=").count() == 2
-        );
-        let circles: Vec<(f64, f64)> = svg
-            .lines()
-            .filter_map(|l| l.strip_prefix("<circle cx=\""))
-            .map(|l| {
-                let mut n = l.split('"');
-                let cx = n.next().unwrap().parse().unwrap();
-                let cy = n.nth(1).unwrap().parse().unwrap();
-                (cx, cy)
-            })
-            .collect();
-        assert_eq!(circles.len(), 4);
-        for &(cx, cy) in &circles {
-            assert!((MARGIN.0..=WIDTH - MARGIN.1).contains(&cx) && (MARGIN.2..=HEIGHT - MARGIN.3).contains(&cy));
+        let svg = speed_error_svg("a <test>", &points).unwrap();
+        assert!(svg.starts_with("<svg") && svg.contains("a &lt;test&gt;"), "{svg}");
+        let (rgb, at) = speed_error_rgb("a <test>", &points).unwrap();
+        let (w, h) = (SIZE.0 as i32, SIZE.1 as i32);
+        for &(x, y) in &at {
+            assert!(x > 60 && x < w && y > 0 && y < h - 40, "inside the plot: ({x}, {y})");
+            let i = 3 * (y * w + x) as usize;
+            assert!(rgb[i..i + 3] != [255, 255, 255], "a dot is drawn at ({x}, {y})");
         }
         assert!(
-            circles[0].0 < circles[1].0 && circles[1].1 > circles[0].1 - 1e-9,
+            at[0].0 < at[1].0 && at[1].1 > at[0].1,
             "slower right, smaller error lower"
         );
-        assert!(circles[2].1 < circles[3].1, "larger error higher");
+        assert!(at[2].1 < at[3].1, "larger error higher");
+        let text = rgb.chunks(3).filter(|p| p[0] < 80 && p[1] < 80 && p[2] < 80).count();
+        assert!(
+            text > 500,
+            "axis labels and title are drawn in the bitmap: {text} dark pixels"
+        );
         assert_eq!(points_csv(&points).lines().count(), 5);
     }
 
@@ -291,7 +301,7 @@ mod tests {
         let csv = points_csv(&points);
         let flags: Vec<&str> = csv.lines().skip(1).map(|l| l.rsplit(',').next().unwrap()).collect();
         assert_eq!(flags, ["1", "1", "0", "1", "0", "1"]);
-        assert_eq!(speed_error_svg("t", &points).matches("class=\"pareto\"").count(), 1);
+        assert!(speed_error_svg("t", &points).unwrap().contains("Pareto front"));
     }
 
     #[test]
