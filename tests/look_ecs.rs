@@ -440,12 +440,23 @@ fn app_with_reference() -> App {
     app
 }
 
-fn reference_spp(app: &App) -> u32 {
-    app.world()
+/// Samples per pixel of the Reference view's latest pass (0 without one).
+fn reference_spp(world: &World) -> u32 {
+    world
         .resource::<ReferenceView>()
         .reference
         .as_ref()
         .map_or(0, |r| r.spp)
+}
+
+/// Turns the first light (its maps rebuild, the view changes).
+fn move_light(app: &mut App) {
+    app.world_mut()
+        .query::<&mut HairLight>()
+        .iter_mut(app.world_mut())
+        .next()
+        .unwrap()
+        .direction = Vec3::new(0.0, 0.8, 0.6);
 }
 
 /// On: the path tracer fills in the view pass by pass while frames go on; a real-time image handed in is compared
@@ -454,12 +465,7 @@ fn reference_spp(app: &App) -> u32 {
 #[test]
 fn reference_view_converges_compares_and_restarts_on_change() {
     let mut app = app_with_reference();
-    update_until(&mut app, |w| {
-        w.resource::<ReferenceView>()
-            .reference
-            .as_ref()
-            .is_some_and(|r| r.spp == 8)
-    });
+    update_until(&mut app, |w| reference_spp(w) == 8);
     let view = app.world().resource::<ReferenceView>();
     let (first, generation) = (view.reference.clone().unwrap(), view.generation);
     assert_eq!((first.image.width, first.image.height), (24, 16));
@@ -473,12 +479,7 @@ fn reference_view_converges_compares_and_restarts_on_change() {
         let e = view.error.expect("an error once both images are in");
         assert!((e.bias - expected).abs() < 1e-4, "×{scale}: bias {}", e.bias);
     }
-    app.world_mut()
-        .query::<&mut HairLight>()
-        .iter_mut(app.world_mut())
-        .next()
-        .unwrap()
-        .direction = Vec3::new(0.0, 0.8, 0.6);
+    move_light(&mut app);
     app.update();
     let view = app.world().resource::<ReferenceView>();
     assert!(view.generation > generation, "a new view");
@@ -486,12 +487,7 @@ fn reference_view_converges_compares_and_restarts_on_change() {
         view.reference.is_none() && view.error.is_none(),
         "the old reference is dropped"
     );
-    update_until(&mut app, |w| {
-        w.resource::<ReferenceView>()
-            .reference
-            .as_ref()
-            .is_some_and(|r| r.spp == 8)
-    });
+    update_until(&mut app, |w| reference_spp(w) == 8);
     let second = app.world().resource::<ReferenceView>().reference.clone().unwrap();
     assert_ne!(
         first.image.pixels, second.image.pixels,
@@ -504,7 +500,7 @@ fn reference_view_converges_compares_and_restarts_on_change() {
         !view.rendering() && view.reference.is_none(),
         "off keeps nothing running"
     );
-    assert_eq!(reference_spp(&app), 0);
+    assert_eq!(reference_spp(app.world()), 0);
 }
 
 /// Auto: a plan of the view lands off the frame and is applied (terms, layers, maps, table, strand detail);
@@ -517,7 +513,7 @@ fn auto_quality_plans_applies_and_replans_on_change() {
     app.add_plugins(AutoQualityPlugin);
     {
         let mut auto = app.world_mut().resource_mut::<AutoQuality>();
-        (auto.enabled, auto.width, auto.spp) = (true, 20, 16);
+        (auto.enabled, auto.patch, auto.spp) = (true, (20, 12), 16);
     }
     let landed = |w: &World| w.resource::<AutoQuality>().plan.is_some();
     update_until_s(&mut app, 120, landed);
@@ -550,12 +546,7 @@ fn auto_quality_plans_applies_and_replans_on_change() {
         &mut app,
         Transform::from_translation(eye).looking_at(eye + Vec3::Z, Vec3::Y),
     );
-    app.world_mut()
-        .query::<&mut HairLight>()
-        .iter_mut(app.world_mut())
-        .next()
-        .unwrap()
-        .direction = Vec3::new(0.0, 0.8, 0.6);
+    move_light(&mut app);
     app.update();
     let auto = app.world().resource::<AutoQuality>();
     assert!(
@@ -577,12 +568,7 @@ fn auto_quality_plans_applies_and_replans_on_change() {
 #[test]
 fn view_chart_measures_each_configuration() {
     let mut app = app_with_reference();
-    update_until(&mut app, |w| {
-        w.resource::<ReferenceView>()
-            .reference
-            .as_ref()
-            .is_some_and(|r| r.spp == 8)
-    });
+    update_until(&mut app, |w| reference_spp(w) == 8);
     let reference = app.world().resource::<ReferenceView>().reference.clone().unwrap();
     for (terms, scale) in [(Terms::DUAL, 1.1), (Terms::SINGLE, 0.5)] {
         if app.world().resource::<HairLook>().terms != terms {
@@ -615,12 +601,7 @@ fn view_chart_measures_each_configuration() {
         (points[1].rel_rmse / points[0].rel_rmse - 5.0).abs() < 1e-3,
         "{points:?}"
     );
-    app.world_mut()
-        .query::<&mut HairLight>()
-        .iter_mut(app.world_mut())
-        .next()
-        .unwrap()
-        .direction = Vec3::new(0.0, 0.8, 0.6);
+    move_light(&mut app);
     app.update();
     assert!(
         app.world().resource::<ViewChart>().measured.is_empty(),

@@ -40,8 +40,9 @@ pub struct PlanArgs {
     /// Largest accepted error against the full model (8×8-block relative RMSE, 0.05 = 5 %).
     #[arg(long, default_value_t = 0.05)]
     pub tolerance: f32,
-    /// Width of the estimating renders (height keeps the aspect).
-    #[arg(long, default_value_t = 48)]
+    /// Width of the image the plan is for, and of its estimating renders (height keeps the aspect): the
+    /// tolerance holds at this pixel scale (a level of detail's error grows as pixels shrink).
+    #[arg(long, default_value_t = 64)]
     pub width: u32,
     /// Samples per pixel of the estimating renders to start from (one seed for all, so their noise mostly
     /// cancels); doubled until their own noise is at most half the tolerance.
@@ -51,11 +52,12 @@ pub struct PlanArgs {
     /// `--verify-width`) and print their difference and cost as a Markdown table.
     #[arg(long)]
     pub verify: bool,
-    /// Width of the verifying real-time renders.
+    /// Width of the verifying real-time renders (default: `--width`, the image the plan is for).
+    #[arg(long)]
+    pub verify_width: Option<u32>,
+    /// Accumulated samples of the verifying real-time renders (at 16 the check's own noise, two images of
+    /// different strands, put six level-of-detail plans over a 5 % tolerance that 64 samples put under it).
     #[arg(long, default_value_t = 64)]
-    pub verify_width: u32,
-    /// Accumulated samples of the verifying real-time renders.
-    #[arg(long, default_value_t = 16)]
     pub verify_samples: u32,
 }
 
@@ -461,7 +463,8 @@ pub fn run_to(args: &PlanArgs, out: &mut dyn Write) -> Result<Vec<Plan>, Referen
             p.spp
         ))?;
         if args.verify {
-            let v = verify(path, &p.quality, args.verify_width, args.verify_samples)?;
+            let width = args.verify_width.unwrap_or(args.width);
+            let v = verify(path, &p.quality, width, args.verify_samples)?;
             let dropped: Vec<&str> = p
                 .choices
                 .iter()

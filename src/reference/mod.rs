@@ -85,6 +85,20 @@ impl Camera {
         }
     }
 
+    /// The image point (pixels from the top-left corner) where `p` is seen, or `None` behind the eye.
+    pub fn pixel(&self, p: Vec3) -> Option<glam::Vec2> {
+        let d = p - self.origin;
+        let ahead = d.dot(self.forward);
+        (ahead > 0.0).then(|| {
+            let sx = d.dot(self.right) / self.right.length_squared() / ahead;
+            let sy = d.dot(self.up) / self.up.length_squared() / ahead;
+            glam::Vec2::new(
+                0.5 * (sx + 1.0) * self.width as f32,
+                0.5 * (1.0 - sy) * self.height as f32,
+            )
+        })
+    }
+
     /// The ray through image point (x, y) in pixels from the top-left corner (pixel centres at +0.5).
     pub fn ray(&self, x: f32, y: f32) -> Ray {
         let sx = 2.0 * x / self.width as f32 - 1.0;
@@ -286,6 +300,10 @@ mod tests {
         // Top edge is 45° up; the right edge is to the camera's right (forward × up = -x here).
         assert!((cam.ray(100.0, 0.0).dir - Vec3::new(0.0, 1.0, 1.0).normalize()).length() < 1e-6);
         assert!(cam.ray(200.0, 50.0).dir.x < 0.0);
+        // Where a point along a ray is seen is where the ray went through.
+        let seen = cam.pixel(cam.origin + 2.0 * cam.ray(37.5, 81.25).dir).unwrap();
+        assert!((seen - glam::Vec2::new(37.5, 81.25)).length() < 1e-3, "{seen}");
+        assert!(cam.pixel(cam.origin - Vec3::Z).is_none(), "behind the eye");
         // A window of 3×2-pixel blocks, off centre: its rays are the full camera's at the matching points.
         let window = cam.window((10, 4), (60, 40), 3);
         for (x, y) in [(0.0, 0.0), (0.5, 0.5), (60.0, 40.0), (17.25, 33.5)] {

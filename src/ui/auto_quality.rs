@@ -1,4 +1,6 @@
 //! The "Auto" quality mode: `hair-lookdev plan` on the window's view, in the background, applied when it lands.
+//! Its estimating renders cover a patch of the window around the hair's centre at the window's own pixel
+//! scale, so the tolerance holds at the size the artist sees.
 //! A change of the look, a light or the camera's distance cancels the plan and starts another; the view's
 //! direction alone does not (the plan measures the hair as a whole, not one side of it). The panel shows each
 //! choice with its reason; a manual change of a planned setting turns Auto off.
@@ -37,8 +39,10 @@ pub struct AutoQuality {
     pub enabled: bool,
     /// Largest accepted error against the full model (8×8-block relative RMSE).
     pub tolerance: f32,
-    /// Width of the estimating renders, pixels (the height keeps the window's aspect).
-    pub width: u32,
+    /// Size of the patch of the window, around the hair's centre and at the window's own pixel scale, that the
+    /// estimating renders cover (the tolerance holds at the scale the artist sees: a strand level of detail that
+    /// passes on a small whole-view render can show at full size).
+    pub patch: (u32, u32),
     /// Samples per pixel the estimating renders start from.
     pub spp: u32,
     /// Table samples over θ of the full model (the scene's).
@@ -56,7 +60,7 @@ impl Default for AutoQuality {
         Self {
             enabled: false,
             tolerance: 0.05,
-            width: 48,
+            patch: (64, 48),
             spp: 64,
             full_theta_samples: crate::dual::TableDims::default().theta,
             plan: None,
@@ -101,14 +105,22 @@ fn plan_key(mut key: ViewKey, hair_centre: Vec3) -> ViewKey {
     key
 }
 
-/// Starts the plan of the view `key` (its camera at the estimating width) on all cores but one.
-fn start(auto: &AutoQuality, key: &ViewKey, source: &ReferenceSource, theta_samples: usize) -> PlanJob {
-    let mut camera = key.camera.clone();
-    let (w, h) = camera.resolution;
-    camera.resolution = (
-        auto.width,
-        ((auto.width as f32 * h as f32 / w.max(1) as f32).round() as u32).max(1),
-    );
+/// Starts the plan of the view `key` (its patch around `hair_centre`) on all cores but one.
+fn start(
+    auto: &AutoQuality,
+    key: &ViewKey,
+    source: &ReferenceSource,
+    hair_centre: Vec3,
+    theta_samples: usize,
+) -> PlanJob {
+    let full = RefCamera::new(&key.camera);
+    let (w, h) = (auto.patch.0.min(full.width), auto.patch.1.min(full.height));
+    let centre = full
+        .pixel(hair_centre)
+        .unwrap_or(0.5 * Vec2::new(full.width as f32, full.height as f32));
+    let corner = |c: f32, size: u32, of: u32| (c - 0.5 * size as f32).clamp(0.0, (of - size) as f32) as u32;
+    let origin = (corner(centre.x, w, full.width), corner(centre.y, h, full.height));
+    let camera = full.window(origin, (w, h), 1);
     let job = PlanJob {
         cancel: Arc::default(),
         renders: Arc::default(),
@@ -120,7 +132,7 @@ fn start(auto: &AutoQuality, key: &ViewKey, source: &ReferenceSource, theta_samp
     std::thread::spawn(move || {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(spare_threads()).build();
         let run = || {
-            let mut base = source.scene(RefCamera::new(&camera), &lights, fiber);
+            let mut base = source.scene(camera, &lights, fiber);
             base.settings.theta_samples = theta_samples;
             plan_view(&base, tolerance, spp, &mut |done| {
                 renders.store(done, Ordering::Relaxed);
@@ -162,7 +174,9 @@ pub fn track_auto_quality(
     let centre = bounds.map_or(Vec3::ZERO, |b| 0.5 * (b.min + b.max));
     let key = view.clone().map(|v| plan_key(v, centre));
     if key != auto.key {
-        auto.job = view.as_ref().map(|v| start(&auto, v, &source, auto.full_theta_samples));
+        auto.job = view
+            .as_ref()
+            .map(|v| start(&auto, v, &source, centre, auto.full_theta_samples));
         (auto.key, auto.plan, auto.message) = (key, None, None);
         return;
     }
