@@ -152,6 +152,9 @@ impl<'a> Estimator<'a> {
         go_on: &'a mut dyn FnMut(usize) -> bool,
     ) -> Option<Self> {
         let full_quality = Quality::full(base.settings.theta_samples);
+        if !go_on(0) {
+            return None;
+        }
         let mut e = Self {
             base,
             spp: spp.max(1),
@@ -162,9 +165,12 @@ impl<'a> Estimator<'a> {
         };
         loop {
             e.noise = e.error(&full_quality, 2)?;
-            // Infinite: no hair pixel to measure, which more samples do not change.
-            if e.noise <= 0.5 * tolerance || e.spp >= MAX_SPP || e.noise.is_infinite() {
+            // Not finite: no hair pixel to measure (or a broken render), which more samples do not change.
+            if e.noise <= 0.5 * tolerance || e.spp >= MAX_SPP || !e.noise.is_finite() {
                 return Some(e);
+            }
+            if !(e.go_on)(e.renders) {
+                return None;
             }
             e.spp *= 2;
             e.full = render_at(base, &full_quality, e.spp, 1);
@@ -283,7 +289,7 @@ fn candidates() -> Vec<Candidate> {
 /// Estimating renders a plan starting at `spp` takes at most: the full model and its noise render at each
 /// sample count up to [`MAX_SPP`], then every option of every candidate.
 pub fn most_renders(spp: u32) -> usize {
-    let counts = (MAX_SPP / spp.clamp(1, MAX_SPP)).ilog2() as usize + 1;
+    let counts = std::iter::successors(Some(spp.max(1)), |s| (*s < MAX_SPP).then_some(2 * s)).count();
     2 * counts
         + candidates()
             .iter()
@@ -319,7 +325,8 @@ pub fn plan_view(
             spp: estimator.spp,
             choices: vec![Choice {
                 decision: "everything kept".into(),
-                reason: "no hair in the estimating view, so nothing to measure a change by".into(),
+                reason: "no hair in the estimating view (or a non-finite render), so nothing to measure a change by"
+                    .into(),
             }],
         });
     }

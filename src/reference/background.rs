@@ -10,6 +10,25 @@ use super::{Integrator, ReferenceScene, Rendered, render_while};
 /// Stack of the render's threads, bytes.
 const STACK_BYTES: usize = 16 << 20;
 
+/// Runs `work` on a new thread inside its own rayon pool of `threads` threads (at least 1), so that its parallel
+/// loops use those and not the caller's; every thread gets [`STACK_BYTES`] of stack (the BVH build and the
+/// tracer recurse). Returns whether the thread started.
+pub fn spawn_pooled(threads: usize, work: impl FnOnce() + Send + 'static) -> bool {
+    std::thread::Builder::new()
+        .stack_size(STACK_BYTES)
+        .spawn(move || {
+            match rayon::ThreadPoolBuilder::new()
+                .num_threads(threads.max(1))
+                .stack_size(STACK_BYTES)
+                .build()
+            {
+                Ok(pool) => pool.install(work),
+                Err(_) => work(),
+            }
+        })
+        .is_ok()
+}
+
 /// A progressive render running in the background.
 pub struct BackgroundRender {
     cancel: Arc<AtomicBool>,
@@ -34,29 +53,18 @@ impl BackgroundRender {
             Arc::new(AtomicBool::new(false)),
         );
         let job = (cancel.clone(), latest.clone(), done.clone());
-        // The BVH build and the tracer recurse: give them the main thread's stack, not a spawned thread's 2 MiB.
-        let spawned = std::thread::Builder::new().stack_size(STACK_BYTES).spawn(move || {
+        let spawned = spawn_pooled(threads, move || {
             let (cancel, latest, done) = job;
             let scene = scene();
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads.max(1))
-                .stack_size(STACK_BYTES)
-                .build();
-            let run = || {
-                render_while(&scene, &method, spp.max(1), seed, spp.max(1), |r| {
-                    if let Ok(mut slot) = latest.lock() {
-                        *slot = Some(r.clone());
-                    }
-                    !cancel.load(Ordering::Relaxed)
-                })
-            };
-            match pool {
-                Ok(pool) => pool.install(run),
-                Err(_) => run(),
-            };
+            render_while(&scene, &method, spp.max(1), seed, spp.max(1), |r| {
+                if let Ok(mut slot) = latest.lock() {
+                    *slot = Some(r.clone());
+                }
+                !cancel.load(Ordering::Relaxed)
+            });
             done.store(true, Ordering::Relaxed);
         });
-        if spawned.is_err() {
+        if !spawned {
             done.store(true, Ordering::Relaxed);
         }
         Self { cancel, latest, done }

@@ -86,12 +86,14 @@ impl Camera {
     }
 
     /// The image point (pixels from the top-left corner) where `p` is seen, or `None` behind the eye.
+    /// Solves p − origin = a (forward + sx right + sy up) for (sx, sy), so it holds for windows too.
     pub fn pixel(&self, p: Vec3) -> Option<glam::Vec2> {
-        let d = p - self.origin;
-        let ahead = d.dot(self.forward);
-        (ahead > 0.0).then(|| {
-            let sx = d.dot(self.right) / self.right.length_squared() / ahead;
-            let sy = d.dot(self.up) / self.up.length_squared() / ahead;
+        let [a, b, c] = glam::Mat3::from_cols(self.forward, self.right, self.up)
+            .inverse()
+            .mul_vec3(p - self.origin)
+            .to_array();
+        (a > 0.0).then(|| {
+            let (sx, sy) = (b / a, c / a);
             glam::Vec2::new(
                 0.5 * (sx + 1.0) * self.width as f32,
                 0.5 * (1.0 - sy) * self.height as f32,
@@ -309,6 +311,11 @@ mod tests {
         for (x, y) in [(0.0, 0.0), (0.5, 0.5), (60.0, 40.0), (17.25, 33.5)] {
             let (a, b) = (window.ray(x, y).dir, cam.ray(10.0 + 3.0 * x, 4.0 + 3.0 * y).dir);
             assert!((a - b).length() < 1e-5, "({x}, {y}): {a} vs {b}");
+            let seen = window.pixel(window.origin + window.ray(x, y).dir).unwrap();
+            assert!(
+                (seen - glam::Vec2::new(x, y)).length() < 1e-3,
+                "window pixel ({x}, {y}): {seen}"
+            );
         }
         assert!(
             (light_sample(

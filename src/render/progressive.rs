@@ -219,9 +219,9 @@ fn init_pipeline(mut commands: Commands, cache: Res<PipelineCache>) {
 fn size_sample_sums(
     mut commands: Commands,
     mut buffers: ResMut<Assets<ShaderBuffer>>,
-    cameras: Query<(Entity, &Camera, Option<&SampleSums>), With<Progressive>>,
+    mut cameras: Query<(Entity, &Camera, Option<&SampleSums>, &mut Progressive)>,
 ) {
-    for (entity, camera, sums) in &cameras {
+    for (entity, camera, sums, mut progressive) in &mut cameras {
         let Some(size) = camera.physical_target_size() else {
             continue;
         };
@@ -231,6 +231,8 @@ fn size_sample_sums(
         let bytes = (size.x as usize * size.y as usize * 16).max(16);
         let buffer = buffers.add(ShaderBuffer::with_size(bytes, RenderAssetUsages::RENDER_WORLD));
         commands.entity(entity).insert(SampleSums { size, buffer });
+        // A new, zeroed sum: the next frame starts from its first sample (not a mean of nothing).
+        progressive.samples = 0;
     }
 }
 

@@ -14,10 +14,12 @@ use bevy_egui::egui;
 use super::reference_view::{ReferenceSource, ViewKey, spare_threads};
 use crate::cli::plan::{Plan, Quality, most_renders, plan_view};
 use crate::reference::Camera as RefCamera;
+use crate::reference::background::spawn_pooled;
 use crate::render::deep_opacity::{DeepOpacitySettings, HairBounds, HairLight};
 use crate::render::hair::StrandDetail;
 use crate::render::luts::HairLook;
 use crate::render::progressive::{Progressive, SampleSums};
+use crate::rig::ViewRig;
 
 /// A plan running on its own thread.
 struct PlanJob {
@@ -51,7 +53,10 @@ pub struct AutoQuality {
     pub plan: Option<Plan>,
     /// Why Auto turned itself off, if it did.
     pub message: Option<String>,
+    /// Seconds the view must stay unchanged before a plan starts (no plans started and dropped mid-drag).
+    pub settle_s: f32,
     key: Option<ViewKey>,
+    unchanged_s: f32,
     job: Option<PlanJob>,
 }
 
@@ -65,7 +70,9 @@ impl Default for AutoQuality {
             full_theta_samples: crate::dual::TableDims::default().theta,
             plan: None,
             message: None,
+            settle_s: 0.3,
             key: None,
+            unchanged_s: 0.0,
             job: None,
         }
     }
@@ -80,9 +87,15 @@ impl AutoQuality {
         }
     }
 
-    /// Estimating renders done so far by the running plan and the most it takes, if one is running.
+    /// Estimating renders done so far by the running plan and the most it takes, if one is running (or about
+    /// to start).
     pub fn progress(&self) -> Option<(usize, usize)> {
-        let job = self.job.as_ref()?;
+        if self.plan.is_some() {
+            return None;
+        }
+        let Some(job) = self.job.as_ref() else {
+            return self.key.as_ref().map(|_| (0, most_renders(self.spp)));
+        };
         Some((job.renders.load(Ordering::Relaxed), most_renders(self.spp)))
     }
 
@@ -94,11 +107,10 @@ impl AutoQuality {
     }
 }
 
-/// What the plan depends on: the view with the camera reduced to its distance from the hair's centre (the
-/// groom's size on screen).
-fn plan_key(mut key: ViewKey, hair_centre: Vec3) -> ViewKey {
+/// What the plan depends on: the view with the camera reduced to `distance`, its distance from what it orbits
+/// (the groom's size on screen).
+fn plan_key(mut key: ViewKey, distance: f32) -> ViewKey {
     let c = &mut key.camera;
-    let distance = (c.position - hair_centre).length();
     // Distance to a millimetre; the direction is not part of it.
     c.position = Vec3::new(0.0, 0.0, (distance * 1e3).round() * 1e-3);
     (c.target, c.up) = (Vec3::ZERO, Vec3::Y);
@@ -129,20 +141,13 @@ fn start(
     let (cancel, renders, result) = (job.cancel.clone(), job.renders.clone(), job.result.clone());
     let (source, lights, fiber) = (source.clone(), key.lights.clone(), key.fiber.clone());
     let (tolerance, spp) = (auto.tolerance, auto.spp);
-    std::thread::spawn(move || {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(spare_threads()).build();
-        let run = || {
-            let mut base = source.scene(camera, &lights, fiber);
-            base.settings.theta_samples = theta_samples;
-            plan_view(&base, tolerance, spp, &mut |done| {
-                renders.store(done, Ordering::Relaxed);
-                !cancel.load(Ordering::Relaxed)
-            })
-        };
-        let plan = match pool {
-            Ok(pool) => pool.install(run),
-            Err(_) => run(),
-        };
+    spawn_pooled(spare_threads(), move || {
+        let mut base = source.scene(camera, &lights, fiber);
+        base.settings.theta_samples = theta_samples;
+        let plan = plan_view(&base, tolerance, spp, &mut |done| {
+            renders.store(done, Ordering::Relaxed);
+            !cancel.load(Ordering::Relaxed)
+        });
         if let (Some(plan), Ok(mut slot)) = (plan, result.lock()) {
             *slot = Some(plan);
         }
@@ -162,9 +167,17 @@ pub fn track_auto_quality(
     lights: Query<&HairLight>,
     cameras: Query<(&GlobalTransform, &Projection, &SampleSums), With<Progressive>>,
     bounds: Option<Res<HairBounds>>,
+    rig: Option<Res<ViewRig>>,
+    time: Res<Time>,
 ) {
     let (Some(source), true) = (source, auto.enabled) else {
-        (auto.key, auto.job) = (None, None);
+        if auto.key.take().is_some() {
+            // Off: the full model's table again (the panel has no θ control of its own).
+            auto.job = None;
+            if look.dims.theta != auto.full_theta_samples {
+                look.dims.theta = auto.full_theta_samples;
+            }
+        }
         return;
     };
     let Some((transform, projection, sums)) = cameras.iter().next() else {
@@ -172,13 +185,18 @@ pub fn track_auto_quality(
     };
     let view = ViewKey::of(&look, lights.iter(), transform, projection, sums.size);
     let centre = bounds.map_or(Vec3::ZERO, |b| 0.5 * (b.min + b.max));
-    let key = view.clone().map(|v| plan_key(v, centre));
+    // The orbit's distance where the app orbits the camera, else the distance to the hair's centre.
+    let distance = rig.map_or_else(|| (transform.translation() - centre).length(), |r| r.distance);
+    let key = view.clone().map(|v| plan_key(v, distance));
     if key != auto.key {
+        (auto.key, auto.job, auto.plan, auto.message, auto.unchanged_s) = (key, None, None, None, 0.0);
+        return;
+    }
+    auto.unchanged_s += time.delta_secs();
+    if auto.job.is_none() && auto.plan.is_none() && auto.unchanged_s >= auto.settle_s {
         auto.job = view
             .as_ref()
             .map(|v| start(&auto, v, &source, centre, auto.full_theta_samples));
-        (auto.key, auto.plan, auto.message) = (key, None, None);
-        return;
     }
     let landed = auto.job.as_ref().and_then(|j| j.result.lock().ok()?.take());
     let Some(plan) = landed else {
@@ -265,7 +283,7 @@ mod tests {
                 resolution: (64, 48),
             },
         };
-        plan_key(key, Vec3::new(0.0, 0.1, 0.0))
+        plan_key(key, (position - Vec3::new(0.0, 0.1, 0.0)).length())
     }
 
     #[test]

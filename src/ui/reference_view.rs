@@ -179,6 +179,16 @@ impl ReferenceView {
         self.showing = !self.showing && self.reference.is_some();
     }
 
+    /// The part of the window the reference covers, as fractions of its size (top left, bottom right): the
+    /// centred k·w × k·h pixels of the reduction.
+    pub fn covered(&self) -> Option<(Vec2, Vec2)> {
+        let (w, h) = self.key.as_ref()?.camera.resolution;
+        let (k, (rw, rh), (x0, y0)) = reduction((w, h), self.max_pixels);
+        let size = Vec2::new(w as f32, h as f32);
+        let lo = Vec2::new(x0 as f32, y0 as f32);
+        Some((lo / size, (lo + k as f32 * Vec2::new(rw as f32, rh as f32)) / size))
+    }
+
     /// Whether a reference render is running now.
     pub fn rendering(&self) -> bool {
         self.job.as_ref().is_some_and(|j| !j.finished())
@@ -472,10 +482,16 @@ pub fn overlay(ui: &egui::Ui, view: &ReferenceView, texture: &mut Option<(u64, u
             }
         }
     }
-    if let Some((_, _, handle)) = texture {
+    if let (Some((_, _, handle)), Some((lo, hi))) = (texture, view.covered()) {
+        let full = ui.ctx().viewport_rect();
+        let at = |f: Vec2| full.min + egui::vec2(f.x * full.width(), f.y * full.height());
         let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
-        ui.painter()
-            .image(handle.id(), ui.ctx().viewport_rect(), uv, egui::Color32::WHITE);
+        ui.painter().image(
+            handle.id(),
+            egui::Rect::from_min_max(at(lo), at(hi)),
+            uv,
+            egui::Color32::WHITE,
+        );
     }
 }
 

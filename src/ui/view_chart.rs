@@ -1,6 +1,6 @@
 //! This view's speed-against-error chart, in the panel: every real-time configuration shown since the Reference
-//! view started on this view is a point at (seconds from its last change to its converged image, measured in the
-//! window; its 8×8-block relative RMSE against the reference), all against the latest reference pass, so the
+//! view started on this view is a point at (seconds from its change to its converged image, as the window
+//! measured it, so with vsync on at least samples/refresh rate; its 8×8-block relative RMSE against the reference), all against the latest reference pass, so the
 //! points stay comparable as the reference converges. The current configuration is marked and the Pareto front
 //! drawn (the points no other beats on both). A new view (the reference restarts) starts a new chart.
 
@@ -25,7 +25,7 @@ use crate::render::progressive::Progressive;
 pub struct Measured {
     /// The configuration, e.g. "dual · 8 layers · 512² · every strand".
     pub label: String,
-    /// Seconds from its last change to its converged image, as the window measured it.
+    /// Seconds from its change to its converged image, as the window measured it (vsync included).
     pub seconds: f64,
     /// Its converged image at the reference's size.
     pub image: LinearImage,
@@ -40,7 +40,8 @@ pub struct ViewChart {
     pub current: String,
     generation: u64,
     restarted_at: Option<Instant>,
-    seconds: Option<f64>,
+    /// The configuration that converged last and its time.
+    converged: Option<(String, f64)>,
     recorded: bool,
 }
 
@@ -66,8 +67,8 @@ impl ViewChart {
     }
 }
 
-/// The configuration as the chart names it.
-pub fn configuration(terms: Terms, settings: &DeepOpacitySettings, detail: StrandDetail) -> String {
+/// The configuration as the chart names it (`theta`: the table's samples over θ).
+pub fn configuration(terms: Terms, theta: usize, settings: &DeepOpacitySettings, detail: StrandDetail) -> String {
     let model = match (terms.local_backscatter, terms.global_forward) {
         (true, true) => "dual",
         (false, true) => "dual without local backscatter",
@@ -79,7 +80,7 @@ pub fn configuration(terms: Terms, settings: &DeepOpacitySettings, detail: Stran
         k => format!("every {} strand", crate::cli::plan::ordinal(k)),
     };
     format!(
-        "{model}{} · {} layers · {}² · {strands}",
+        "{model}{} · {} layers · {}² · θ {theta} · {strands}",
         if terms.all_orders { "" } else { " (A_1+A_3)" },
         settings.layers,
         settings.resolution
@@ -99,21 +100,25 @@ pub fn record_configurations(
     if chart.generation != view.generation {
         (chart.generation, chart.measured) = (view.generation, Vec::new());
     }
-    chart.current = configuration(look.terms, &settings, *detail);
+    chart.current = configuration(look.terms, look.dims.theta, &settings, *detail);
     let Some(p) = cameras.iter().next() else {
         return;
     };
     if p.samples <= 1 && p.adding {
-        (chart.restarted_at, chart.seconds, chart.recorded) = (Some(Instant::now()), None, false);
+        // The clock runs from the first restart after the last convergence (a change, its bake and rebuild).
+        if chart.restarted_at.is_none() {
+            chart.restarted_at = Some(Instant::now());
+        }
+        (chart.converged, chart.recorded) = (None, false);
     } else if p.converged()
         && let Some(t) = chart.restarted_at.take()
     {
-        chart.seconds = Some(t.elapsed().as_secs_f64());
+        chart.converged = Some((chart.current.clone(), t.elapsed().as_secs_f64()));
     }
-    let (Some(seconds), Some(image), false) = (chart.seconds, &view.realtime, chart.recorded) else {
+    // The image read back after this convergence, under the configuration that converged.
+    let (Some((label, seconds)), Some(image), false) = (chart.converged.clone(), &view.realtime, chart.recorded) else {
         return;
     };
-    let label = chart.current.clone();
     chart.measured.retain(|m| m.label != label);
     chart.measured.push(Measured {
         label,
@@ -168,9 +173,14 @@ mod tests {
     #[test]
     fn configurations_are_named_by_what_differs() {
         let s = DeepOpacitySettings::default();
-        let full = configuration(Terms::DUAL, &s, StrandDetail::default());
+        let full = configuration(Terms::DUAL, 64, &s, StrandDetail::default());
         assert!(full.starts_with("dual ·") && full.contains("every strand"), "{full}");
-        let lod = configuration(Terms::SINGLE, &s, StrandDetail { step: 2 });
+        let lod = configuration(Terms::SINGLE, 64, &s, StrandDetail { step: 2 });
+        assert_ne!(
+            full,
+            configuration(Terms::DUAL, 16, &s, StrandDetail::default()),
+            "θ is part of it"
+        );
         assert!(lod.starts_with("single") && lod.contains("every 2nd strand"), "{lod}");
         let ordinals = [1, 2, 3, 4, 11, 12, 21, 22].map(crate::cli::plan::ordinal);
         assert_eq!(ordinals.join(" "), "1st 2nd 3rd 4th 11th 12th 21st 22nd");
