@@ -34,6 +34,7 @@ pub struct BackgroundRender {
     cancel: Arc<AtomicBool>,
     latest: Arc<Mutex<Option<Rendered>>>,
     done: Arc<AtomicBool>,
+    started: bool,
 }
 
 impl BackgroundRender {
@@ -67,7 +68,12 @@ impl BackgroundRender {
         if !spawned {
             done.store(true, Ordering::Relaxed);
         }
-        Self { cancel, latest, done }
+        Self {
+            cancel,
+            latest,
+            done,
+            started: spawned,
+        }
     }
 
     /// The latest finished pass, taken (so each pass is returned once); `None` while no new pass has finished.
@@ -78,6 +84,11 @@ impl BackgroundRender {
     /// Asks the render to stop after its current pass; returns at once.
     pub fn cancel(&self) {
         self.cancel.store(true, Ordering::Relaxed);
+    }
+
+    /// Whether the render thread started (the OS may refuse a thread).
+    pub fn started(&self) -> bool {
+        self.started
     }
 
     /// Whether the render thread has finished (all its samples, or cancelled).

@@ -353,6 +353,9 @@ pub fn track_reference(
     view.unchanged_s += time.delta_secs();
     if view.job.is_none() && view.unchanged_s >= view.settle_s {
         let job = start(&view, &source);
+        if job.as_ref().is_some_and(|j| !j.started()) {
+            error!("the Reference view's render thread could not start");
+        }
         view.job = job;
     }
     if let Some(pass) = view.job.as_ref().and_then(BackgroundRender::take_pass) {
@@ -436,6 +439,9 @@ pub fn controls(ui: &mut egui::Ui, view: &mut ReferenceView) {
     }
     let progress = match &view.reference {
         None if view.rendering() => "reference: first sample…".to_string(),
+        None if view.job.as_ref().is_some_and(|j| !j.started()) => {
+            "reference: its thread could not start (see the log)".to_string()
+        }
         None => "reference: starts once the view stays still".to_string(),
         Some(r) => format!(
             "reference: {} spp in {:.0} s{}",
