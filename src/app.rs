@@ -14,7 +14,7 @@ use bevy_egui::{EguiGlobalSettings, EguiPlugin, EguiPrimaryContextPass, PrimaryE
 
 use crate::render::HairRenderPlugin;
 use crate::render::deep_opacity::{DeepOpacitySettings, HairLight};
-use crate::render::hair::{HairAssets, spawn_hair, spawn_head};
+use crate::render::hair::{HairAssets, HairGeometry, spawn_hair, spawn_head};
 use crate::render::headless::{RenderError, RenderRequest};
 use crate::render::progressive::{DEFAULT_SAMPLES, progressive_camera};
 use crate::rig::{LightControl, LightRig, ViewRig, from_angles};
@@ -105,7 +105,7 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
     .insert_resource(lights)
     .insert_resource(AutoQuality::with_full_theta(request.look.dims.theta))
     .insert_resource(StartupRequest(request))
-    .add_systems(Startup, setup)
+    .add_systems(Startup, (setup, reference_source).chain())
     .add_systems(Update, (orbit_with_mouse, apply_view, apply_lights, flip_reference))
     .add_systems(EguiPrimaryContextPass, ui::panel);
     if let Some(paths) = options.screenshot_test {
@@ -129,7 +129,6 @@ fn setup(
 ) {
     let r = &start.0;
     spawn_hair(&mut commands, &mut assets, &r.strands, &r.lights, &settings);
-    commands.insert_resource(ReferenceSource::new(&r.strands, r.head, r.background));
     if let Some(head) = r.head {
         spawn_head(&mut commands, &mut assets, &mut standard, head);
     }
@@ -145,6 +144,12 @@ fn setup(
         PrimaryEguiContext,
         Transform::default(),
     ));
+}
+
+/// The Reference view's source: the groom `spawn_hair` keeps (shared, not copied), the head and background.
+fn reference_source(mut commands: Commands, start: Res<StartupRequest>, geometry: Res<HairGeometry>) {
+    let r = &start.0;
+    commands.insert_resource(ReferenceSource::new(geometry.strands.clone(), r.head, r.background));
 }
 
 /// Left drag orbits the camera, right drag orbits the first light, the wheel zooms (not over the panel).

@@ -420,7 +420,11 @@ fn app_with_reference() -> App {
         })
         .collect();
     let strands = Strands::from_polylines(lines.iter().map(Vec::as_slice), 4e-4);
-    app.insert_resource(ReferenceSource::new(&strands, None, Vec3::splat(0.05)));
+    app.insert_resource(ReferenceSource::new(
+        std::sync::Arc::new(strands),
+        None,
+        Vec3::splat(0.05),
+    ));
     let world = app.world_mut();
     let entity = world
         .query_filtered::<Entity, With<Progressive>>()
@@ -587,6 +591,7 @@ fn view_chart_measures_each_configuration() {
     let world = app.world();
     let (chart, view) = (world.resource::<ViewChart>(), world.resource::<ReferenceView>());
     let points = chart.points(view);
+    assert_eq!(chart.points, points, "the panel's points are the latest reference's");
     assert_eq!(
         points.len(),
         2,

@@ -70,7 +70,9 @@ pub fn apply_strand_detail(
     assets.buffers.insert(&geometry.segments, segments_buffer(&strands))?;
     geometry.drawn = (strands.strand_count(), strands.segment_count());
     if let Some(b) = bounds.as_mut() {
-        b.set_changed(); // every light's maps are drawn again
+        // The drawn strands' bounds: a change of them draws every light's maps again.
+        let (min, max) = strands.bounds();
+        **b = HairBounds { min, max };
     }
     Ok(())
 }

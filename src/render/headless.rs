@@ -343,6 +343,13 @@ fn drive(world: &mut World) {
     read_back(world, target, resolution, slot);
 }
 
+/// RGBA f32 pixels from little-endian GPU bytes, 16 a pixel.
+pub(crate) fn rgba_f32(bytes: &[u8]) -> impl Iterator<Item = [f32; 4]> + '_ {
+    bytes
+        .chunks_exact(16)
+        .map(|p| std::array::from_fn(|c| f32::from_le_bytes([p[4 * c], p[4 * c + 1], p[4 * c + 2], p[4 * c + 3]])))
+}
+
 /// Spawns a one-off readback of the camera target; its observer decodes the Rgba32Float rows into `slot`.
 pub(super) fn read_back(
     world: &mut World,
@@ -355,12 +362,7 @@ pub(super) fn read_back(
         .observe(move |event: On<ReadbackComplete>, mut commands: Commands| {
             let row = (w as usize * 16).div_ceil(256) * 256;
             let pixels = (0..h as usize)
-                .flat_map(|y| {
-                    let bytes = &event.data[y * row..y * row + w as usize * 16];
-                    bytes
-                        .chunks_exact(16)
-                        .map(|p| std::array::from_fn(|c| f32::from_le_bytes(p[4 * c..4 * c + 4].try_into().unwrap())))
-                })
+                .flat_map(|y| rgba_f32(&event.data[y * row..y * row + w as usize * 16]))
                 .collect();
             if let Ok(mut r) = slot.lock() {
                 *r = Some(Capture {

@@ -117,14 +117,9 @@ fn plan_key(mut key: ViewKey, distance: f32) -> ViewKey {
     key
 }
 
-/// Starts the plan of the view `key` (its patch around `hair_centre`) on all cores but one.
-fn start(
-    auto: &AutoQuality,
-    key: &ViewKey,
-    source: &ReferenceSource,
-    hair_centre: Vec3,
-    theta_samples: usize,
-) -> PlanJob {
+/// Starts the plan of the view `key` (its patch around `hair_centre`) on all cores but one, against the full
+/// model's table ([`AutoQuality::full_theta_samples`]).
+fn start(auto: &AutoQuality, key: &ViewKey, source: &ReferenceSource, hair_centre: Vec3) -> PlanJob {
     let full = RefCamera::new(&key.camera);
     let (w, h) = (auto.patch.0.min(full.width), auto.patch.1.min(full.height));
     let centre = full
@@ -140,7 +135,7 @@ fn start(
     };
     let (cancel, renders, result) = (job.cancel.clone(), job.renders.clone(), job.result.clone());
     let (source, lights, fiber) = (source.clone(), key.lights.clone(), key.fiber.clone());
-    let (tolerance, spp) = (auto.tolerance, auto.spp);
+    let (tolerance, spp, theta_samples) = (auto.tolerance, auto.spp, auto.full_theta_samples);
     spawn_pooled(spare_threads(), move || {
         let mut base = source.scene(camera, &lights, fiber);
         base.settings.theta_samples = theta_samples;
@@ -194,9 +189,7 @@ pub fn track_auto_quality(
     }
     auto.unchanged_s += time.delta_secs();
     if auto.job.is_none() && auto.plan.is_none() && auto.unchanged_s >= auto.settle_s {
-        auto.job = view
-            .as_ref()
-            .map(|v| start(&auto, v, &source, centre, auto.full_theta_samples));
+        auto.job = view.as_ref().map(|v| start(&auto, v, &source, centre));
     }
     let landed = auto.job.as_ref().and_then(|j| j.result.lock().ok()?.take());
     let Some(plan) = landed else {

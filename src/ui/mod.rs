@@ -289,7 +289,7 @@ pub fn panel(
                 ui.heading("Reference");
                 reference_view::controls(ui, view);
                 if let (true, Some(chart)) = (view.enabled, chart.as_deref()) {
-                    view_chart::show(ui, chart, view);
+                    view_chart::show(ui, chart);
                 }
             }
             ui.heading("Presets");

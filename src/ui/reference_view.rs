@@ -24,6 +24,7 @@ use crate::reference::tracer::PathTracer;
 use crate::reference::{Camera as RefCamera, Estimate, Integrator, ReferenceScene, Rendered};
 use crate::render::deep_opacity::HairLight;
 use crate::render::hair::{HEAD_RADIANCE, HEAD_SCALE};
+use crate::render::headless::rgba_f32;
 use crate::render::luts::HairLook;
 use crate::render::progressive::{Progressive, SampleSums};
 use crate::scene::{CameraDesc, Light, RenderSettings};
@@ -66,10 +67,10 @@ impl ReferenceSource {
         }
     }
 
-    /// The source for a groom.
-    pub fn new(strands: &Strands, head: Option<(Vec3, f32)>, background: Vec3) -> Self {
+    /// The source for a groom (shared with whoever else holds it).
+    pub fn new(strands: Arc<Strands>, head: Option<(Vec3, f32)>, background: Vec3) -> Self {
         Self {
-            strands: Arc::new(strands.clone()),
+            strands,
             head,
             background,
             bvh: Arc::default(),
@@ -335,14 +336,7 @@ pub fn track_reference(
     let Some((transform, projection, sums, progressive)) = cameras.iter().next() else {
         return;
     };
-    let key = camera_desc(transform, projection, sums.size).map(|camera| ViewKey {
-        fiber: look.fiber.clone(),
-        lights: lights
-            .iter()
-            .map(|l| (l.direction.normalize_or(Vec3::Y), l.irradiance))
-            .collect(),
-        camera,
-    });
+    let key = ViewKey::of(&look, lights.iter(), transform, projection, sums.size);
     if key != view.key || source.is_changed() {
         view.new_view(key);
         return;
@@ -413,9 +407,8 @@ pub fn read_back_realtime(
     commands.spawn(Readback::buffer(sums.buffer.clone())).observe(
         move |done: On<ReadbackComplete>, mut commands: Commands| {
             let mut image = LinearImage::new(size.x, size.y);
-            for (p, bytes) in image.pixels.iter_mut().zip(done.data.chunks_exact(16)) {
-                let c = |i: usize| f32::from_le_bytes(bytes[4 * i..4 * i + 4].try_into().unwrap_or_default());
-                *p = Vec3::new(c(0), c(1), c(2)) / samples.max(1) as f32;
+            for (p, [r, g, b, _]) in image.pixels.iter_mut().zip(rgba_f32(&done.data)) {
+                *p = Vec3::new(r, g, b) / samples.max(1) as f32;
             }
             if let Ok(mut s) = slot.lock() {
                 *s = Some((epoch, image));

@@ -38,6 +38,11 @@ pub struct ViewChart {
     pub measured: Vec<Measured>,
     /// The configuration shown now.
     pub current: String,
+    /// The measured configurations against the latest reference pass ([`ViewChart::points`]), scored once per
+    /// new pass or measurement, not every frame the panel draws.
+    pub points: Vec<ChartPoint>,
+    /// (view generation, reference spp, measurements) the points were scored at.
+    scored: (u64, u32, usize),
     generation: u64,
     restarted_at: Option<Instant>,
     /// The configuration that converged last and its time.
@@ -46,7 +51,8 @@ pub struct ViewChart {
 }
 
 impl ViewChart {
-    /// The points against `view`'s latest reference (configurations whose error cannot be measured left out).
+    /// The measured configurations against `view`'s latest reference (those whose error cannot be measured left
+    /// out).
     pub fn points(&self, view: &ReferenceView) -> Vec<ChartPoint> {
         let Some(r) = &view.reference else {
             return Vec::new();
@@ -116,26 +122,33 @@ pub fn record_configurations(
         chart.converged = Some((chart.current.clone(), t.elapsed().as_secs_f64()));
     }
     // The image read back after this convergence, under the configuration that converged.
-    let (Some((label, seconds)), Some(image), false) = (chart.converged.clone(), &view.realtime, chart.recorded) else {
-        return;
-    };
-    chart.measured.retain(|m| m.label != label);
-    chart.measured.push(Measured {
-        label,
-        seconds,
-        image: image.clone(),
-    });
-    chart.recorded = true;
+    if let (Some((label, seconds)), Some(image), false) = (chart.converged.clone(), &view.realtime, chart.recorded) {
+        chart.measured.retain(|m| m.label != label);
+        chart.measured.push(Measured {
+            label,
+            seconds,
+            image: image.clone(),
+        });
+        chart.recorded = true;
+    }
+    let now = (
+        view.generation,
+        view.reference.as_ref().map_or(0, |r| r.spp),
+        chart.measured.len(),
+    );
+    if chart.scored != now {
+        (chart.points, chart.scored) = (chart.points(&view), now);
+    }
 }
 
 /// The chart in the panel (log axes), once the Reference view has a reference and a configuration is measured.
-pub fn show(ui: &mut egui::Ui, chart: &ViewChart, view: &ReferenceView) {
-    let points = chart.points(view);
+pub fn show(ui: &mut egui::Ui, chart: &ViewChart) {
+    let points = &chart.points;
     if points.is_empty() {
         ui.label("chart: shows each configuration once it has converged against the reference");
         return;
     }
-    let front = pareto_front(&points);
+    let front = pareto_front(points);
     let at = |p: &ChartPoint| [p.seconds.max(1e-6).log10(), p.rel_rmse.max(1e-6).log10()];
     Plot::new("view_chart")
         .height(180.0)
@@ -145,7 +158,7 @@ pub fn show(ui: &mut egui::Ui, chart: &ViewChart, view: &ReferenceView) {
         .show(ui, |plot| {
             let line: PlotPoints = front.iter().map(|&k| at(&points[k])).collect();
             plot.line(Line::new("Pareto front", line).style(egui_plot::LineStyle::dashed_loose()));
-            for p in &points {
+            for p in points {
                 let current = p.method == chart.current;
                 let marker = Points::new(p.method.clone(), vec![at(p)]).radius(if current { 6.0 } else { 3.5 });
                 plot.points(if current {
@@ -155,7 +168,7 @@ pub fn show(ui: &mut egui::Ui, chart: &ViewChart, view: &ReferenceView) {
                 });
             }
         });
-    for p in &points {
+    for p in points {
         let mark = if p.method == chart.current { "▶" } else { " " };
         ui.label(format!(
             "{mark} {}: {:.2} s, {:.1} %",
