@@ -7,7 +7,7 @@
 // (COUNT_SCALE), added atomically. A rasterised 1-texel ribbon with coverage = true width / drawn width adds the
 // same total. Twins: `render::dom_twin::segment_samples` (the walk), `render::dom_twin::layer_position`.
 
-#import hair::types::{DomPass, COUNT_SCALE}
+#import hair::types::{DomPass, COUNT_SCALE, map_depth, texel_side}
 
 @group(0) @binding(0) var<uniform> pass_info: DomPass;
 // Two per segment: (p0, r0), (p1, r1), scene units.
@@ -31,13 +31,16 @@ fn accumulate(@builtin(global_invocation_id) id: vec3<u32>) {
     let a = segments[2u * id.x];
     let b = segments[2u * id.x + 1u];
     let resolution = f32(pass_info.info.y);
-    let texel_size = pass_info.direction.w;
     let ca = pass_info.clip_from_world * vec4<f32>(a.xyz, 1.0);
     let cb = pass_info.clip_from_world * vec4<f32>(b.xyz, 1.0);
-    let ta = vec2<f32>(0.5 * ca.x + 0.5, 0.5 - 0.5 * ca.y) * resolution;
-    let tb = vec2<f32>(0.5 * cb.x + 0.5, 0.5 - 0.5 * cb.y) * resolution;
-    let da = dot(a.xyz, -pass_info.direction.xyz);
-    let db = dot(b.xyz, -pass_info.direction.xyz);
+    // A segment reaching behind a point light is not in its maps.
+    if ca.w <= 0.0 || cb.w <= 0.0 {
+        return;
+    }
+    let ta = vec2<f32>(0.5 * ca.x / ca.w + 0.5, 0.5 - 0.5 * ca.y / ca.w) * resolution;
+    let tb = vec2<f32>(0.5 * cb.x / cb.w + 0.5, 0.5 - 0.5 * cb.y / cb.w) * resolution;
+    let da = map_depth(pass_info.depth_axis, a.xyz);
+    let db = map_depth(pass_info.depth_axis, b.xyz);
     let span = abs(tb - ta);
     let steps = max(1u, u32(ceil(max(span.x, span.y))));
     let share = length(tb - ta) / f32(steps);
@@ -48,8 +51,9 @@ fn accumulate(@builtin(global_invocation_id) id: vec3<u32>) {
             continue;
         }
         let texel = vec2<i32>(p);
-        let width = 2.0 * mix(a.w, b.w, t) / texel_size;
-        let dz = mix(da, db, t) - textureLoad(first_depth, texel, 0).r;
+        let depth = mix(da, db, t);
+        let width = 2.0 * mix(a.w, b.w, t) / texel_side(pass_info.texel, depth);
+        let dz = depth - textureLoad(first_depth, texel, 0).r;
         // The layer is the number of layer ends at or before dz (the ends increase), capped at the last in use.
         let past = dot(step(pass_info.layer_ends_lo, vec4<f32>(dz)), vec4<f32>(1.0))
             + dot(step(pass_info.layer_ends_hi, vec4<f32>(dz)), vec4<f32>(1.0));

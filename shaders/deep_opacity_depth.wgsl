@@ -1,4 +1,5 @@
-// Deep opacity pass 1: the nearest hair's depth along the light's travel direction (scene units).
+// Deep opacity pass 1: the nearest hair's map depth (scene units): along a directional light's travel, or a
+// point light's view depth.
 
 #import hair::ribbon::{Vertex, LightDepthOut, light_depth_vertex}
 #import hair::types::DomPass
@@ -7,7 +8,7 @@
 
 @vertex
 fn vertex(v: Vertex) -> LightDepthOut {
-    return light_depth_vertex(v, pass_info.direction.xyz);
+    return light_depth_vertex(v, pass_info.depth_axis);
 }
 
 @fragment

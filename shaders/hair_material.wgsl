@@ -10,6 +10,7 @@
 #import hair::fiber::fiber_angles
 #import hair::dual_scattering::{hair, shade}
 #import hair::deep_opacity::hair_count
+#import hair::types::{towards_light, light_falloff}
 
 @vertex
 fn vertex(v: Vertex) -> RibbonOut {
@@ -32,12 +33,13 @@ fn fragment(in: RibbonOut) -> @location(0) vec4<f32> {
     var debug = vec4<f32>(0.0);
     for (var l = 0u; l < hair.light_count; l++) {
         let light = hair.lights[l];
-        let a = fiber_angles(in.tangent, light.direction.xyz, wo);
+        let a = fiber_angles(in.tangent, towards_light(light.source, in.world_position), wo);
         var count = vec2<f32>(0.0);
-        if light.direction.w > 0.5 {
+        if light.power.w > 0.5 {
             count = hair_count(l, in.world_position, in.width);
         }
-        radiance += shade(a, count.x, count.y) * cos(a.theta_i) * light.irradiance.rgb;
+        let irradiance = light.power.rgb * light_falloff(light.source, in.world_position);
+        radiance += shade(a, count.x, count.y) * cos(a.theta_i) * irradiance;
         if l == 0u {
             debug = vec4<f32>(a.theta_i, a.theta_o, a.phi, count.x);
         }

@@ -16,6 +16,7 @@ use crate::render::HairRenderPlugin;
 use crate::render::deep_opacity::{DeepOpacitySettings, HairLight};
 use crate::render::hair::{HairAssets, HairGeometry, spawn_hair, spawn_head};
 use crate::render::headless::{RenderError, RenderRequest};
+use crate::render::material::MAX_LIGHTS;
 use crate::render::progressive::{DEFAULT_SAMPLES, progressive_camera};
 use crate::rig::{LightControl, LightRig, ViewRig, from_angles};
 use crate::ui::auto_quality::{AutoQuality, AutoQualityPlugin};
@@ -75,7 +76,11 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
         elevation_deg: (offset.y / offset.length()).asin().to_degrees(),
         fov_y_deg: c.fov_y_deg,
     };
-    let lights = LightRig(request.lights.iter().map(LightControl::of).collect());
+    let (lo, hi) = request.strands.bounds();
+    let pivot = 0.5 * (lo + hi);
+    // The lights the window draws (`spawn_hair` warns about any past the first MAX_LIGHTS).
+    let drawn = request.lights.iter().take(MAX_LIGHTS);
+    let lights = LightRig(drawn.map(|l| LightControl::of(l, pivot)).collect());
     // The scene's image plus room for the panel.
     let window_size = (request.camera.resolution.0 + 360, request.camera.resolution.1.max(600));
     let mut app = App::new();

@@ -12,7 +12,7 @@ use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use hair_lookdev::dual::{ShadowPath, TableDims, Terms, bake_tables, shade};
 use hair_lookdev::fiber::frame::FiberAngles;
 use hair_lookdev::fiber::{ChiangLobes, FiberModel, FiberParams};
-use hair_lookdev::render::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight};
+use hair_lookdev::render::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight, LightSource};
 use hair_lookdev::render::dom_twin::LightMaps;
 use hair_lookdev::render::headless::{Capture, RenderError, RenderRequest, headless_app, render, settle};
 use hair_lookdev::render::luts::HairLook;
@@ -23,7 +23,29 @@ use hair_lookdev::strands::groom::GroomRecipe;
 mod common;
 use common::have_adapter;
 
+/// The directional light of the twin scene; [`point_light`] is its point-light variant.
+fn directional_light() -> HairLight {
+    HairLight {
+        source: LightSource::Directional(Vec3::new(1.0, 0.4, 0.6).normalize()),
+        power: Vec3::new(3.0, 2.8, 2.6),
+        deep_opacity: true,
+    }
+}
+
+/// A point light near the groom (perspective maps, falloff over the hair's depth).
+fn point_light() -> HairLight {
+    HairLight {
+        source: LightSource::Point(Vec3::new(0.35, 0.15, 0.25)),
+        power: Vec3::new(0.6, 0.55, 0.5),
+        deep_opacity: true,
+    }
+}
+
 fn request(fiber: FiberParams, terms: Terms, output: MaterialOutput) -> RenderRequest {
+    request_lit(fiber, terms, output, directional_light())
+}
+
+fn request_lit(fiber: FiberParams, terms: Terms, output: MaterialOutput, light: HairLight) -> RenderRequest {
     // Thick, dense strands so that the deep opacity maps count several fibres in front of most pixels.
     let recipe = GroomRecipe {
         strands: 4000,
@@ -39,11 +61,7 @@ fn request(fiber: FiberParams, terms: Terms, output: MaterialOutput) -> RenderRe
             terms,
             dims: TableDims::default(),
         },
-        lights: vec![HairLight {
-            direction: Vec3::new(1.0, 0.4, 0.6).normalize(),
-            irradiance: Vec3::new(3.0, 2.8, 2.6),
-            deep_opacity: true,
-        }],
+        lights: vec![light],
         camera: CameraDesc {
             position: Vec3::new(0.0, -0.05, -0.7),
             target: Vec3::new(0.0, -0.05, 0.0),
@@ -71,6 +89,8 @@ struct TwinPixel {
     gpu: (FiberAngles, f32),
     /// The CPU's from the pixel's position, tangent and fibre width: the angles and the maps' shadow path.
     cpu: (FiberAngles, ShadowPath),
+    /// The GPU's interpolants: world position, tangent, true fibre width.
+    fibre: (Vec3, Vec3, f32),
 }
 
 /// The hair pixels of one request, with each stage recomputed on the CPU.
@@ -93,7 +113,7 @@ fn twin_pixels(req: &RenderRequest) -> Vec<TwinPixel> {
         debug(DebugView::Tangent),
     );
     let light = &req.lights[0];
-    let maps = LightMaps::build(&req.strands, light.direction, &req.deep_opacity);
+    let maps = LightMaps::build(&req.strands, light.source, &req.deep_opacity);
     let xyz = |p: &[f32; 4]| Vec3::new(p[0], p[1], p[2]);
     inputs
         .pixels
@@ -116,9 +136,10 @@ fn twin_pixels(req: &RenderRequest) -> Vec<TwinPixel> {
                     i[3],
                 ),
                 cpu: (
-                    FiberAngles::from_world(xyz(t), light.direction, wo),
+                    FiberAngles::from_world(xyz(t), light.source.towards(world), wo),
                     maps.shadow_path(world, t[3]),
                 ),
+                fibre: (world, xyz(t), t[3]),
             }
         })
         .collect()
@@ -165,19 +186,35 @@ fn count_error(pixels: &[TwinPixel]) -> (f32, f32, f32) {
     )
 }
 
-/// Mean relative error of the GPU radiance against the CPU shading of the CPU's own angles and n.
+/// Mean relative error of the GPU radiance against the CPU shading, summed over the request's lights, of each
+/// pixel's interpolants (angles from `FiberAngles::from_world`, n from each light's `LightMaps`).
 fn radiance_error(
     fiber: &FiberParams,
     terms: Terms,
+    req: &RenderRequest,
     pixels: &[TwinPixel],
     radiance: &Capture,
-    light: &HairLight,
 ) -> f32 {
     let tables = bake_tables(fiber, TableDims::default());
+    let maps: Vec<LightMaps> = req
+        .lights
+        .iter()
+        .map(|l| LightMaps::build(&req.strands, l.source, &req.deep_opacity))
+        .collect();
     let (mut num, mut den) = (0.0f64, 0.0f64);
     for p in pixels {
-        let (r, (a, path)) = (radiance.pixels[p.index], p.cpu);
-        let cpu = shade(&tables, a, path, terms) * a.theta_i.cos() * light.irradiance;
+        let (world, tangent, width) = p.fibre;
+        let cpu: Vec3 = req
+            .lights
+            .iter()
+            .zip(&maps)
+            .map(|(light, maps)| {
+                let a = FiberAngles::from_world(tangent, light.source.towards(world), req.camera.position - world);
+                let path = maps.shadow_path(world, width);
+                shade(&tables, a, path, terms) * a.theta_i.cos() * light.power * light.source.falloff(world)
+            })
+            .sum();
+        let r = radiance.pixels[p.index];
         num += (Vec3::new(r[0], r[1], r[2]) - cpu).abs().element_sum() as f64;
         den += cpu.element_sum() as f64;
     }
@@ -201,11 +238,17 @@ fn gpu_shading_matches_the_cpu_twin() {
         model: FiberModel::Chiang(ChiangLobes::default()),
         ..FiberParams::default()
     };
-    for (fiber, combos) in [
-        (chiang, (0..8).map(switches).collect::<Vec<_>>()),
-        (FiberParams::default(), vec![Terms::DUAL]),
+    for (fiber, combos, light) in [
+        (
+            chiang.clone(),
+            (0..8).map(switches).collect::<Vec<_>>(),
+            directional_light(),
+        ),
+        (FiberParams::default(), vec![Terms::DUAL], directional_light()),
+        (chiang, vec![Terms::DUAL], point_light()),
     ] {
-        let req = request(fiber.clone(), Terms::DUAL, MaterialOutput::Radiance);
+        let lit = |terms| request_lit(fiber.clone(), terms, MaterialOutput::Radiance, light.clone());
+        let req = lit(Terms::DUAL);
         let pixels = twin_pixels(&req);
         assert!(
             pixels.len() > 500,
@@ -214,29 +257,77 @@ fn gpu_shading_matches_the_cpu_twin() {
         );
         let angle = worst_angle_error(&pixels);
         let (n_err, n_off, max_n) = count_error(&pixels);
+        let kind = match light.source {
+            LightSource::Directional(_) => "directional",
+            LightSource::Point(_) => "point",
+        };
         eprintln!(
-            "{:?}: {} hair pixels, worst angle error {angle:.2e} rad, n: mean error {n_err:.5}, {:.3} % of \
-             pixels off by > 0.05, max n {max_n:.1}",
+            "{:?}, {kind} light: {} hair pixels, worst angle error {angle:.2e} rad, n: mean error {n_err:.5}, \
+             {:.3} % of pixels off by > 0.05, max n {max_n:.1}",
             fiber.model,
             pixels.len(),
             100.0 * n_off
         );
         assert!(max_n > 1.0, "deep opacity maps must shadow some pixels: max n {max_n}");
-        // Measured: angles 3.9e-4 rad at worst (lavapipe's asin), n 0.023 % mean and 0.49 % of pixels (texels
-        // on ribbon edges, rasterised on either side).
+        // Measured: angles 3.9e-4 rad at worst (lavapipe's asin); n 0.001 % mean and 0.04 % of pixels off
+        // (directional), 0.005 % and 0.17 % (point): texels on ribbon edges, rasterised on either side.
         assert!(angle < 1e-3, "fiber_angles vs FiberAngles::from_world: {angle} rad");
         assert!(
             n_err < 0.001 && n_off < 0.01,
-            "deep-opacity n vs LightMaps: mean {n_err}, off {n_off}"
+            "{kind} light: deep-opacity n vs LightMaps: mean {n_err}, off {n_off}"
         );
         for terms in combos {
-            let radiance = render(request(fiber.clone(), terms, MaterialOutput::Radiance)).expect("radiance render");
-            let err = radiance_error(&fiber, terms, &pixels, &radiance, &req.lights[0]);
-            eprintln!("{:?} {terms:?}: mean relative error {err:.5}", fiber.model);
+            let radiance = render(lit(terms)).expect("radiance render");
+            let err = radiance_error(&fiber, terms, &req, &pixels, &radiance);
+            eprintln!(
+                "{:?}, {kind} light, {terms:?}: mean relative error {err:.5}",
+                fiber.model
+            );
             // Measured 0.06–0.07 % for every combination (the camera target holds radiance at half precision).
-            assert!(err < 0.0025, "{terms:?}: GPU vs CPU mean relative error {err}");
+            assert!(
+                err < 0.0025,
+                "{kind} light, {terms:?}: GPU vs CPU mean relative error {err}"
+            );
         }
     }
+}
+
+/// Three lights at once, one in each of the material's map slots (two directional, one point): the radiance
+/// is the sum of each light's CPU twin, so a slot bound to another light's maps, or left out, fails it.
+#[test]
+fn three_lights_shade_with_their_own_maps() {
+    if !have_adapter("three_lights_shade_with_their_own_maps") {
+        return;
+    }
+    let fiber = FiberParams {
+        model: FiberModel::Chiang(ChiangLobes::default()),
+        ..FiberParams::default()
+    };
+    let rim = HairLight {
+        source: LightSource::Directional(Vec3::new(-0.3, 0.5, 1.0).normalize()),
+        power: Vec3::new(1.0, 1.2, 1.5),
+        deep_opacity: true,
+    };
+    let req = RenderRequest {
+        lights: vec![directional_light(), rim, point_light()],
+        ..request(fiber.clone(), Terms::DUAL, MaterialOutput::Radiance)
+    };
+    let pixels = twin_pixels(&req);
+    let radiance = render(req.clone()).expect("radiance render");
+    let err = radiance_error(&fiber, Terms::DUAL, &req, &pixels, &radiance);
+    let alone = radiance_error(
+        &fiber,
+        Terms::DUAL,
+        &RenderRequest {
+            lights: req.lights[..2].to_vec(),
+            ..req.clone()
+        },
+        &pixels,
+        &radiance,
+    );
+    eprintln!("three lights: mean relative error {err:.5} (against the first two alone: {alone:.3})");
+    assert!(err < 0.0025, "three lights: GPU vs CPU mean relative error {err}");
+    assert!(alone > 0.02, "the third light must add light: {alone}");
 }
 
 /// Light 0's deep-opacity counts buffer as the GPU holds it now (read back over the next frames).
@@ -291,7 +382,7 @@ fn one_frame_draws_the_deep_opacity_maps() {
     let before = read_counts(&mut app);
     let world = app.world_mut();
     for mut light in world.query::<&mut HairLight>().iter_mut(world) {
-        light.direction = Vec3::new(-0.6, 0.5, 0.6).normalize();
+        light.source = LightSource::Directional(Vec3::new(-0.6, 0.5, 0.6).normalize());
     }
     app.update();
     light_camera(&mut app, false);

@@ -11,7 +11,9 @@ use hair_lookdev::dual::Terms;
 use hair_lookdev::fiber::FiberModel;
 use hair_lookdev::presets;
 use hair_lookdev::render::LookPlugin;
-use hair_lookdev::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySettings, HairBounds, HairLight};
+use hair_lookdev::render::deep_opacity::{
+    DeepOpacityRebuilds, DeepOpacitySettings, HairBounds, HairLight, LightSource,
+};
 use hair_lookdev::render::hair::{HairAssets, HairGroom, HairMaterialHandle, StrandDetail, spawn_hair};
 use hair_lookdev::render::luts::{HairLook, LobeConstants, TableBakes};
 use hair_lookdev::render::material::HairMaterial;
@@ -31,13 +33,13 @@ fn app() -> App {
     );
     let lights = vec![
         HairLight {
-            direction: Vec3::Z,
-            irradiance: Vec3::ONE,
+            source: LightSource::Directional(Vec3::Z),
+            power: Vec3::ONE,
             deep_opacity: true,
         },
         HairLight {
-            direction: Vec3::X,
-            irradiance: Vec3::ONE,
+            source: LightSource::Directional(Vec3::X),
+            power: Vec3::ONE,
             deep_opacity: true,
         },
     ];
@@ -190,7 +192,7 @@ fn moving_a_light_rebuilds_its_maps_exactly_once() {
     assert_eq!(rebuilds(&app), initial, "no rebuild while nothing moves");
     let mut q = app.world_mut().query::<&mut HairLight>();
     let mut first = q.iter_mut(app.world_mut()).next().unwrap();
-    first.direction = Vec3::new(0.0, 0.6, 0.8);
+    first.source = LightSource::Directional(Vec3::new(0.0, 0.6, 0.8));
     for _ in 0..10 {
         app.update();
     }
@@ -357,7 +359,8 @@ fn any_change_restarts_accumulation() {
         (
             "light",
             Box::new(|w| {
-                w.query::<&mut HairLight>().iter_mut(w).next().unwrap().direction = Vec3::new(0.0, 0.6, 0.8);
+                w.query::<&mut HairLight>().iter_mut(w).next().unwrap().source =
+                    LightSource::Directional(Vec3::new(0.0, 0.6, 0.8));
             }),
         ),
         (
@@ -460,7 +463,7 @@ fn move_light(app: &mut App) {
         .iter_mut(app.world_mut())
         .next()
         .unwrap()
-        .direction = Vec3::new(0.0, 0.8, 0.6);
+        .source = LightSource::Directional(Vec3::new(0.0, 0.8, 0.6));
 }
 
 /// On: the path tracer fills in the view pass by pass while frames go on; a real-time image handed in is compared

@@ -4,15 +4,44 @@
 // and the point, each layer's hair spread around its mean position in the layer, and the share of a texel its
 // fibres cover. Twins: `render::dom_twin::layered_count`, `render::dom_twin::LightMaps::shadow_path`.
 
-#import hair::types::{HairUniform, COUNT_SCALE}
+#import hair::types::{HairUniform, COUNT_SCALE, map_depth, texel_side, towards_light}
 #import hair::dual_scattering::hair
 
 // Per light: the nearest hair depth (pass 1) and the fixed-point layer counts, moments and overlap, 17 words per
 // texel (pass 2).
-@group(#{MATERIAL_BIND_GROUP}) @binding(2) var dom_depth_first: texture_2d<f32>;
-@group(#{MATERIAL_BIND_GROUP}) @binding(3) var<storage, read> dom_counts_first: array<u32>;
-@group(#{MATERIAL_BIND_GROUP}) @binding(4) var dom_depth_second: texture_2d<f32>;
-@group(#{MATERIAL_BIND_GROUP}) @binding(5) var<storage, read> dom_counts_second: array<u32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(2) var dom_depth_0: texture_2d<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(3) var<storage, read> dom_counts_0: array<u32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(4) var dom_depth_1: texture_2d<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(5) var<storage, read> dom_counts_1: array<u32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(6) var dom_depth_2: texture_2d<f32>;
+@group(#{MATERIAL_BIND_GROUP}) @binding(7) var<storage, read> dom_counts_2: array<u32>;
+
+// Light l's maps, texels a side.
+fn map_size(l: u32) -> vec2<u32> {
+    switch l {
+        case 0u: { return textureDimensions(dom_depth_0); }
+        case 1u: { return textureDimensions(dom_depth_1); }
+        default: { return textureDimensions(dom_depth_2); }
+    }
+}
+
+// Light l's nearest hair depth at a texel.
+fn map_first_depth(l: u32, texel: vec2<u32>) -> f32 {
+    switch l {
+        case 0u: { return textureLoad(dom_depth_0, texel, 0).r; }
+        case 1u: { return textureLoad(dom_depth_1, texel, 0).r; }
+        default: { return textureLoad(dom_depth_2, texel, 0).r; }
+    }
+}
+
+// Word `i` of light l's counts, unfixed.
+fn map_word(l: u32, i: u32) -> f32 {
+    switch l {
+        case 0u: { return f32(dom_counts_0[i]) / COUNT_SCALE; }
+        case 1u: { return f32(dom_counts_1[i]) / COUNT_SCALE; }
+        default: { return f32(dom_counts_2[i]) / COUNT_SCALE; }
+    }
+}
 
 fn layer_end(k: u32) -> f32 {
     if k < 4u {
@@ -65,45 +94,34 @@ fn own_crossing(dz: f32, own: f32, c: array<f32, 8>, m: array<f32, 8>) -> f32 {
 // without the fibre's own crossing (pass 2 counted it at its centre line); (0, 0) outside the map.
 fn hair_count(l: u32, world: vec3<f32>, width: f32) -> vec2<f32> {
     let light = hair.lights[l];
-    let at_point = world + light.direction.xyz * width;
+    let at_point = world + towards_light(light.source, world) * width;
     let clip = light.clip_from_world * vec4<f32>(at_point, 1.0);
+    if clip.w <= 0.0 {
+        return vec2<f32>(0.0);
+    }
     let ndc = clip.xy / clip.w;
     let uv = vec2<f32>(0.5 * ndc.x + 0.5, 0.5 - 0.5 * ndc.y);
     if any(uv < vec2<f32>(0.0)) || any(uv >= vec2<f32>(1.0)) {
         return vec2<f32>(0.0);
     }
-    var size: vec2<u32>;
-    var first_depth_here: f32;
+    let size = map_size(l);
+    let texel = vec2<u32>(uv * vec2<f32>(size));
+    let first_depth_here = map_first_depth(l, texel);
+    let base = (texel.y * size.x + texel.x) * 17u;
     var c: array<f32, 8>;
     var m: array<f32, 8>;
-    var overlap: f32;
-    if l == 0u {
-        size = textureDimensions(dom_depth_first);
-        let texel = vec2<u32>(uv * vec2<f32>(size));
-        first_depth_here = textureLoad(dom_depth_first, texel, 0).r;
-        let base = (texel.y * size.x + texel.x) * 17u;
-        for (var k = 0u; k < hair.dom_layers; k++) {
-            c[k] = f32(dom_counts_first[base + k]) / COUNT_SCALE;
-            m[k] = f32(dom_counts_first[base + 8u + k]) / COUNT_SCALE;
-        }
-        overlap = f32(dom_counts_first[base + 16u]) / COUNT_SCALE;
-    } else {
-        size = textureDimensions(dom_depth_second);
-        let texel = vec2<u32>(uv * vec2<f32>(size));
-        first_depth_here = textureLoad(dom_depth_second, texel, 0).r;
-        let base = (texel.y * size.x + texel.x) * 17u;
-        for (var k = 0u; k < hair.dom_layers; k++) {
-            c[k] = f32(dom_counts_second[base + k]) / COUNT_SCALE;
-            m[k] = f32(dom_counts_second[base + 8u + k]) / COUNT_SCALE;
-        }
-        overlap = f32(dom_counts_second[base + 16u]) / COUNT_SCALE;
+    for (var k = 0u; k < hair.dom_layers; k++) {
+        c[k] = map_word(l, base + k);
+        m[k] = map_word(l, base + 8u + k);
     }
+    let overlap = map_word(l, base + 16u);
     var total = 0.0;
     for (var k = 0u; k < hair.dom_layers; k++) {
         total += c[k];
     }
     let coverage = select(0.0, clamp(overlap / total, 0.0, 1.0), total > 0.0);
-    let dz = dot(at_point, -light.direction.xyz) - first_depth_here;
-    let own = min(width / light.irradiance.w, 1.0);
+    let depth = map_depth(light.depth_axis, at_point);
+    let dz = depth - first_depth_here;
+    let own = min(width / texel_side(light.texel, depth), 1.0);
     return vec2<f32>(max(layered_count(dz, c, m) - own_crossing(dz, own, c, m), 0.0), coverage);
 }

@@ -9,6 +9,7 @@
 #import bevy_pbr::mesh_functions::get_world_from_local
 #import bevy_pbr::mesh_view_bindings::view
 #import bevy_pbr::view_transformations::position_world_to_clip
+#import hair::types::map_depth
 
 #ifdef HAIR_TRUE_WIDTH
 const MIN_PIXELS: f32 = 0.0;
@@ -63,18 +64,18 @@ fn ribbon_vertex(v: Vertex) -> RibbonOut {
     return out;
 }
 
-// What deep-opacity pass 1 needs of a ribbon seen from a light: its depth along the light's travel direction
-// (scene units; linear in the position, so interpolating it is exact).
+// What deep-opacity pass 1 needs of a ribbon seen from a light: its map depth (scene units, `map_depth`; linear
+// in the position, so interpolating it is exact).
 struct LightDepthOut {
     @builtin(position) clip_position: vec4<f32>,
     @location(0) depth: f32,
 };
 
-// `towards_light`: unit direction towards the light.
-fn light_depth_vertex(v: Vertex, towards_light: vec3<f32>) -> LightDepthOut {
+// `depth_axis`: the maps' depth axis (`DomPass::depth_axis`).
+fn light_depth_vertex(v: Vertex, depth_axis: vec4<f32>) -> LightDepthOut {
     let ribbon = ribbon_vertex(v);
     var out: LightDepthOut;
     out.clip_position = ribbon.clip_position;
-    out.depth = dot(ribbon.world_position, -towards_light);
+    out.depth = map_depth(depth_axis, ribbon.world_position);
     return out;
 }

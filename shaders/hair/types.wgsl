@@ -8,15 +8,19 @@ const TAU: f32 = 6.283185307179586;
 const MAX_INCLINATION: f32 = 1.5620696;
 // dual::shading::MIN_VARIANCE.
 const MIN_VARIANCE: f32 = 1e-6;
-const MAX_LIGHTS: u32 = 2u;
+const MAX_LIGHTS: u32 = 3u;
 
 struct GpuLight {
-    // World → the light's orthographic clip space (deep opacity map look-ups).
+    // World → the light's clip space (deep opacity map look-ups): orthographic, or perspective for a point light.
     clip_from_world: mat4x4<f32>,
-    // xyz: unit direction towards the light; w: 1 when the light has deep opacity maps.
-    direction: vec4<f32>,
-    // rgb: irradiance, W/m²; w: one deep-opacity map texel's side, scene units.
-    irradiance: vec4<f32>,
+    // xyz: unit direction towards the light (w 0), or its position (w 1).
+    source: vec4<f32>,
+    // rgb: irradiance, W/m² (directional) or intensity, W/sr (point); w: 1 when the light has deep opacity maps.
+    power: vec4<f32>,
+    // The maps' depth of p: dot(xyz, p) + w, scene units.
+    depth_axis: vec4<f32>,
+    // A map texel's side at map depth z: x + y z, scene units; zw unused.
+    texel: vec4<f32>,
 };
 
 struct HairUniform {
@@ -38,20 +42,48 @@ struct HairUniform {
     n_phi: u32,
     light_count: u32,
     dom_layers: u32,
-    lights: array<GpuLight, 2>,
+    lights: array<GpuLight, 3>,
 };
 
 // Mirrors `render::deep_opacity::DomPass`: the uniform of both deep-opacity passes.
 struct DomPass {
-    // World → the light's orthographic clip space.
+    // World → the light's clip space.
     clip_from_world: mat4x4<f32>,
-    // xyz: unit direction towards the light; w: one texel's width, scene units.
-    direction: vec4<f32>,
+    // The maps' depth of p: dot(xyz, p) + w, scene units.
+    depth_axis: vec4<f32>,
+    // A texel's side at map depth z: x + y z, scene units; zw unused.
+    texel: vec4<f32>,
     layer_ends_lo: vec4<f32>,
     layer_ends_hi: vec4<f32>,
     // x: layers in use, y: map resolution (texels a side), z: segments (pass 2 only).
     info: vec4<u32>,
 };
+
+// Map depth of a world point: along a directional light's travel, or along a point light's view axis (its view
+// depth, linear in p). Twin: `render::deep_opacity::MapView::depth`.
+fn map_depth(depth_axis: vec4<f32>, p: vec3<f32>) -> f32 {
+    return dot(depth_axis.xyz, p) + depth_axis.w;
+}
+
+// A map texel's side at map depth `depth`, scene units. Twin: `MapView::texel_at`.
+fn texel_side(texel: vec4<f32>, depth: f32) -> f32 {
+    return texel.x + texel.y * depth;
+}
+
+// Unit direction from p towards a light given as (direction, 0) or (position, 1). Twin: `LightSource::towards`.
+fn towards_light(source: vec4<f32>, p: vec3<f32>) -> vec3<f32> {
+    return normalize(source.xyz - source.w * p);
+}
+
+// What a surface at p facing the light receives per unit of its power: 1, or 1/r² for a point light.
+// Twin: `LightSource::falloff`.
+fn light_falloff(source: vec4<f32>, p: vec3<f32>) -> f32 {
+    if source.w == 0.0 {
+        return 1.0;
+    }
+    let d = source.xyz - p;
+    return 1.0 / max(dot(d, d), 1e-12);
+}
 
 // render::deep_opacity::COUNT_SCALE: fixed-point scale of the accumulated counts.
 const COUNT_SCALE: f32 = 4096.0;

@@ -14,6 +14,7 @@ use super::reference::{Method, ReferenceArgs, ReferenceCliError, integrator};
 use super::suite::scene_at_width;
 use crate::linear_image::Image;
 use crate::reference::{Camera, ReferenceScene, render};
+use crate::render::deep_opacity::HairLight;
 use crate::render::headless::RenderRequest;
 use crate::render::session::Session;
 use crate::scene::Light;
@@ -143,22 +144,18 @@ pub fn orbit_frames(
         let turn = Quat::from_rotation_y(angle_deg.to_radians());
         match orbit {
             Orbit::Light => {
-                let mut drawn = 0; // the real-time renderer's lights: the directional ones, in order
-                for (light, start) in traced.lights.iter_mut().zip(&start_lights) {
+                for (k, (light, start)) in traced.lights.iter_mut().zip(&start_lights).enumerate() {
                     *light = match *start {
-                        Light::Directional { direction, irradiance } => {
-                            session.aim_light(drawn, -(turn * direction));
-                            drawn += 1;
-                            Light::Directional {
-                                direction: turn * direction,
-                                irradiance,
-                            }
-                        }
+                        Light::Directional { direction, irradiance } => Light::Directional {
+                            direction: turn * direction,
+                            irradiance,
+                        },
                         Light::Point { position, intensity } => Light::Point {
                             position: desc.camera.target + turn * (position - desc.camera.target),
                             intensity,
                         },
                     };
+                    session.place_light(k, HairLight::of_scene(light).source);
                 }
             }
             Orbit::Camera => {

@@ -24,7 +24,7 @@ pub use crate::dual::shading::BackscatterNorm;
 use crate::dual::shading::shade_terms_with;
 use crate::dual::{DualTables, TableDims, Terms, bake_tables};
 use crate::fiber::frame::FiberAngles;
-use crate::render::deep_opacity::DeepOpacitySettings;
+use crate::render::deep_opacity::{DeepOpacitySettings, HairLight};
 use crate::render::dom_twin::LightMaps;
 use crate::scene::Light;
 use crate::strands::groom::SplitMix64;
@@ -36,8 +36,8 @@ pub struct OfflineDual {
     terms: Terms,
     norm: BackscatterNorm,
     grid: Option<ShadowGrid>,
-    /// Per light: its deep opacity maps (directional lights; a point light keeps traced shadow rays).
-    maps: Option<Vec<Option<LightMaps>>>,
+    /// Per light: its deep opacity maps, when they replace the traced shadow rays.
+    maps: Option<Vec<LightMaps>>,
 }
 
 impl OfflineDual {
@@ -73,20 +73,18 @@ impl OfflineDual {
         Ok(self)
     }
 
-    /// Replaces the traced shadow rays of directional lights by deep opacity maps with `settings` (layers,
-    /// resolution), built now on the CPU as the real-time renderer builds them.
+    /// Replaces the traced shadow rays by deep opacity maps with `settings` (layers, resolution), built now on
+    /// the CPU as the real-time renderer builds them (orthographic for directional lights, perspective for
+    /// point lights).
     pub fn deep_opacity_maps(mut self, scene: &ReferenceScene, settings: &DeepOpacitySettings) -> Self {
-        let build = |l: &Light| match l {
-            Light::Directional { direction, .. } => Some(LightMaps::build(&scene.strands, -*direction, settings)),
-            Light::Point { .. } => None,
-        };
+        let build = |l: &Light| LightMaps::build(&scene.strands, HairLight::of_scene(l).source, settings);
         self.maps = Some(scene.lights.iter().map(build).collect());
         self
     }
 
     /// What lies between `p` (on segment `skip`) and light `light`: traced, or from the grid or the maps.
     fn shadow_path(&self, scene: &ReferenceScene, light: usize, ray: &Ray, dist: f32, skip: u32) -> ShadowPath {
-        if let Some(Some(maps)) = self.maps.as_ref().map(|m| &m[light]) {
+        if let Some(maps) = self.maps.as_ref().map(|m| &m[light]) {
             let fibre = &scene.bvh.segments[skip as usize];
             return maps.shadow_path(ray.origin, fibre.r0 + fibre.r1);
         }

@@ -25,6 +25,7 @@ use bevy::shader::ShaderRef;
 
 use super::material::ribbon_pipeline;
 use super::shaders;
+use crate::scene::Light;
 
 /// Most layers the maps hold.
 pub const MAX_LAYERS: usize = 8;
@@ -117,15 +118,83 @@ impl DeepOpacitySettings {
     }
 }
 
-/// A directional light the hair is shaded with.
+/// Where a light is, as the real-time renderer places it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightSource {
+    /// A distant light: the unit direction towards it.
+    Directional(Vec3),
+    /// A point light at this position, scene units.
+    Point(Vec3),
+}
+
+impl LightSource {
+    /// Unit direction from `p` towards the light (the shaders' `towards_light`).
+    pub fn towards(&self, p: Vec3) -> Vec3 {
+        match *self {
+            LightSource::Directional(d) => d.normalize_or(Vec3::Y),
+            LightSource::Point(at) => (at - p).normalize_or(Vec3::Y),
+        }
+    }
+
+    /// What a surface at `p` facing the light receives per unit of its power: 1 for a directional light,
+    /// 1/r² (r in scene units) for a point light (the shaders' `light_falloff`).
+    pub fn falloff(&self, p: Vec3) -> f32 {
+        match *self {
+            LightSource::Directional(_) => 1.0,
+            LightSource::Point(at) => 1.0 / at.distance_squared(p).max(1e-12),
+        }
+    }
+
+    /// As the shaders take it: (direction towards the light, 0) or (position, 1).
+    pub fn homogeneous(&self) -> Vec4 {
+        match *self {
+            LightSource::Directional(d) => d.normalize_or(Vec3::Y).extend(0.0),
+            LightSource::Point(at) => at.extend(1.0),
+        }
+    }
+}
+
+/// A light the hair is shaded with.
 #[derive(Component, Clone, Debug, PartialEq)]
 pub struct HairLight {
-    /// Unit direction towards the light.
-    pub direction: Vec3,
-    /// Irradiance on a surface facing the light, W/m², RGB.
-    pub irradiance: Vec3,
+    /// Where it is.
+    pub source: LightSource,
+    /// Irradiance on a surface facing a directional light (W/m²), or a point light's intensity (W/sr), RGB.
+    pub power: Vec3,
     /// Whether the light casts deep-opacity shadows.
     pub deep_opacity: bool,
+}
+
+impl HairLight {
+    /// A scene's light, casting deep-opacity shadows.
+    pub fn of_scene(light: &Light) -> Self {
+        let (source, power) = match *light {
+            Light::Directional { direction, irradiance } => (
+                LightSource::Directional(-direction.normalize_or(Vec3::NEG_Y)),
+                irradiance,
+            ),
+            Light::Point { position, intensity } => (LightSource::Point(position), intensity),
+        };
+        Self {
+            source,
+            power,
+            deep_opacity: true,
+        }
+    }
+
+    /// The scene's description of this light (what the CPU renderers take).
+    pub fn to_scene(&self) -> Light {
+        match self.source {
+            LightSource::Directional(towards) => Light::Directional {
+                direction: -towards.normalize_or(Vec3::Y),
+                irradiance: self.power,
+            },
+            LightSource::Point(position) => Light::Point {
+                position,
+                intensity: self.power,
+            },
+        }
+    }
 }
 
 /// Rebuild counter and cost (the tests and the stats line read it).
@@ -190,14 +259,14 @@ pub struct PipelinesSettled(pub Arc<AtomicBool>);
 /// The deep opacity maps of one light and the camera that draws them.
 #[derive(Component, Clone, Debug)]
 pub struct DeepOpacityMaps {
-    /// Slot in the hair material (0 or 1).
+    /// Slot in the hair material (below `material::MAX_LIGHTS`).
     pub slot: usize,
     /// Nearest hair depth (R of an Rgba16Float texture).
     pub depth: Handle<Image>,
     /// Layer counts and moments: [`TEXEL_WORDS`] u32 per texel, row-major, fixed point ([`COUNT_SCALE`]).
     pub counts: Handle<ShaderBuffer>,
-    /// World → the light's clip space.
-    pub clip_from_world: Mat4,
+    /// How the maps see the hair (set at each rebuild).
+    pub view: MapView,
     /// The camera of pass 1 (pass 2 runs in its view).
     pub camera: Entity,
     /// Frames left to keep the camera on.
@@ -230,10 +299,12 @@ pub struct HairBounds {
 /// Uniform of both passes (`DomPass` in the WGSL).
 #[derive(Clone, Copy, Debug, Default, PartialEq, ShaderType)]
 pub struct DomPass {
-    /// World → the light's orthographic clip space.
+    /// World → the light's clip space ([`MapView::clip_from_world`]).
     pub clip_from_world: Mat4,
-    /// xyz: unit direction towards the light; w: one texel's width, scene units.
-    pub direction: Vec4,
+    /// [`MapView::depth_axis`].
+    pub depth_axis: Vec4,
+    /// xy: [`MapView::texel`]; zw unused.
+    pub texel: Vec4,
     /// Layer ends 1–4.
     pub layer_ends_lo: Vec4,
     /// Layer ends 5–8.
@@ -313,19 +384,108 @@ pub fn map_depth(bounds: HairBounds) -> f32 {
     (bounds.max - bounds.min).length().max(2e-3) * 1.05
 }
 
-/// The light's view: looking along −direction at the bounds' centre, an orthographic box around the bounds.
-pub fn light_view(direction: Vec3, bounds: HairBounds) -> (Transform, f32, Mat4) {
+/// Widest field of view of a point light's maps, radians (120°): a light inside the hair's bounds sees the hair
+/// in front of it; what lies outside the cone is read as unshadowed.
+pub const MAX_POINT_FOV: f32 = 2.0 * std::f32::consts::FRAC_PI_3;
+
+/// How a light's maps see the hair: where the pass-1 camera is, its projection, and the maps' geometry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapView {
+    /// The pass-1 camera's placement.
+    pub transform: Transform,
+    /// Its projection.
+    pub projection: MapProjection,
+    /// World → the light's clip space (the camera's own matrix).
+    pub clip_from_world: Mat4,
+    /// Map depth of a point p: `depth_axis.xyz · p + depth_axis.w`, scene units: along the light's travel
+    /// (directional) or the view axis from the light (point: the view depth, linear in p and so exact to
+    /// interpolate over a ribbon), counted from the bounds' centre, so that the hair's depths lie in
+    /// [−span/2, span/2] wherever the groom is and keep their precision in the half-float target (counted from
+    /// the origin or the light, a groom 10 m away would be stored to 8 mm).
+    pub depth_axis: Vec4,
+    /// A texel's side at map depth z is `texel.x + texel.y z`, scene units (constant for a directional light,
+    /// proportional to the depth for a point light).
+    pub texel: Vec2,
+    /// Depth the layers span, scene units: the bounds' sphere diameter with a margin.
+    pub span: f32,
+}
+
+/// The projection of a light's maps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MapProjection {
+    /// A box `side` wide, high and deep around the bounds (directional light).
+    Orthographic {
+        /// Side of the box, scene units.
+        side: f32,
+    },
+    /// A square frustum from the light's position (point light).
+    Perspective {
+        /// Field of view, radians.
+        fov: f32,
+        /// Near plane, scene units.
+        near: f32,
+    },
+}
+
+impl MapView {
+    /// Map depth of `p`, scene units (`map_depth` in `shaders/hair/types.wgsl`).
+    pub fn depth(&self, p: Vec3) -> f32 {
+        self.depth_axis.truncate().dot(p) + self.depth_axis.w
+    }
+
+    /// A texel's side at map depth `depth`, scene units (`texel_side` in `shaders/hair/types.wgsl`).
+    pub fn texel_at(&self, depth: f32) -> f32 {
+        self.texel.x + self.texel.y * depth
+    }
+}
+
+/// The view of a light's maps at `resolution` texels a side. Directional: looking along the light's travel at
+/// the bounds' centre, an orthographic box around the bounds' sphere. Point: from the light towards the
+/// centre, a square frustum just wide enough for the sphere (at most [`MAX_POINT_FOV`]).
+pub fn light_view(source: LightSource, bounds: HairBounds, resolution: u32) -> MapView {
     let centre = 0.5 * (bounds.min + bounds.max);
-    let radius = 0.5 * map_depth(bounds);
-    let dir = direction.normalize_or(Vec3::Y);
-    let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
-    let transform = Transform::from_translation(centre + dir * 2.0 * radius).looking_at(centre, up);
-    let clip_from_view = Mat4::orthographic_rh(-radius, radius, -radius, radius, 4.0 * radius, 0.0);
-    (
-        transform,
-        2.0 * radius,
-        clip_from_view * transform.to_matrix().inverse(),
-    )
+    let span = map_depth(bounds);
+    let radius = 0.5 * span;
+    let r = resolution.max(1) as f32;
+    let up_for = |d: Vec3| if d.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+    match source {
+        LightSource::Directional(towards) => {
+            let dir = towards.normalize_or(Vec3::Y);
+            let transform = Transform::from_translation(centre + dir * 2.0 * radius).looking_at(centre, up_for(dir));
+            let clip_from_view = Mat4::orthographic_rh(-radius, radius, -radius, radius, 4.0 * radius, 0.0);
+            MapView {
+                transform,
+                projection: MapProjection::Orthographic { side: span },
+                clip_from_world: clip_from_view * transform.to_matrix().inverse(),
+                depth_axis: (-dir).extend(dir.dot(centre)),
+                texel: Vec2::new(span / r, 0.0),
+                span,
+            }
+        }
+        LightSource::Point(at) => {
+            let to_centre = centre - at;
+            let distance = to_centre.length();
+            let axis = to_centre.try_normalize().unwrap_or(Vec3::NEG_Y);
+            let half = if distance > radius {
+                (1.05 * (radius / distance).asin()).min(0.5 * MAX_POINT_FOV)
+            } else {
+                0.5 * MAX_POINT_FOV
+            };
+            let fov = 2.0 * half;
+            let near = (distance - radius).max(1e-3 * radius).max(1e-5);
+            let transform = Transform::from_translation(at).looking_to(axis, up_for(axis));
+            let clip_from_view = Mat4::perspective_infinite_reverse_rh(fov, 1.0, near);
+            MapView {
+                transform,
+                projection: MapProjection::Perspective { fov, near },
+                clip_from_world: clip_from_view * transform.to_matrix().inverse(),
+                // View depth − distance; a texel is view depth × 2 tan(fov/2) / resolution wide.
+                depth_axis: axis.extend(-axis.dot(at) - distance),
+                texel: 2.0 * half.tan() / r * Vec2::new(distance, 1.0),
+                span,
+            }
+        }
+    }
 }
 
 /// Spawns a light's maps: the depth image, the counts buffer, the camera (with pass 2's [`DomAccumulate`])
@@ -378,7 +538,14 @@ pub fn spawn_maps(
         slot,
         depth,
         counts,
-        clip_from_world: Mat4::IDENTITY,
+        view: light_view(
+            LightSource::Directional(Vec3::Y),
+            HairBounds {
+                min: Vec3::ZERO,
+                max: Vec3::ONE,
+            },
+            1,
+        ),
         camera,
         frames_left: 0,
     }
@@ -402,31 +569,38 @@ pub fn request_rebuilds(
             continue;
         }
         rebuilds.count += 1;
-        let (transform, size, clip_from_world) = light_view(light.direction, *bounds);
-        maps.clip_from_world = clip_from_world;
+        let view = light_view(light.source, *bounds, settings.resolution);
+        maps.view = view;
         maps.frames_left = SETTLE_FRAMES;
-        let (lo, hi) = settings.ends(size);
+        let (lo, hi) = settings.ends(view.span);
         let pass = DomPass {
-            clip_from_world,
-            direction: light
-                .direction
-                .normalize_or(Vec3::Y)
-                .extend(size / settings.resolution as f32),
+            clip_from_world: view.clip_from_world,
+            depth_axis: view.depth_axis,
+            texel: view.texel.extend(0.0).extend(0.0),
             layer_ends_lo: lo,
             layer_ends_hi: hi,
             info: UVec4::new(settings.layers, settings.resolution, 0, 0),
         };
         if let Ok((mut camera, mut t, mut projection, mut accumulate)) = cameras.get_mut(maps.camera) {
             camera.is_active = true;
-            *t = transform;
-            if let Projection::Orthographic(o) = projection.as_mut() {
-                o.scaling_mode = ScalingMode::Fixed {
-                    width: size,
-                    height: size,
-                };
-                o.near = 0.0;
-                o.far = 4.0 * size;
-            }
+            *t = view.transform;
+            *projection = match view.projection {
+                MapProjection::Orthographic { side } => Projection::Orthographic(OrthographicProjection {
+                    scaling_mode: ScalingMode::Fixed {
+                        width: side,
+                        height: side,
+                    },
+                    near: 0.0,
+                    far: 4.0 * side,
+                    ..OrthographicProjection::default_3d()
+                }),
+                MapProjection::Perspective { fov, near } => Projection::Perspective(PerspectiveProjection {
+                    fov,
+                    aspect_ratio: 1.0,
+                    near,
+                    ..default()
+                }),
+            };
             accumulate.pass = pass;
         }
         for (material, layer) in &proxies {
@@ -512,16 +686,50 @@ mod tests {
         assert_eq!(clock.frame(10.0, false), None, "idle again");
     }
 
+    /// A point light's map depth is its view depth less the distance to the bounds' centre, and a step of
+    /// `texel_at(depth)` across the view axis moves a point one texel in the map.
+    #[test]
+    fn point_light_maps_measure_view_depth_and_texels() {
+        let b = HairBounds {
+            min: Vec3::splat(-0.1),
+            max: Vec3::splat(0.1),
+        };
+        let at = Vec3::new(0.5, 0.3, -0.6);
+        let view = light_view(LightSource::Point(at), b, 256);
+        for p in [Vec3::ZERO, Vec3::new(0.05, -0.08, 0.02), Vec3::new(-0.09, 0.1, 0.1)] {
+            let c = view.clip_from_world * p.extend(1.0);
+            assert!(
+                (view.depth(p) - (c.w - at.length())).abs() < 1e-5,
+                "{p}: {} vs {}",
+                view.depth(p),
+                c.w
+            );
+            let side = Vec3::from(view.transform.right()) * view.texel_at(view.depth(p));
+            let q = view.clip_from_world * (p + side).extend(1.0);
+            let texels = (q.x / q.w - c.x / c.w) * 0.5 * 256.0;
+            assert!((texels - 1.0).abs() < 1e-3, "{p}: {texels} texels");
+        }
+    }
+
     #[test]
     fn light_view_sees_the_bounds() {
         let b = HairBounds {
             min: Vec3::splat(-0.1),
             max: Vec3::splat(0.1),
         };
-        let (_, _, clip_from_world) = light_view(Vec3::new(0.3, 1.0, 0.2), b);
-        for corner in [b.min, b.max, Vec3::new(0.1, -0.1, 0.1)] {
-            let c = clip_from_world * corner.extend(1.0);
-            assert!(c.x.abs() <= c.w && c.y.abs() <= c.w, "{corner} → {c}");
+        let sources = [
+            LightSource::Directional(Vec3::new(0.3, 1.0, 0.2)),
+            LightSource::Point(Vec3::new(0.5, 0.3, -0.6)),
+        ];
+        for source in sources {
+            let view = light_view(source, b, 64);
+            for corner in [b.min, b.max, Vec3::new(0.1, -0.1, 0.1)] {
+                let c = view.clip_from_world * corner.extend(1.0);
+                assert!(
+                    c.w > 0.0 && c.x.abs() <= c.w && c.y.abs() <= c.w,
+                    "{source:?}: {corner} → {c}"
+                );
+            }
         }
     }
 }

@@ -3,9 +3,11 @@
 //! fixed-point counts (the segment walk of `shaders/deep_opacity_accumulate.wgsl`) and the material's lookup
 //! (`hair_count` in `shaders/hair/deep_opacity.wgsl`). `tests/gpu_twin.rs` compares its n with the GPU's per pixel.
 
-use glam::{Mat4, UVec2, Vec2, Vec3};
+use glam::{UVec2, Vec2, Vec3};
 
-use super::deep_opacity::{COUNT_SCALE, DeepOpacitySettings, HairBounds, MAX_LAYERS, NO_HAIR_DEPTH, light_view};
+use super::deep_opacity::{
+    COUNT_SCALE, DeepOpacitySettings, HairBounds, LightSource, MAX_LAYERS, MapView, NO_HAIR_DEPTH, light_view,
+};
 
 /// Fixed point of a sum of crossings (or of crossings × layer position), as pass 2 adds it atomically.
 fn fixed(x: f32) -> u32 {
@@ -52,14 +54,16 @@ pub fn layer_position(dz: f32, ends: &[f32]) -> (usize, f32) {
 }
 
 /// Pass 2's walk of one segment, the CPU twin of `accumulate` in `shaders/deep_opacity_accumulate.wgsl`: the
-/// (texel, depth along the light, width in texels, expected crossings) samples of a segment with ends `a`, `b` at map texel
-/// coordinates (x, y), depths along the light `da`, `db` and widths `wa`, `wb` in texels. The crossings sum to
-/// the mean width × the projected length, as a rasterised ribbon's coverage does.
+/// (texel, map depth, width in texels, expected crossings) samples of a segment with ends `a`, `b` at map texel
+/// coordinates (x, y), map depths `da`, `db` and radii `ra`, `rb` (scene units), a texel being `texel.x +
+/// texel.y · depth` wide ([`MapView::texel`]). The crossings sum to the mean width × the projected length, as a
+/// rasterised ribbon's coverage does.
 pub fn segment_samples(
     a: Vec2,
     b: Vec2,
     (da, db): (f32, f32),
-    (wa, wb): (f32, f32),
+    (ra, rb): (f32, f32),
+    texel: Vec2,
     resolution: u32,
 ) -> Vec<(UVec2, f32, f32, f32)> {
     let span = (b - a).abs();
@@ -70,8 +74,9 @@ pub fn segment_samples(
             let t = (s as f32 + 0.5) / steps as f32;
             let p = a.lerp(b, t);
             (p.cmpge(Vec2::ZERO).all() && p.cmplt(Vec2::splat(resolution as f32)).all()).then(|| {
-                let width = wa + t * (wb - wa);
-                (p.as_uvec2(), da + t * (db - da), width, width * share)
+                let depth = da + t * (db - da);
+                let width = 2.0 * (ra + t * (rb - ra)) / (texel.x + texel.y * depth);
+                (p.as_uvec2(), depth, width, width * share)
             })
         })
         .collect()
@@ -82,11 +87,11 @@ pub fn segment_samples(
 pub struct LightMaps {
     /// Texels per side.
     pub resolution: u32,
-    /// World → the light's orthographic clip space (as `light_view` gives it).
-    pub clip_from_world: Mat4,
-    /// Unit direction towards the light.
-    pub towards_light: Vec3,
-    /// Pass 1: nearest hair depth along the light's travel per texel, scene units ([`NO_HAIR_DEPTH`] where none).
+    /// Where the light is.
+    pub source: LightSource,
+    /// How the maps see the hair (as `light_view` gives it).
+    pub view: MapView,
+    /// Pass 1: nearest hair map depth per texel, scene units ([`NO_HAIR_DEPTH`] where none).
     pub first_depth: Vec<f32>,
     /// Pass 2: fixed-point crossings per texel and layer (× [`COUNT_SCALE`]).
     pub counts: Vec<[u32; MAX_LAYERS]>,
@@ -94,73 +99,97 @@ pub struct LightMaps {
     pub moments: Vec<[u32; MAX_LAYERS]>,
     /// Pass 2: fixed-point Σ crossings × the share of the texel each fibre covers, per texel (all layers).
     pub overlaps: Vec<u32>,
-    /// One texel's side, scene units.
-    pub texel: f32,
     /// Layers in use.
     layers: usize,
     /// Cumulative layer ends in use, scene units past the first hair.
     ends: [f32; MAX_LAYERS],
 }
 
+/// A world point as the maps see it: texel coordinates (x right, y down), map depth, and 1/w of its clip
+/// position (1 for a directional light; ≤ 0 behind a point light).
+#[derive(Clone, Copy, Debug)]
+struct Projected {
+    texel: Vec2,
+    depth: f32,
+    inv_w: f32,
+}
+
 impl LightMaps {
-    /// Builds both passes for `strands` lit from `towards_light`, over the strands' bounds as `spawn_hair` sets them.
-    pub fn build(strands: &Strands, towards_light: Vec3, settings: &DeepOpacitySettings) -> Self {
+    /// Builds both passes for `strands` lit by `source`, over the strands' bounds as `spawn_hair` sets them.
+    pub fn build(strands: &Strands, source: LightSource, settings: &DeepOpacitySettings) -> Self {
         let (min, max) = strands.bounds();
-        let dir = towards_light.normalize_or(Vec3::Y);
-        let (transform, size, clip_from_world) = light_view(dir, HairBounds { min, max });
         let r = settings.resolution;
+        let view = light_view(source, HairBounds { min, max }, r);
         let mut maps = Self {
             resolution: r,
-            clip_from_world,
-            towards_light: dir,
+            source,
+            view,
             first_depth: vec![NO_HAIR_DEPTH; (r * r) as usize],
             counts: vec![[0; MAX_LAYERS]; (r * r) as usize],
             moments: vec![[0; MAX_LAYERS]; (r * r) as usize],
             overlaps: vec![0; (r * r) as usize],
-            texel: size / r as f32,
             layers: settings.layers.clamp(1, MAX_LAYERS as u32) as usize,
-            ends: settings.resolved_ends(size),
+            ends: settings.resolved_ends(view.span),
         };
-        maps.draw_nearest_depth(strands, transform.back().into(), maps.texel);
-        maps.accumulate(strands, maps.texel);
+        maps.draw_nearest_depth(strands);
+        maps.accumulate(strands);
         maps
     }
 
-    /// Texel coordinates (x right, y down) and depth along the light's travel of a world point.
-    fn project(&self, p: Vec3) -> Vec3 {
-        let c = self.clip_from_world * p.extend(1.0);
+    /// Texel coordinates, map depth and 1/w of a world point.
+    fn project(&self, p: Vec3) -> Projected {
+        let c = self.view.clip_from_world * p.extend(1.0);
         let r = self.resolution as f32;
-        Vec3::new((0.5 * c.x + 0.5) * r, (0.5 - 0.5 * c.y) * r, p.dot(-self.towards_light))
+        let inv_w = if c.w > 0.0 { 1.0 / c.w } else { 0.0 };
+        Projected {
+            texel: Vec2::new((0.5 * c.x * inv_w + 0.5) * r, (0.5 - 0.5 * c.y * inv_w) * r),
+            depth: self.view.depth(p),
+            inv_w,
+        }
     }
 
-    /// Pass 1: every segment's ribbon (at least a texel wide, facing the light as `ribbon_vertex` turns it)
-    /// as two triangles; a texel takes the nearest depth of the triangles covering its centre.
-    fn draw_nearest_depth(&mut self, strands: &Strands, view_back: Vec3, texel: f32) {
+    /// Pass 1: every segment's ribbon (at least a texel wide, facing the light as `ribbon_vertex` turns it:
+    /// towards the camera's position, or its view direction when orthographic) as two triangles; a texel
+    /// takes the nearest depth of the triangles covering its centre.
+    fn draw_nearest_depth(&mut self, strands: &Strands) {
         let rib = ribbons(strands);
+        let view_back: Vec3 = self.view.transform.back().into();
         let corner = |v: usize| {
-            let side = rib.tangents[v].cross(view_back).try_normalize().unwrap_or(Vec3::X);
-            let drawn = rib.widths[v].max(texel);
-            self.project(rib.centers[v] + side * (0.5 * rib.sides[v] * drawn))
+            let c = rib.centers[v];
+            let to_eye = match self.source {
+                LightSource::Directional(_) => view_back,
+                LightSource::Point(at) => (at - c).normalize_or(view_back),
+            };
+            let side = rib.tangents[v].cross(to_eye).try_normalize().unwrap_or(Vec3::X);
+            let drawn = rib.widths[v].max(self.view.texel_at(self.view.depth(c)));
+            self.project(c + side * (0.5 * rib.sides[v] * drawn))
         };
-        let corners: Vec<Vec3> = (0..rib.centers.len()).map(corner).collect();
+        let corners: Vec<Projected> = (0..rib.centers.len()).map(corner).collect();
         for tri in rib.indices.chunks_exact(3) {
             self.draw_triangle([0, 1, 2].map(|k| corners[tri[k] as usize]));
         }
         for d in &mut self.first_depth {
-            *d = half::f16::from_f32(*d).to_f32();
+            *d = half_toward_zero(*d);
         }
     }
 
-    /// Nearest-depth raster of one triangle (texel xy, depth z) at texel centres; depth is affine (orthographic).
-    fn draw_triangle(&mut self, [p0, p1, p2]: [Vec3; 3]) {
-        let edge = |a: Vec3, b: Vec3, c: Vec2| (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
-        let area = edge(p0, p1, p2.truncate());
+    /// Nearest-depth raster of one triangle at texel centres, the depth interpolated perspective-correctly
+    /// (affine in the world, as the GPU interpolates it); triangles reaching behind a point light are skipped.
+    fn draw_triangle(&mut self, p: [Projected; 3]) {
+        if p.iter().any(|q| q.inv_w <= 0.0) {
+            return;
+        }
+        let [p0, p1, p2] = p.map(|q| q.texel);
+        let edge = |a: Vec2, b: Vec2, c: Vec2| (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+        let area = edge(p0, p1, p2);
         if area == 0.0 {
             return;
         }
         let r = self.resolution as f32;
-        let lo = p0.min(p1).min(p2).truncate().floor().max(Vec2::ZERO);
-        let hi = p0.max(p1).max(p2).truncate().ceil().min(Vec2::splat(r));
+        let lo = p0.min(p1).min(p2).floor().max(Vec2::ZERO);
+        let hi = p0.max(p1).max(p2).ceil().min(Vec2::splat(r));
+        let inv_w = Vec3::new(p[0].inv_w, p[1].inv_w, p[2].inv_w);
+        let depth = Vec3::new(p[0].depth, p[1].depth, p[2].depth);
         for y in lo.y as u32..hi.y as u32 {
             for x in lo.x as u32..hi.x as u32 {
                 let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
@@ -168,7 +197,8 @@ impl LightMaps {
                 if w.min_element() < 0.0 {
                     continue;
                 }
-                let z = w.dot(Vec3::new(p0.z, p1.z, p2.z));
+                let world = w * inv_w;
+                let z = world.dot(depth) / world.element_sum();
                 let d = &mut self.first_depth[(y * self.resolution + x) as usize];
                 *d = d.min(z);
             }
@@ -177,15 +207,24 @@ impl LightMaps {
 
     /// Pass 2: each segment's walk adds its rounded fixed-point crossings, and crossings × position, to the
     /// layer its depth past the first hair falls in, and crossings × the share of the texel the fibre covers
-    /// (its width in texels, at most 1) to the texel's overlap.
-    fn accumulate(&mut self, strands: &Strands, texel: f32) {
+    /// (its width in texels, at most 1) to the texel's overlap. Segments reaching behind a point light are
+    /// skipped, as the GPU skips them.
+    fn accumulate(&mut self, strands: &Strands) {
         let ends = self.ends;
         for (_, i) in strands.segments() {
             let (a, b) = (self.project(strands.points[i]), self.project(strands.points[i + 1]));
-            let widths = (2.0 * strands.radius[i] / texel, 2.0 * strands.radius[i + 1] / texel);
-            for (t, depth, width, crossings) in
-                segment_samples(a.truncate(), b.truncate(), (a.z, b.z), widths, self.resolution)
-            {
+            if a.inv_w <= 0.0 || b.inv_w <= 0.0 {
+                continue;
+            }
+            let radii = (strands.radius[i], strands.radius[i + 1]);
+            for (t, depth, width, crossings) in segment_samples(
+                a.texel,
+                b.texel,
+                (a.depth, b.depth),
+                radii,
+                self.view.texel,
+                self.resolution,
+            ) {
                 let at = (t.y * self.resolution + t.x) as usize;
                 let (layer, position) = layer_position(depth - self.first_depth[at], &ends[..self.layers]);
                 self.counts[at][layer] += fixed(crossings);
@@ -199,27 +238,44 @@ impl LightMaps {
     /// traced shadow ray skips the fibre it starts on, but pass 2 counted that fibre at its centre line, in the
     /// layer around the point: so the lookup is made one fibre width towards the light, and the fibre's own
     /// expected crossing there (its texel share, min(1, width in texels)) is taken out of its layer's share.
-    /// Nothing outside the map.
+    /// Nothing outside the map (or behind a point light).
     pub fn shadow_path(&self, world: Vec3, width: f32) -> ShadowPath {
-        let p = self.project(world + self.towards_light * width);
+        let p = self.project(world + self.source.towards(world) * width);
         let r = self.resolution as f32;
-        if p.x < 0.0 || p.y < 0.0 || p.x >= r || p.y >= r {
+        if p.inv_w <= 0.0 || p.texel.x < 0.0 || p.texel.y < 0.0 || p.texel.x >= r || p.texel.y >= r {
             return ShadowPath::poisson(0.0);
         }
-        let at = (p.y as u32 * self.resolution + p.x as u32) as usize;
+        let at = (p.texel.y as u32 * self.resolution + p.texel.x as u32) as usize;
         let unfix = |words: &[u32; MAX_LAYERS]| words.map(|c| c as f32 / COUNT_SCALE);
         let (l, counts) = (self.layers, unfix(&self.counts[at]));
         let total: f32 = counts[..l].iter().sum();
-        let (dz, moments, ends) = (p.z - self.first_depth[at], unfix(&self.moments[at]), &self.ends[..l]);
+        let (dz, moments, ends) = (
+            p.depth - self.first_depth[at],
+            unfix(&self.moments[at]),
+            &self.ends[..l],
+        );
         let mut n = layered_count(dz, &counts[..l], &moments[..l], ends);
         let (k, t) = layer_position(dz, ends);
         if dz >= 0.0 && counts[k] > 0.0 {
-            n -= (width / self.texel).min(1.0).min(counts[k]) * layer_share(t, counts[k], moments[k]);
+            let own = (width / self.view.texel_at(p.depth)).min(1.0);
+            n -= own.min(counts[k]) * layer_share(t, counts[k], moments[k]);
         }
         ShadowPath::Count {
             n: n.max(0.0),
             coverage: mean_coverage(self.overlaps[at] as f32 / COUNT_SCALE, total),
         }
+    }
+}
+
+/// `x` stored at half precision as lavapipe stores it in the Rgba16Float target: rounded towards zero. Rounded
+/// to nearest instead, the twin's n was off the GPU's by more than 0.05 fibres on 0.17 % of the twin test's
+/// pixels (directional light) and 0.79 % (point light), against 0.04 % and 0.17 % (`tests/gpu_twin.rs`).
+fn half_toward_zero(x: f32) -> f32 {
+    let h = half::f16::from_f32(x);
+    if h.to_f32().abs() > x.abs() {
+        half::f16::from_bits(h.to_bits() - 1).to_f32()
+    } else {
+        h.to_f32()
     }
 }
 
@@ -235,7 +291,6 @@ fn mean_coverage(overlap: f32, count: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::deep_opacity::map_depth;
 
     #[test]
     fn layered_count_spreads_each_layer_around_its_mean() {
@@ -279,7 +334,7 @@ mod tests {
             (Vec2::new(5.5, 5.5), Vec2::new(5.6, 5.7)),
             (Vec2::new(2.0, 9.0), Vec2::new(2.0, 1.0)),
         ] {
-            let samples = segment_samples(a, b, (0.1, 0.3), (0.08, 0.04), 16);
+            let samples = segment_samples(a, b, (0.1, 0.3), (0.04, 0.02), Vec2::new(1.0, 0.0), 16);
             let total: f32 = samples.iter().map(|s| s.3).sum();
             let expected = 0.06 * (b - a).length();
             assert!(
@@ -288,14 +343,31 @@ mod tests {
             );
             assert!(samples.iter().all(|s| (0.1..=0.3).contains(&s.1)));
         }
-        let clipped = segment_samples(Vec2::new(-4.0, 2.0), Vec2::new(4.0, 2.0), (0.0, 0.0), (1.0, 1.0), 16);
+        let clipped = segment_samples(
+            Vec2::new(-4.0, 2.0),
+            Vec2::new(4.0, 2.0),
+            (0.0, 0.0),
+            (0.5, 0.5),
+            Vec2::new(1.0, 0.0),
+            16,
+        );
         assert_eq!(clipped.len(), 4, "samples outside the map are dropped");
     }
 
-    /// A slab of parallel strands lit head-on: the first depth is the slab's near face, and points behind the
-    /// slab see, on average, every row's expected crossings (width / spacing), as exact counting would.
+    /// A slab of parallel strands lit head-on, by a directional light and by a point light 1 m in front: the
+    /// first depth is the slab's near face, and points behind the slab see, on average, every row's expected
+    /// crossings (width / spacing), as exact counting would.
     #[test]
     fn maps_count_a_slab_of_strands() {
+        for source in [
+            LightSource::Directional(Vec3::NEG_Z),
+            LightSource::Point(Vec3::new(0.0, 0.0, -1.0)),
+        ] {
+            count_a_slab(source);
+        }
+    }
+
+    fn count_a_slab(source: LightSource) {
         let (rows, radius, gap, spacing) = (5, 2e-4, 4e-3, 2e-3);
         let lines: Vec<[Vec3; 2]> = (0..rows)
             .flat_map(|k| {
@@ -310,7 +382,7 @@ mod tests {
             resolution: 128,
             ..DeepOpacitySettings::default()
         };
-        let maps = LightMaps::build(&strands, Vec3::NEG_Z, &settings);
+        let maps = LightMaps::build(&strands, source, &settings);
         let read = |p: Vec3| match maps.shadow_path(p, 0.0) {
             ShadowPath::Count { n, coverage } => (n, coverage),
             other => panic!("maps read {other:?}"),
@@ -323,11 +395,11 @@ mod tests {
             .collect();
         let mean_n = behind.iter().map(|b| b.0).sum::<f32>() / 300.0;
         let expected = rows as f32 * 2.0 * radius / spacing;
-        assert!((mean_n - expected).abs() < 0.05 * expected, "{mean_n} vs {expected}");
-        let texel = map_depth(HairBounds {
-            min: strands.bounds().0,
-            max: strands.bounds().1,
-        }) / settings.resolution as f32;
+        assert!(
+            (mean_n - expected).abs() < 0.05 * expected,
+            "{source:?}: {mean_n} vs {expected}"
+        );
+        let texel = maps.view.texel_at(maps.view.depth(Vec3::new(0.0, 0.0, 0.008)));
         let covered: Vec<f32> = behind.iter().filter(|b| b.0 > 0.0).map(|b| b.1).collect();
         let coverage = covered.iter().sum::<f32>() / covered.len() as f32;
         assert!(
@@ -357,10 +429,23 @@ mod tests {
             "{on_fibre} vs {in_front}"
         );
         let covered = maps.first_depth.iter().filter(|&&d| d < NO_HAIR_DEPTH).count();
-        let near = maps.first_depth.iter().filter(|&&d| d.abs() < 1e-3).count();
+        let first_row = maps.view.depth(Vec3::ZERO);
+        let near = maps
+            .first_depth
+            .iter()
+            .filter(|&&d| (d - first_row).abs() < 1e-3)
+            .count();
+        let nearer = maps.first_depth.iter().filter(|&&d| d < first_row - 1e-3).count();
+        assert_eq!(nearer, 0, "{source:?}: no hair lies in front of the first row");
+        // Seen from a point light, the rows behind show through the first row's gaps (their rays diverge).
+        let seen = if matches!(source, LightSource::Directional(_)) {
+            covered
+        } else {
+            covered / 2
+        };
         assert!(
-            covered > 0 && near == covered,
-            "every drawn texel sees the first row: {near} of {covered}"
+            covered > 0 && near >= seen,
+            "{source:?}: the drawn texels see the first row: {near} of {covered}"
         );
     }
 }

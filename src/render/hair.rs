@@ -7,8 +7,8 @@ use bevy::prelude::*;
 use bevy::render::storage::ShaderBuffer;
 
 use super::deep_opacity::{
-    DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, HairBounds, HairLight, counts_buffer, float_target,
-    map_depth, segments_buffer, spawn_maps,
+    DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, HairBounds, HairLight, MapView, counts_buffer,
+    float_target, map_depth, segments_buffer, spawn_maps,
 };
 use super::luts::{CurrentTables, HairLook, LobeConstants, tables_buffer};
 use super::material::{GpuLight, HairMaterial, HairMaterialKey, HairUniform, MAX_LIGHTS};
@@ -122,10 +122,18 @@ pub fn spawn_hair(
         tables: Handle::default(),
         dom_depth_0: placeholder.clone(),
         dom_counts_0: no_counts.clone(),
-        dom_depth_1: placeholder,
-        dom_counts_1: no_counts,
+        dom_depth_1: placeholder.clone(),
+        dom_counts_1: no_counts.clone(),
+        dom_depth_2: placeholder,
+        dom_counts_2: no_counts,
         key: HairMaterialKey::default(),
     };
+    if lights.len() > MAX_LIGHTS {
+        warn!(
+            "{} lights: the real-time renderer draws the first {MAX_LIGHTS}, the others are left out",
+            lights.len()
+        );
+    }
     for (slot, light) in lights.iter().take(MAX_LIGHTS).enumerate() {
         let mut entity = commands.spawn(light.clone());
         if light.deep_opacity {
@@ -136,12 +144,7 @@ pub fn spawn_hair(
                 slot,
                 settings,
             );
-            let (depth, counts) = (maps.depth.clone(), maps.counts.clone());
-            if slot == 0 {
-                (material.dom_depth_0, material.dom_counts_0) = (depth, counts);
-            } else {
-                (material.dom_depth_1, material.dom_counts_1) = (depth, counts);
-            }
+            material.set_maps(slot, maps.depth.clone(), maps.counts.clone());
             entity.insert(maps);
         }
     }
@@ -177,24 +180,24 @@ pub fn spawn_head(
     ));
 }
 
-/// The material's uniform for the current tables, lights and maps (`depth`: the maps' depth, [`map_depth`]).
+/// The material's uniform for the current tables, lights and their maps' views (`depth`: the maps' depth,
+/// [`map_depth`]).
 pub fn hair_uniform(
     tables: &crate::dual::DualTables,
-    lights: &[(HairLight, Option<Mat4>)],
+    lights: &[(HairLight, Option<MapView>)],
     settings: &DeepOpacitySettings,
     depth: f32,
 ) -> HairUniform {
     let lobes = LobeConstants::of(&tables.fiber);
     let (lo, hi) = settings.ends(depth);
     let mut gpu = [GpuLight::default(); MAX_LIGHTS];
-    for (g, (light, clip)) in gpu.iter_mut().zip(lights) {
+    for (g, (light, view)) in gpu.iter_mut().zip(lights) {
         *g = GpuLight {
-            clip_from_world: clip.unwrap_or(Mat4::IDENTITY),
-            direction: light
-                .direction
-                .normalize_or(Vec3::Y)
-                .extend(if clip.is_some() { 1.0 } else { 0.0 }),
-            irradiance: light.irradiance.extend(depth / settings.resolution.max(1) as f32),
+            clip_from_world: view.map_or(Mat4::IDENTITY, |v| v.clip_from_world),
+            source: light.source.homogeneous(),
+            power: light.power.extend(if view.is_some() { 1.0 } else { 0.0 }),
+            depth_axis: view.map_or(Vec4::ZERO, |v| v.depth_axis),
+            texel: view.map_or(Vec2::ONE, |v| v.texel).extend(0.0).extend(0.0),
         };
     }
     HairUniform {
@@ -233,18 +236,12 @@ pub fn update_material(
     let (Some(handle), Some(tables)) = (handle, tables) else {
         return;
     };
-    let mut slots: Vec<(usize, HairLight, Option<Mat4>)> = lights
+    let mut slots: Vec<(usize, HairLight, Option<MapView>)> = lights
         .iter()
-        .map(|(l, m)| {
-            (
-                m.map_or(usize::MAX, |m| m.slot),
-                l.clone(),
-                m.map(|m| m.clip_from_world),
-            )
-        })
+        .map(|(l, m)| (m.map_or(usize::MAX, |m| m.slot), l.clone(), m.map(|m| m.view)))
         .collect();
     slots.sort_by_key(|s| s.0);
-    let list: Vec<(HairLight, Option<Mat4>)> = slots.into_iter().map(|(_, l, c)| (l, c)).collect();
+    let list: Vec<(HairLight, Option<MapView>)> = slots.into_iter().map(|(_, l, v)| (l, v)).collect();
     let depth = bounds.map_or(1.0, |b| map_depth(*b));
     let uniform = hair_uniform(&tables.0, &list, &settings, depth);
     let Some(current) = materials.get(&handle.0) else {

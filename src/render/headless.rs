@@ -25,7 +25,7 @@ use super::luts::{CurrentTables, HairLook};
 use super::material::{HairMaterial, MaterialOutput};
 use super::progressive::{DEFAULT_SAMPLES, Progressive, progressive_camera};
 use crate::dual::{TableDims, Terms};
-use crate::scene::{GroomSource, Light, Scene, SceneError};
+use crate::scene::{GroomSource, Scene, SceneError};
 use crate::strands::groom::GroomRecipe;
 use crate::strands::{GroomFormat, Strands};
 
@@ -140,18 +140,7 @@ impl RenderRequest {
 
     /// A request from a scene with its strands and look resolved.
     pub fn new(scene: &Scene, strands: Strands, fiber: crate::fiber::FiberParams) -> Self {
-        let lights = scene
-            .lights
-            .iter()
-            .filter_map(|l| match l {
-                Light::Directional { direction, irradiance } => Some(HairLight {
-                    direction: -direction.normalize(),
-                    irradiance: *irradiance,
-                    deep_opacity: true,
-                }),
-                Light::Point { .. } => None,
-            })
-            .collect();
+        let lights = scene.lights.iter().map(HairLight::of_scene).collect();
         let dims = TableDims {
             theta: scene.render.theta_samples,
             ..TableDims::default()

@@ -12,17 +12,21 @@ use crate::dual::Terms;
 use crate::strands::ribbons::{ATTRIBUTE_HAIR_SIDE_WIDTH, ATTRIBUTE_HAIR_TANGENT};
 
 /// Lights the material shades with (each with its own deep opacity maps).
-pub const MAX_LIGHTS: usize = 2;
+pub const MAX_LIGHTS: usize = 3;
 
 /// One light as the shader sees it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ShaderType)]
 pub struct GpuLight {
-    /// World → the light's orthographic clip space (deep opacity look-ups).
+    /// World → the light's clip space (deep opacity look-ups; [`super::deep_opacity::MapView`]).
     pub clip_from_world: Mat4,
-    /// xyz: unit direction towards the light; w: 1 when the light has deep opacity maps.
-    pub direction: Vec4,
-    /// rgb: irradiance, W/m²; w: one map texel's side, scene units.
-    pub irradiance: Vec4,
+    /// [`super::deep_opacity::LightSource::homogeneous`]: (towards the light, 0) or (position, 1).
+    pub source: Vec4,
+    /// rgb: irradiance, W/m² (directional) or intensity, W/sr (point); w: 1 when the light has deep opacity maps.
+    pub power: Vec4,
+    /// [`super::deep_opacity::MapView::depth_axis`].
+    pub depth_axis: Vec4,
+    /// xy: [`super::deep_opacity::MapView::texel`]; zw unused.
+    pub texel: Vec4,
 }
 
 /// The material's uniform block (layout: `HairUniform` in `shaders/hair/types.wgsl`).
@@ -159,8 +163,26 @@ pub struct HairMaterial {
     /// Light 1: layer counts.
     #[storage(5, read_only)]
     pub dom_counts_1: Handle<ShaderBuffer>,
+    /// Light 2: nearest hair depth.
+    #[texture(6)]
+    pub dom_depth_2: Handle<Image>,
+    /// Light 2: layer counts.
+    #[storage(7, read_only)]
+    pub dom_counts_2: Handle<ShaderBuffer>,
     /// Shader defs.
     pub key: HairMaterialKey,
+}
+
+impl HairMaterial {
+    /// Binds light `slot`'s maps (< [`MAX_LIGHTS`]).
+    pub fn set_maps(&mut self, slot: usize, depth: Handle<Image>, counts: Handle<ShaderBuffer>) {
+        let (d, c) = match slot {
+            0 => (&mut self.dom_depth_0, &mut self.dom_counts_0),
+            1 => (&mut self.dom_depth_1, &mut self.dom_counts_1),
+            _ => (&mut self.dom_depth_2, &mut self.dom_counts_2),
+        };
+        (*d, *c) = (depth, counts);
+    }
 }
 
 impl From<&HairMaterial> for HairMaterialKey {

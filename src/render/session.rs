@@ -11,7 +11,7 @@ use bevy::render::render_resource::PollType;
 use bevy::render::renderer::RenderDevice;
 use bevy::render::{Render, RenderApp, RenderSystems};
 
-use super::deep_opacity::{DeepOpacitySettings, HairLight};
+use super::deep_opacity::{DeepOpacitySettings, HairLight, LightSource};
 use super::headless::{
     Capture, RenderError, RenderRequest, converged, everything_drawn, headless_app, read_back, settle, target_of,
 };
@@ -61,13 +61,13 @@ impl Session {
         })
     }
 
-    /// Points light `index` (in spawn order) along `towards` (unit, towards the light); its maps are rebuilt.
-    pub fn aim_light(&mut self, index: usize, towards: Vec3) {
+    /// Places light `index` (in spawn order) at `source`; its maps are rebuilt.
+    pub fn place_light(&mut self, index: usize, source: LightSource) {
         let world = self.app.world_mut();
         let mut lights: Vec<_> = world.query::<(Entity, &mut HairLight)>().iter_mut(world).collect();
         lights.sort_by_key(|(e, _)| *e);
         if let Some((_, light)) = lights.get_mut(index) {
-            light.direction = towards.normalize();
+            light.source = source;
         }
     }
 

@@ -262,12 +262,15 @@ impl Plugin for AutoQualityPlugin {
 mod tests {
     use super::*;
     use crate::fiber::FiberParams;
-    use crate::scene::CameraDesc;
+    use crate::scene::{CameraDesc, Light};
 
     fn key(position: Vec3) -> ViewKey {
         let key = ViewKey {
             fiber: FiberParams::default(),
-            lights: vec![(Vec3::Y, Vec3::ONE)],
+            lights: vec![Light::Directional {
+                direction: Vec3::NEG_Y,
+                irradiance: Vec3::ONE,
+            }],
             camera: CameraDesc {
                 position,
                 target: position + Vec3::X,

@@ -280,10 +280,19 @@ pub fn panel(
             }
             ui.heading("Lights");
             for (k, l) in rig.iter_mut().enumerate() {
-                ui.label(format!("light {k}"));
+                let kind = if l.distance.is_some() { "point" } else { "directional" };
+                ui.label(format!("light {k} ({kind})"));
                 slider(ui, "azimuth (°)", &mut l.azimuth_deg, -180.0..=180.0);
                 slider(ui, "elevation (°)", &mut l.elevation_deg, -89.0..=89.0);
-                slider(ui, "intensity (W/m²)", &mut l.intensity, 0.0..=20.0);
+                match l.distance.as_mut() {
+                    Some(distance) => {
+                        slider(ui, "distance (m)", distance, 0.05..=5.0);
+                        slider(ui, "intensity (W/sr)", &mut l.intensity, 0.0..=5.0);
+                    }
+                    None => {
+                        slider(ui, "intensity (W/m²)", &mut l.intensity, 0.0..=20.0);
+                    }
+                }
             }
             if let Some(view) = reference.as_deref_mut() {
                 ui.heading("Reference");

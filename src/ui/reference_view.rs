@@ -3,7 +3,7 @@
 //! between the two images. Any change of the view (look, lights, camera, window size) cancels the render; a new
 //! one starts once the view has stayed unchanged for [`ReferenceView::settle_s`].
 //!
-//! What it compares is what the window draws: the real-time lights (directional), the background seen but not
+//! What it compares is what the window draws: the real-time lights, the background seen but not
 //! lighting the hair (as the real-time model), and the head as the real-time path has it, hiding the hair behind
 //! it without shadowing. The reference is rendered at the window's size divided by a whole factor k (at most
 //! [`ReferenceView::max_pixels`] pixels); the real-time image is read back once it has converged and averaged over
@@ -44,22 +44,16 @@ pub struct ReferenceSource {
 }
 
 impl ReferenceSource {
-    /// The view of this groom from `camera` under directional `lights` (direction towards each, irradiance) with
-    /// `fiber`; builds the BVH the first time (call it off the frame).
-    pub fn scene(&self, camera: RefCamera, lights: &[(Vec3, Vec3)], fiber: FiberParams) -> ReferenceScene {
+    /// The view of this groom from `camera` under `lights` with `fiber`; builds the BVH the first time (call it
+    /// off the frame).
+    pub fn scene(&self, camera: RefCamera, lights: &[Light], fiber: FiberParams) -> ReferenceScene {
         ReferenceScene {
             camera,
             bvh: self
                 .bvh
                 .get_or_init(|| Arc::new(SegmentBvh::new(&self.strands)))
                 .clone(),
-            lights: lights
-                .iter()
-                .map(|&(towards, irradiance)| Light::Directional {
-                    direction: -towards,
-                    irradiance,
-                })
-                .collect(),
+            lights: lights.to_vec(),
             background: self.background,
             fiber,
             settings: RenderSettings::default(),
@@ -83,8 +77,8 @@ impl ReferenceSource {
 pub struct ViewKey {
     /// The look's fibre.
     pub fiber: FiberParams,
-    /// Direction towards each light and its irradiance.
-    pub lights: Vec<(Vec3, Vec3)>,
+    /// The lights, as the scene describes them.
+    pub lights: Vec<Light>,
     /// The window's camera at its full size.
     pub camera: CameraDesc,
 }
@@ -100,9 +94,7 @@ impl ViewKey {
     ) -> Option<Self> {
         Some(Self {
             fiber: look.fiber.clone(),
-            lights: lights
-                .map(|l| (l.direction.normalize_or(Vec3::Y), l.irradiance))
-                .collect(),
+            lights: lights.map(HairLight::to_scene).collect(),
             camera: camera_desc(transform, projection, size)?,
         })
     }
