@@ -139,7 +139,7 @@ impl Default for Parting {
 /// Roots facing up by at most this much from +y (cos 60°) may be parted.
 const PARTED_UP: f32 = 0.5;
 /// The comb fades to nothing this far from the parting line, radians (30°).
-const COMB_REACH: f32 = 0.5236;
+const COMB_REACH: f32 = std::f32::consts::FRAC_PI_6;
 
 impl Parting {
     /// Signed angle of a root direction from the parting line (radians, > 0 on the normal's side), if the root
