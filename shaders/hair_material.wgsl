@@ -10,7 +10,7 @@
 #import hair::fiber::fiber_angles
 #import hair::dual_scattering::{hair, shade}
 #import hair::deep_opacity::hair_count
-#import hair::types::{towards_light, light_falloff}
+#import hair::types::{towards_light, light_falloff, head_blocks}
 
 @vertex
 fn vertex(v: Vertex) -> RibbonOut {
@@ -33,6 +33,9 @@ fn fragment(in: RibbonOut) -> @location(0) vec4<f32> {
     var debug = vec4<f32>(0.0);
     for (var l = 0u; l < hair.light_count; l++) {
         let light = hair.lights[l];
+        if head_blocks(hair.head, in.world_position, light.source) {
+            continue;
+        }
         let a = fiber_angles(in.tangent, towards_light(light.source, in.world_position), wo);
         var count = vec2<f32>(0.0);
         if light.power.w > 0.5 {

@@ -16,7 +16,7 @@ use crate::render::HairRenderPlugin;
 use crate::render::deep_opacity::{DeepOpacitySettings, HairLight};
 use crate::render::hair::{HairAssets, HairGeometry, spawn_hair, spawn_head};
 use crate::render::headless::{RenderError, RenderRequest};
-use crate::render::material::MAX_LIGHTS;
+use crate::render::material::{HeadMaterial, MAX_LIGHTS};
 use crate::render::progressive::{DEFAULT_SAMPLES, progressive_camera};
 use crate::rig::{LightControl, LightRig, ViewRig, from_angles};
 use crate::ui::auto_quality::{AutoQuality, AutoQualityPlugin};
@@ -130,12 +130,12 @@ fn setup(
     start: Res<StartupRequest>,
     settings: Res<DeepOpacitySettings>,
     mut assets: HairAssets,
-    mut standard: ResMut<Assets<StandardMaterial>>,
+    mut heads: ResMut<Assets<HeadMaterial>>,
 ) {
     let r = &start.0;
     spawn_hair(&mut commands, &mut assets, &r.strands, &r.lights, &settings);
     if let Some(head) = r.head {
-        spawn_head(&mut commands, &mut assets, &mut standard, head);
+        spawn_head(&mut commands, &mut assets.meshes, &mut heads, head);
     }
     commands.spawn((
         Camera3d::default(),

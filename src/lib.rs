@@ -8,6 +8,7 @@ pub mod app;
 pub mod cli;
 pub mod dual;
 pub mod fiber;
+pub mod head;
 pub mod linear_image;
 pub mod presets;
 pub mod reference;

@@ -3,7 +3,7 @@
 //!
 //! Paths inside a scene (groom file, fibre preset) are relative to the scene file's directory.
 //! Units: scene units are metres; radiometric quantities are linear RGB. Unknown fields are errors;
-//! `lights`, `background`, `render` and `camera.up` may be left out. A bad field fails with its dotted
+//! `lights`, `background`, `render`, `head` and `camera.up` may be left out. A bad field fails with its dotted
 //! name, e.g. `assets/scenes/x.scene.ron: `lights[1].irradiance.g` = -1: must be finite and ≥ 0`.
 //!
 //! ```ron
@@ -18,6 +18,7 @@
 //!     ],
 //!     background: (0.02, 0.02, 0.025),                    // W/(m²·sr)
 //!     render: (deep_opacity_layers: 8, theta_samples: 64, reference_samples: 256),
+//!     head: Some(Scalp),                                  // or Some(Sphere(center: (0, 0, 0), radius: 0.1))
 //! )
 //! ```
 
@@ -28,6 +29,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::fiber::FiberParams;
+use crate::head::HeadSphere;
 use crate::strands::groom::{GroomError, GroomRecipe};
 use crate::strands::{GroomFileError, Strands, read_file};
 
@@ -50,6 +52,23 @@ pub struct Scene {
     /// Quality settings shared by the renderers.
     #[serde(default)]
     pub render: RenderSettings,
+    /// The head, if any: every renderer hides and shadows the hair with it and draws it as skin (`head`).
+    #[serde(default)]
+    pub head: Option<Head>,
+}
+
+/// The head a scene puts under the hair.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Head {
+    /// The procedural groom's scalp sphere, drawn slightly inside it so the roots show.
+    Scalp,
+    /// A sphere, scene units.
+    Sphere {
+        /// Centre.
+        center: Vec3,
+        /// Radius (> 0).
+        radius: f32,
+    },
 }
 
 /// Where the strands come from.
@@ -294,6 +313,12 @@ impl Scene {
             }
         }
         check_rgb("background", self.background)?;
+        if let Some(Head::Sphere { center, radius }) = &self.head {
+            check_vec("head.center", *center, |_| true, "must be finite")?;
+            if !(radius.is_finite() && *radius > 0.0) {
+                return Err(field("head.radius", radius, "must be finite and > 0"));
+            }
+        }
         let r = &self.render;
         if !(1..=8).contains(&r.deep_opacity_layers) {
             return Err(field(
@@ -309,6 +334,45 @@ impl Scene {
             return Err(field("render.reference_samples", 0, "must be ≥ 1"));
         }
         Ok(())
+    }
+
+    /// The scene's head as the renderers use it; `head: Scalp` needs a procedural groom (inline or a
+    /// `*.groom.ron` file) and fails on any other, naming the field.
+    pub fn head_sphere(&self, scene_path: &Path) -> Result<Option<HeadSphere>, SceneError> {
+        let scalp = || match &self.groom {
+            GroomSource::Procedural(r) => Ok(r.scalp.clone()),
+            GroomSource::File(f) if f.to_string_lossy().ends_with(".groom.ron") => {
+                let path = Self::resolve(scene_path, f);
+                let bytes = std::fs::read(&path).map_err(|source| SceneError::Io {
+                    path: path.clone(),
+                    source,
+                })?;
+                let recipe = GroomRecipe::from_ron(&bytes).map_err(|e| SceneError::Field {
+                    path: path.clone(),
+                    source: recipe_field(e),
+                })?;
+                Ok(recipe.scalp)
+            }
+            GroomSource::File(f) => Err(SceneError::Field {
+                path: scene_path.into(),
+                source: field(
+                    "head",
+                    "Scalp",
+                    format!("needs a procedural groom; {} has no scalp", f.display()),
+                ),
+            }),
+        };
+        Ok(match &self.head {
+            None => None,
+            Some(Head::Scalp) => {
+                let s = scalp()?;
+                Some(HeadSphere::in_scalp(s.center, s.radius))
+            }
+            Some(Head::Sphere { center, radius }) => Some(HeadSphere {
+                centre: *center,
+                radius: *radius,
+            }),
+        })
     }
 
     /// A path written in the scene, resolved against the scene file's directory.

@@ -12,13 +12,15 @@ use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use hair_lookdev::dual::{ShadowPath, TableDims, Terms, bake_tables, shade};
 use hair_lookdev::fiber::frame::FiberAngles;
 use hair_lookdev::fiber::{ChiangLobes, FiberModel, FiberParams};
+use hair_lookdev::head::HeadSphere;
+use hair_lookdev::reference::Camera as ReferenceCamera;
 use hair_lookdev::render::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight, LightSource};
 use hair_lookdev::render::dom_twin::LightMaps;
 use hair_lookdev::render::headless::{Capture, RenderError, RenderRequest, headless_app, render, settle};
 use hair_lookdev::render::luts::HairLook;
 use hair_lookdev::render::material::{DebugView, MaterialOutput};
 use hair_lookdev::scene::CameraDesc;
-use hair_lookdev::strands::groom::GroomRecipe;
+use hair_lookdev::strands::groom::{GroomRecipe, Scalp};
 
 mod common;
 use common::have_adapter;
@@ -121,7 +123,8 @@ fn twin_pixels(req: &RenderRequest) -> Vec<TwinPixel> {
         .zip(&positions.pixels)
         .zip(&tangents.pixels)
         .enumerate()
-        .filter(|(_, (_, t))| t[3] > 0.0) // background (no hair) stays 0
+        // The background stays 0 and the head writes alpha 1; a fibre's width is far below both.
+        .filter(|(_, (_, t))| t[3] > 0.0 && t[3] < HEAD_ALPHA)
         .map(|(index, ((i, p), t))| {
             let world = xyz(p);
             let wo = req.camera.position - world;
@@ -208,6 +211,11 @@ fn radiance_error(
             .lights
             .iter()
             .zip(&maps)
+            .filter(|(light, _)| {
+                let wi = light.source.towards(world);
+                !req.head
+                    .is_some_and(|h| h.blocks(world, wi, light.source.distance(world)))
+            })
             .map(|(light, maps)| {
                 let a = FiberAngles::from_world(tangent, light.source.towards(world), req.camera.position - world);
                 let path = maps.shadow_path(world, width);
@@ -328,6 +336,108 @@ fn three_lights_shade_with_their_own_maps() {
     eprintln!("three lights: mean relative error {err:.5} (against the first two alone: {alone:.3})");
     assert!(err < 0.0025, "three lights: GPU vs CPU mean relative error {err}");
     assert!(alone > 0.02, "the third light must add light: {alone}");
+}
+
+/// What the tangent debug view holds where the head is drawn (its skin material's alpha).
+const HEAD_ALPHA: f32 = 0.5;
+
+/// The head, seen from the front-right and lit from the left and behind (and from the front): hair in its shadow
+/// gets none of the first light, the rest matches the CPU twin, and the skin is the Lambert twin (`HeadSphere::skin_radiance`).
+#[test]
+fn the_head_shadows_the_hair_and_is_lit_as_its_twin() {
+    if !have_adapter("the_head_shadows_the_hair_and_is_lit_as_its_twin") {
+        return;
+    }
+    let fiber = FiberParams {
+        model: FiberModel::Chiang(ChiangLobes::default()),
+        ..FiberParams::default()
+    };
+    let head = HeadSphere::in_scalp(Vec3::ZERO, 0.1);
+    let base = request(fiber.clone(), Terms::DUAL, MaterialOutput::Radiance);
+    // A cap of 50° around the crown leaves the face and the sides of the head bare.
+    let recipe = GroomRecipe {
+        strands: 3000,
+        points_per_strand: 16,
+        radius: 4e-4,
+        seed: 3,
+        scalp: Scalp {
+            cap_angle_deg: 50.0,
+            ..Scalp::default()
+        },
+        ..GroomRecipe::default()
+    };
+    let req = RenderRequest {
+        strands: recipe.generate().unwrap(),
+        head: Some(head),
+        lights: vec![
+            HairLight {
+                source: LightSource::Directional(Vec3::new(-0.9, 0.2, -0.4).normalize()),
+                ..directional_light()
+            },
+            HairLight {
+                source: LightSource::Directional(Vec3::new(0.5, 0.3, 0.8).normalize()),
+                ..directional_light()
+            },
+        ],
+        camera: CameraDesc {
+            position: Vec3::new(0.25, 0.0, 0.65),
+            target: Vec3::new(0.0, -0.05, 0.0),
+            ..base.camera.clone()
+        },
+        ..base
+    };
+    let pixels = twin_pixels(&req);
+    let light = &req.lights[0];
+    let shadowed = pixels
+        .iter()
+        .filter(|p| head.blocks(p.fibre.0, light.source.towards(p.fibre.0), f32::INFINITY))
+        .count();
+    let radiance = render(req.clone()).expect("radiance render");
+    let err = radiance_error(&fiber, Terms::DUAL, &req, &pixels, &radiance);
+    // Skin: the pixels the head drew, against the Lambert twin where the pixel centre's ray meets the head.
+    let tangents = render(RenderRequest {
+        output: MaterialOutput::Debug {
+            view: DebugView::Tangent,
+            remainder: false,
+        },
+        ..req.clone()
+    })
+    .expect("tangent render");
+    let camera = ReferenceCamera::new(&req.camera);
+    let lights: Vec<_> = req.lights.iter().map(HairLight::to_scene).collect();
+    let width = req.camera.resolution.0 as usize;
+    let (mut skin, mut num, mut den) = (0, 0.0f64, 0.0f64);
+    for (i, t) in tangents.pixels.iter().enumerate() {
+        let ray = camera.ray((i % width) as f32 + 0.5, (i / width) as f32 + 0.5);
+        let Some(at) = head.hit(ray.origin, ray.dir).filter(|_| t[3] > HEAD_ALPHA) else {
+            continue;
+        };
+        let cpu = head.skin_radiance(ray.origin + at * ray.dir, &lights);
+        let r = radiance.pixels[i];
+        num += (Vec3::new(r[0], r[1], r[2]) - cpu).abs().element_sum() as f64;
+        den += cpu.element_sum() as f64;
+        skin += 1;
+    }
+    let skin_err = num / den.max(1e-30);
+    eprintln!(
+        "head: {} hair pixels ({shadowed} in its shadow), mean relative error {err:.5}; {skin} skin pixels, {skin_err:.5}",
+        pixels.len()
+    );
+    assert!(
+        shadowed > 100 && shadowed + 100 < pixels.len(),
+        "{shadowed} of {} shadowed",
+        pixels.len()
+    );
+    assert!(
+        err < 0.0025,
+        "hair beside the head: GPU vs CPU mean relative error {err}"
+    );
+    // Measured 1.0 % over 86 pixels (the fringe hides most of the face): the sphere is drawn as 64 × 32 facets,
+    // whose points lie inside the true sphere, which the cosine feels most at the silhouette.
+    assert!(
+        skin > 50 && skin_err < 0.02,
+        "skin: {skin} pixels, mean relative error {skin_err}"
+    );
 }
 
 /// Light 0's deep-opacity counts buffer as the GPU holds it now (read back over the next frames).

@@ -534,3 +534,77 @@ fn plan_drops_what_a_scene_does_not_need_and_keeps_what_it_does() {
         assert_eq!(p.choices.len(), 7, "{p:#?}");
     }
 }
+
+/// The head in the CPU renderers: the back of the groom, lit from in front, lies in the head's shadow (path
+/// tracer and offline dual both far darker than without the head), and a camera ray that meets the head first
+/// sees the skin's Lambert radiance in both.
+#[test]
+fn the_head_shadows_the_hair_and_is_seen_as_skin() {
+    let lit_from_front = scene_ron(
+        "(0.13, 0.21, 0.41)",
+        "Directional(direction: (0.0, 0.0, -1.0), irradiance: (3, 3, 3))",
+        "(0, 0, 0)",
+        32,
+    );
+    let open = lit_from_front
+        .trim_end()
+        .strip_suffix(')')
+        .expect("a scene is a parenthesised struct");
+    let with_head = format!("{open}, head: Some(Scalp))");
+    let path = scratch("head.scene.ron");
+    std::fs::write(&path, &with_head).unwrap();
+    let (bare, headed) = (load(&lit_from_front), ReferenceScene::load(&path).unwrap());
+    let head = headed.head.expect("the scene has a head");
+    assert!(
+        (head.radius - 0.97 * 0.03).abs() < 1e-6,
+        "the scalp's sphere, drawn inside it"
+    );
+    // The pixels whose centre sees a fibre that the head hides from the light (which travels along −z).
+    let width = bare.camera.width;
+    let shadowed: Vec<usize> = (0..(width * bare.camera.height) as usize)
+        .filter(|&i| {
+            let ray = bare
+                .camera
+                .ray((i % width as usize) as f32 + 0.5, (i / width as usize) as f32 + 0.5);
+            bare.bvh
+                .intersect(&ray, f32::INFINITY, u32::MAX)
+                .is_some_and(|hit| head.blocks(ray.origin + hit.t * ray.dir, Vec3::Z, f32::INFINITY))
+        })
+        .collect();
+    assert!(shadowed.len() > 20, "{} pixels in the head's shadow", shadowed.len());
+    let hair_mean = |scene: &ReferenceScene, m: &dyn Integrator| {
+        let r = go(scene, m, 16, 3);
+        shadowed.iter().map(|&i| r.image.pixels[i].element_sum()).sum::<f32>() / shadowed.len() as f32
+    };
+    for (name, m) in [
+        ("path", Box::new(PathTracer::new(&bare.fiber)) as Box<dyn Integrator>),
+        ("dual", Box::new(OfflineDual::new(&bare, Terms::DUAL))),
+    ] {
+        let (without, with) = (hair_mean(&bare, m.as_ref()), hair_mean(&headed, m.as_ref()));
+        eprintln!("{name}: hair behind the head {with:.4} with it, {without:.4} without");
+        assert!(with < 0.5 * without, "{name}: {with} vs {without} without the head");
+        // Rays from in front at the face: where the head is met first, both see the lit skin.
+        let mut seen = 0;
+        for k in 0..64 {
+            let ray = hair_lookdev::reference::bvh::Ray {
+                origin: Vec3::new(
+                    -0.02 + 0.04 * (k % 8) as f32 / 7.0,
+                    -0.02 + 0.04 * (k / 8) as f32 / 7.0,
+                    0.3,
+                ),
+                dir: Vec3::NEG_Z,
+            };
+            if let Some(hair_lookdev::reference::Surface::Head(at)) = headed.intersect(&ray, f32::INFINITY, u32::MAX) {
+                let got = m.estimate(&headed, &ray, &mut hair_lookdev::strands::groom::SplitMix64::new(1));
+                let want = head.skin_radiance(at, &headed.lights);
+                assert!(
+                    (got.radiance - want).abs().max_element() < 1e-6,
+                    "{name}: {} vs {want}",
+                    got.radiance
+                );
+                seen += usize::from(want.max_element() > 0.0);
+            }
+        }
+        assert!(seen > 10, "{name}: {seen} rays saw lit skin");
+    }
+}

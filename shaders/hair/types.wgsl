@@ -42,6 +42,10 @@ struct HairUniform {
     n_phi: u32,
     light_count: u32,
     dom_layers: u32,
+    // The head sphere: centre, radius (0: no head). It hides and shadows the hair.
+    head: vec4<f32>,
+    // The head's skin albedo, rgb.
+    skin_albedo: vec4<f32>,
     lights: array<GpuLight, 3>,
 };
 
@@ -73,6 +77,35 @@ fn texel_side(texel: vec4<f32>, depth: f32) -> f32 {
 // Unit direction from p towards a light given as (direction, 0) or (position, 1). Twin: `LightSource::towards`.
 fn towards_light(source: vec4<f32>, p: vec3<f32>) -> vec3<f32> {
     return normalize(source.xyz - source.w * p);
+}
+
+// Distance along unit `dir` from `origin` to where the ray enters the head sphere (0 from inside), or −1 when it
+// misses it or there is no head. Twin: `head::HeadSphere::hit`.
+fn head_hit(head: vec4<f32>, origin: vec3<f32>, dir: vec3<f32>) -> f32 {
+    if head.w <= 0.0 {
+        return -1.0;
+    }
+    let oc = origin - head.xyz;
+    let b = dot(oc, dir);
+    let c = dot(oc, oc) - head.w * head.w;
+    if c <= 0.0 {
+        return 0.0;
+    }
+    let disc = b * b - c;
+    if disc < 0.0 || b >= 0.0 {
+        return -1.0;
+    }
+    return -b - sqrt(disc);
+}
+
+// Whether the head stands between p and a light given as (direction, 0) or (position, 1).
+// Twin: `head::HeadSphere::blocks` with the light's distance.
+fn head_blocks(head: vec4<f32>, p: vec3<f32>, source: vec4<f32>) -> bool {
+    let t = head_hit(head, p, towards_light(source, p));
+    if t < 0.0 {
+        return false;
+    }
+    return source.w == 0.0 || t < distance(source.xyz, p);
 }
 
 // What a surface at p facing the light receives per unit of its power: 1, or 1/r² for a point light.

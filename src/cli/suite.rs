@@ -218,7 +218,7 @@ pub fn load(
     for c in strands.points.iter().flat_map(|p| p.to_array()) {
         key = fnv1a(&c.to_le_bytes(), key);
     }
-    let traced = ReferenceScene::new(&scene, &strands, fiber);
+    let traced = ReferenceScene::new(&scene, &strands, fiber).with_head(scene.head_sphere(path)?);
     Ok((scene, traced, key))
 }
 
@@ -418,9 +418,10 @@ fn write_side_by_side(
 
 /// The scene through the real-time renderer at the suite's resolution (`desc`, its strands and fibre already
 /// loaded in `scene`), converged over `--realtime-samples`, with the suite's deep-opacity layers and map
-/// resolution, and no head sphere (the CPU renderers have none).
+/// resolution, and the scene's head.
 fn realtime(path: &Path, desc: &Scene, scene: &ReferenceScene, args: &SuiteArgs) -> Result<Image, ReferenceCliError> {
     let mut request = RenderRequest::new(desc, (*scene.strands).clone(), scene.fiber.clone());
+    request.head = scene.head;
     request.samples = args.realtime_samples;
     request.deep_opacity.resolution = args.map_resolution;
     if let Some(layers) = args.layers {

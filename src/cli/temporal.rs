@@ -128,12 +128,17 @@ pub fn orbit_frames(
     let mut desc = scene_at_width(path, Some(width))?;
     let strands = desc.strands(path)?;
     let fiber = desc.fiber_params(path)?;
-    let mut traced = ReferenceScene::new(&desc, &strands, fiber.clone());
+    let head = desc.head_sphere(path)?;
+    let mut traced = ReferenceScene::new(&desc, &strands, fiber.clone()).with_head(head);
     let failed = |source| ReferenceCliError::Realtime {
         path: path.to_owned(),
         source: Box::new(source),
     };
-    let mut session = Session::new(RenderRequest::new(&desc, strands, fiber)).map_err(failed)?;
+    let request = RenderRequest {
+        head,
+        ..RenderRequest::new(&desc, strands, fiber)
+    };
+    let mut session = Session::new(request).map_err(failed)?;
     let (start_lights, start_eye) = (desc.lights.clone(), desc.camera.position);
     let path_args = ReferenceArgs::lit_by_scene(path, path.with_extension("exr"), Method::Path, spp, SEED, false);
     let tracer = integrator(&path_args, &traced)?; // the fibre's alone: the same for every frame

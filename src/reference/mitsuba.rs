@@ -28,6 +28,12 @@ pub enum ExportError {
     /// Only Chiang fibres exist in Mitsuba's `hair` BSDF.
     #[error("Mitsuba's `hair` BSDF is Chiang 2016; this fibre is Marschner")]
     Model,
+    /// The project's head absorbs light and is not shadowed by the hair (`crate::head`); a Mitsuba surface
+    /// would do both, so the two renders would not be of one scene.
+    #[error(
+        "the scene has a head, which Mitsuba would render as a different surface (see src/head.rs); leave out `head` to export"
+    )]
+    Head,
     /// A file could not be written.
     #[error("{path}: {source}")]
     Io {
@@ -45,6 +51,9 @@ fn v3(v: Vec3) -> String {
 /// The scene XML, referring to the curve file `curves` (a path relative to the XML) and rendering `spp`
 /// samples per pixel.
 pub fn scene_xml(scene: &Scene, fiber: &FiberParams, curves: &str, spp: u32) -> Result<String, ExportError> {
+    if scene.head.is_some() {
+        return Err(ExportError::Head);
+    }
     let FiberModel::Chiang(lobes) = &fiber.model else {
         return Err(ExportError::Model);
     };

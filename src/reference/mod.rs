@@ -26,6 +26,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::fiber::FiberParams;
+use crate::head::HeadSphere;
 use crate::linear_image::Image;
 use crate::scene::{CameraDesc, Light, Scene, SceneError};
 use crate::strands::Strands;
@@ -130,6 +131,8 @@ pub struct ReferenceScene {
     pub settings: crate::scene::RenderSettings,
     /// The strands the BVH was built from (the deep-opacity twin rasterises them).
     pub strands: Arc<Strands>,
+    /// The head, if any (`crate::head`): it hides and shadows the hair and is seen as skin.
+    pub head: Option<HeadSphere>,
 }
 
 impl ReferenceScene {
@@ -138,7 +141,7 @@ impl ReferenceScene {
         let scene = Scene::load(path)?;
         let strands = scene.strands(path)?;
         let fiber = scene.fiber_params(path)?;
-        Ok(Self::new(&scene, &strands, fiber))
+        Ok(Self::new(&scene, &strands, fiber).with_head(scene.head_sphere(path)?))
     }
 
     /// From an already loaded scene, its strands and fibre parameters.
@@ -151,8 +154,38 @@ impl ReferenceScene {
             fiber,
             settings: scene.render.clone(),
             strands: Arc::new(strands.clone()),
+            head: None,
         }
     }
+
+    /// The scene with `head` under the hair.
+    pub fn with_head(self, head: Option<HeadSphere>) -> Self {
+        Self { head, ..self }
+    }
+
+    /// What a ray meets first, up to `max` along it (skipping segment `skip`): a fibre, the head, or nothing.
+    pub fn intersect(&self, ray: &Ray, max: f32, skip: u32) -> Option<Surface> {
+        let head = self.head.and_then(|h| h.hit(ray.origin, ray.dir)).filter(|&t| t < max);
+        match (self.bvh.intersect(ray, head.unwrap_or(max), skip), head) {
+            (Some(hit), _) => Some(Surface::Fibre(hit)),
+            (None, Some(t)) => Some(Surface::Head(ray.origin + t * ray.dir)),
+            (None, None) => None,
+        }
+    }
+
+    /// Whether a fibre (other than `skip`) or the head lies on the ray within `max`.
+    pub fn occluded(&self, ray: &Ray, max: f32, skip: u32) -> bool {
+        self.head.is_some_and(|h| h.blocks(ray.origin, ray.dir, max)) || self.bvh.occluded(ray, max, skip)
+    }
+}
+
+/// What a ray met.
+#[derive(Clone, Copy, Debug)]
+pub enum Surface {
+    /// A fibre.
+    Fibre(bvh::Hit),
+    /// The head, at this point.
+    Head(Vec3),
 }
 
 /// Light arriving at `p` from one light, ignoring occlusion: (unit direction towards the light, distance to

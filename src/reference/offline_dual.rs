@@ -18,7 +18,7 @@ use super::attribution::Split;
 use super::bvh::{NO_SEGMENT, Ray};
 use super::shadow_grid::{GridError, RAYS_PER_NODE, ShadowGrid};
 use super::shadow_path::{PathSums, trace_sums};
-use super::{Estimate, Integrator, ReferenceScene, light_sample};
+use super::{Estimate, Integrator, ReferenceScene, Surface, light_sample};
 use crate::dual::ShadowPath;
 pub use crate::dual::shading::BackscatterNorm;
 use crate::dual::shading::shade_terms_with;
@@ -28,6 +28,7 @@ use crate::render::deep_opacity::{DeepOpacitySettings, HairLight};
 use crate::render::dom_twin::LightMaps;
 use crate::scene::Light;
 use crate::strands::groom::SplitMix64;
+use glam::Vec3;
 
 /// Offline dual or single scattering: the baked tables and which terms to shade with.
 #[derive(Clone, Debug)]
@@ -107,19 +108,30 @@ impl OfflineDual {
 impl Integrator for OfflineDual {
     fn estimate(&self, scene: &ReferenceScene, ray: &Ray, _rng: &mut SplitMix64) -> Estimate {
         let bvh = &scene.bvh;
-        let Some(hit) = bvh.intersect(ray, f32::INFINITY, NO_SEGMENT) else {
-            return Estimate {
-                radiance: scene.background,
-                hit: false,
-                rays: 1,
-                split: Split::default(),
-            };
+        let hit = match scene.intersect(ray, f32::INFINITY, NO_SEGMENT) {
+            Some(Surface::Fibre(hit)) => hit,
+            other => {
+                let head = |at| scene.head.map_or(Vec3::ZERO, |h| h.skin_radiance(at, &scene.lights));
+                return Estimate {
+                    radiance: if let Some(Surface::Head(at)) = other {
+                        head(at)
+                    } else {
+                        scene.background
+                    },
+                    hit: false,
+                    rays: 1,
+                    split: Split::default(),
+                };
+            }
         };
         let p = ray.origin + hit.t * ray.dir;
         let tangent = bvh.segments[hit.segment as usize].tangent();
         let mut split = Split::default();
         for (i, light) in scene.lights.iter().enumerate() {
             let (wi, dist, irradiance) = light_sample(light, p);
+            if scene.head.is_some_and(|h| h.blocks(p, wi, dist)) {
+                continue;
+            }
             let path = self.shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment);
             let a = FiberAngles::from_world(tangent, wi, -ray.dir);
             let terms = shade_terms_with(&self.tables, a, path, self.terms, self.norm);

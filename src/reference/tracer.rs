@@ -16,7 +16,7 @@ use glam::Vec3;
 use super::attribution::Split;
 use super::bvh::{NO_SEGMENT, Ray};
 use super::traced_fiber::TracedFiber;
-use super::{Estimate, Integrator, ReferenceScene, light_sample};
+use super::{Estimate, Integrator, ReferenceScene, Surface, light_sample};
 use crate::fiber::FiberParams;
 use crate::fiber::frame::FiberDir;
 use crate::strands::groom::SplitMix64;
@@ -73,11 +73,21 @@ impl Integrator for PathTracer {
         let (mut first_lit, mut first) = (0u64, (Vec3::ZERO, Vec3::ZERO));
         for depth in 0..self.max_depth {
             rays += 1;
-            let Some(hit) = bvh.intersect(&ray, f32::INFINITY, skip) else {
-                if depth == 0 || self.environment {
-                    radiance += beta * scene.background;
+            let hit = match scene.intersect(&ray, f32::INFINITY, skip) {
+                Some(Surface::Fibre(hit)) => hit,
+                // The head absorbs what reaches it; seen from the camera it is lit skin.
+                Some(Surface::Head(at)) => {
+                    if depth == 0 {
+                        radiance += scene.head.map_or(Vec3::ZERO, |h| h.skin_radiance(at, &scene.lights));
+                    }
+                    break;
                 }
-                break;
+                None => {
+                    if depth == 0 || self.environment {
+                        radiance += beta * scene.background;
+                    }
+                    break;
+                }
             };
             hit_first |= depth == 0;
             let p = ray.origin + hit.t * ray.dir;
@@ -87,7 +97,7 @@ impl Integrator for PathTracer {
             for (j, light) in scene.lights.iter().enumerate() {
                 let (wi, dist, irradiance) = light_sample(light, p);
                 rays += 1;
-                if irradiance != Vec3::ZERO && !bvh.occluded(&Ray { origin: p, dir: wi }, dist, hit.segment) {
+                if irradiance != Vec3::ZERO && !scene.occluded(&Ray { origin: p, dir: wi }, dist, hit.segment) {
                     if depth == 0 {
                         first_lit |= 1 << j.min(63);
                     }

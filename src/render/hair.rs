@@ -11,7 +11,8 @@ use super::deep_opacity::{
     float_target, map_depth, segments_buffer, spawn_maps,
 };
 use super::luts::{CurrentTables, HairLook, LobeConstants, tables_buffer};
-use super::material::{GpuLight, HairMaterial, HairMaterialKey, HairUniform, MAX_LIGHTS};
+use super::material::{GpuLight, HairMaterial, HairMaterialKey, HairUniform, HeadMaterial, MAX_LIGHTS};
+use crate::head::{HeadSphere, SKIN_ALBEDO};
 use crate::strands::Strands;
 use crate::strands::ribbons::{ribbon_mesh, ribbons};
 
@@ -155,29 +156,32 @@ pub fn spawn_hair(
         .id()
 }
 
-/// The head sphere is drawn this much smaller than the scalp the strands grow from (so roots are not hidden).
-pub const HEAD_SCALE: f32 = 0.97;
-/// The head's radiance, linear RGB: unlit and dark, so it hides the hair behind it without lighting it.
-pub const HEAD_RADIANCE: Vec3 = Vec3::new(0.03, 0.025, 0.022);
+/// The head under the hair and its material (spawned with it, when the scene has one).
+#[derive(Resource, Clone)]
+pub struct HeadDrawn {
+    /// The sphere.
+    pub sphere: HeadSphere,
+    /// Its skin material (the hair's uniform, kept in step by [`update_material`]).
+    pub material: Handle<HeadMaterial>,
+}
 
-/// Spawns the head: a dark unlit sphere slightly inside the scalp, in the main view only, so hair behind the
-/// head is depth-tested away (it casts no deep-opacity shadow).
+/// Spawns the head: a sphere of skin ([`HeadMaterial`]) in the main view only; the hair material's uniform
+/// carries it, so the hair behind it (or in its shadow) is hidden (or unlit).
 pub fn spawn_head(
     commands: &mut Commands,
-    assets: &mut HairAssets,
-    standard: &mut Assets<StandardMaterial>,
-    (centre, radius): (Vec3, f32),
+    meshes: &mut Assets<Mesh>,
+    materials: &mut Assets<HeadMaterial>,
+    sphere: HeadSphere,
 ) {
-    let material = StandardMaterial {
-        base_color: Color::linear_rgb(HEAD_RADIANCE.x, HEAD_RADIANCE.y, HEAD_RADIANCE.z),
-        unlit: true,
-        ..default()
-    };
+    let material = materials.add(HeadMaterial {
+        uniform: HairUniform::default(),
+    });
     commands.spawn((
-        Mesh3d(assets.meshes.add(Sphere::new(HEAD_SCALE * radius).mesh().uv(64, 32))),
-        MeshMaterial3d(standard.add(material)),
-        Transform::from_translation(centre),
+        Mesh3d(meshes.add(Sphere::new(sphere.radius).mesh().uv(64, 32))),
+        MeshMaterial3d(material.clone()),
+        Transform::from_translation(sphere.centre),
     ));
+    commands.insert_resource(HeadDrawn { sphere, material });
 }
 
 /// The material's uniform for the current tables, lights and their maps' views (`depth`: the maps' depth,
@@ -187,6 +191,7 @@ pub fn hair_uniform(
     lights: &[(HairLight, Option<MapView>)],
     settings: &DeepOpacitySettings,
     depth: f32,
+    head: Option<HeadSphere>,
 ) -> HairUniform {
     let lobes = LobeConstants::of(&tables.fiber);
     let (lo, hi) = settings.ends(depth);
@@ -214,6 +219,8 @@ pub fn hair_uniform(
         n_phi: tables.dims.phi as u32,
         light_count: lights.len().min(MAX_LIGHTS) as u32,
         dom_layers: settings.layers,
+        head: head.map_or(Vec4::ZERO, |h| h.centre.extend(h.radius)),
+        skin_albedo: SKIN_ALBEDO.extend(1.0),
         lights: gpu,
     }
 }
@@ -230,7 +237,9 @@ pub fn update_material(
     bounds: Option<Res<HairBounds>>,
     lights: Query<(&HairLight, Option<&DeepOpacityMaps>)>,
     cameras: Query<&super::progressive::Progressive>,
+    head: Option<Res<HeadDrawn>>,
     mut materials: ResMut<Assets<HairMaterial>>,
+    mut head_materials: ResMut<Assets<HeadMaterial>>,
     mut buffers: ResMut<Assets<ShaderBuffer>>,
 ) {
     let (Some(handle), Some(tables)) = (handle, tables) else {
@@ -243,7 +252,13 @@ pub fn update_material(
     slots.sort_by_key(|s| s.0);
     let list: Vec<(HairLight, Option<MapView>)> = slots.into_iter().map(|(_, l, v)| (l, v)).collect();
     let depth = bounds.map_or(1.0, |b| map_depth(*b));
-    let uniform = hair_uniform(&tables.0, &list, &settings, depth);
+    let uniform = hair_uniform(&tables.0, &list, &settings, depth, head.as_ref().map(|h| h.sphere));
+    if let Some(h) = &head
+        && head_materials.get(&h.material).is_some_and(|m| m.uniform != uniform)
+        && let Some(mut m) = head_materials.get_mut(&h.material)
+    {
+        m.uniform = uniform;
+    }
     let Some(current) = materials.get(&handle.0) else {
         return;
     };

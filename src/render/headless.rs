@@ -22,10 +22,11 @@ use super::HairRenderPlugin;
 use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight, MAX_GPU_RESOLUTION, PipelinesSettled};
 use super::hair::{HairAssets, HairMaterialHandle, spawn_hair, spawn_head};
 use super::luts::{CurrentTables, HairLook};
-use super::material::{HairMaterial, MaterialOutput};
+use super::material::{HairMaterial, HeadMaterial, MaterialOutput};
 use super::progressive::{DEFAULT_SAMPLES, Progressive, progressive_camera};
 use crate::dual::{TableDims, Terms};
-use crate::scene::{GroomSource, Scene, SceneError};
+use crate::head::HeadSphere;
+use crate::scene::{Scene, SceneError};
 use crate::strands::groom::GroomRecipe;
 use crate::strands::{GroomFormat, Strands};
 
@@ -89,29 +90,17 @@ pub struct RenderRequest {
     pub deep_opacity: DeepOpacitySettings,
     /// What the hair material outputs (radiance unless a test asks for a debug view).
     pub output: MaterialOutput,
-    /// The head sphere of a procedural groom's scalp (centre, radius), drawn so hair behind it is hidden.
-    pub head: Option<(Vec3, f32)>,
+    /// The scene's head (`crate::head`): drawn as skin, hiding and shadowing the hair.
+    pub head: Option<HeadSphere>,
     /// Jittered samples the image averages ([`Progressive`]); 1 is one sample at the pixel centres.
     pub samples: u32,
-}
-
-/// The scalp sphere of a procedural groom (inline or a `*.groom.ron` file), if the scene has one.
-fn head_of(scene: &Scene, path: &Path) -> Option<(Vec3, f32)> {
-    let recipe = match &scene.groom {
-        GroomSource::Procedural(r) => r.clone(),
-        GroomSource::File(f) if f.to_string_lossy().ends_with(".groom.ron") => {
-            ron::from_str::<GroomRecipe>(&std::fs::read_to_string(Scene::resolve(path, f)).ok()?).ok()?
-        }
-        GroomSource::File(_) => return None,
-    };
-    Some((recipe.scalp.center, recipe.scalp.radius))
 }
 
 impl RenderRequest {
     /// The request a scene file describes (its directional lights, its look, its table resolution).
     pub fn from_scene(path: &Path) -> Result<Self, SceneError> {
         let scene = Scene::load(path)?;
-        let head = head_of(&scene, path);
+        let head = scene.head_sphere(path)?;
         Ok(Self {
             head,
             ..Self::new(&scene, scene.strands(path)?, scene.fiber_params(path)?)
@@ -124,7 +113,7 @@ impl RenderRequest {
             .expect("the embedded scene is valid");
         let strands = crate::strands::parse(
             GroomFormat::GroomRon,
-            Path::new("default.groom.ron"),
+            Path::new("parted.groom.ron"),
             DEFAULT_GROOM.as_bytes(),
         )
         .expect("the embedded groom is valid");
@@ -133,7 +122,10 @@ impl RenderRequest {
             .expect("the embedded groom is valid")
             .scalp;
         Self {
-            head: Some((scalp.center, scalp.radius)),
+            head: scene
+                .head
+                .as_ref()
+                .map(|_| HeadSphere::in_scalp(scalp.center, scalp.radius)),
             ..Self::new(&scene, strands, fiber)
         }
     }
@@ -169,8 +161,8 @@ impl RenderRequest {
 
 /// The default scene, embedded.
 pub const DEFAULT_SCENE: &str = include_str!("../../assets/scenes/default.scene.ron");
-/// The default groom recipe, embedded.
-pub const DEFAULT_GROOM: &str = include_str!("../../assets/grooms/default.groom.ron");
+/// The default scene's groom recipe, embedded.
+pub const DEFAULT_GROOM: &str = include_str!("../../assets/grooms/parted.groom.ron");
 
 #[derive(Resource)]
 struct Pending {
@@ -260,12 +252,12 @@ fn setup(
     pending: Res<Pending>,
     settings: Res<DeepOpacitySettings>,
     mut assets: HairAssets,
-    mut standard: ResMut<Assets<StandardMaterial>>,
+    mut heads: ResMut<Assets<HeadMaterial>>,
 ) {
     let r = &pending.request;
     spawn_hair(&mut commands, &mut assets, &r.strands, &r.lights, &settings);
     if let Some(head) = r.head {
-        spawn_head(&mut commands, &mut assets, &mut standard, head);
+        spawn_head(&mut commands, &mut assets.meshes, &mut heads, head);
     }
     if r.output != MaterialOutput::Radiance {
         let output = r.output;

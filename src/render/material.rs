@@ -58,6 +58,10 @@ pub struct HairUniform {
     pub light_count: u32,
     /// Deep-opacity layers in use (1–8).
     pub dom_layers: u32,
+    /// The head sphere: centre, radius (0: no head); it hides and shadows the hair.
+    pub head: Vec4,
+    /// The head's skin albedo, rgb.
+    pub skin_albedo: Vec4,
     /// The lights.
     pub lights: [GpuLight; MAX_LIGHTS],
 }
@@ -241,5 +245,24 @@ impl Material for HairMaterial {
             fragment.shader_defs.extend(defs.into_iter().map(Into::into));
         }
         Ok(())
+    }
+}
+
+/// The head: diffuse skin under the hair's lights (`shaders/head_material.wgsl`; twin
+/// `head::HeadSphere::skin_radiance`). It reads the hair's uniform (lights, head sphere, albedo).
+#[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
+pub struct HeadMaterial {
+    /// The hair material's uniform.
+    #[uniform(0)]
+    pub uniform: HairUniform,
+}
+
+impl Material for HeadMaterial {
+    fn fragment_shader() -> ShaderRef {
+        shaders::HEAD_MATERIAL.into()
+    }
+
+    fn enable_shadows() -> bool {
+        false
     }
 }

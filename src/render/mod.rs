@@ -27,7 +27,7 @@ use deep_opacity::{
     time_rebuilds,
 };
 use luts::{BakeQueue, HairLook, TableBakes, finish_bake, start_bake};
-use material::HairMaterial;
+use material::{HairMaterial, HeadMaterial};
 
 /// The ordered stages of the per-frame hair logic (in `Update`).
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
@@ -53,6 +53,7 @@ impl Plugin for LookPlugin {
     fn build(&self, app: &mut App) {
         init_asset_once::<HairMaterial>(app);
         init_asset_once::<DomDepthMaterial>(app);
+        init_asset_once::<HeadMaterial>(app);
         init_asset_once::<ShaderBuffer>(app);
         init_asset_once::<Image>(app);
         init_asset_once::<Mesh>(app);
@@ -89,6 +90,7 @@ impl Plugin for HairRenderPlugin {
         app.add_plugins((
             MaterialPlugin::<HairMaterial>::default(),
             MaterialPlugin::<DomDepthMaterial>::default(),
+            MaterialPlugin::<HeadMaterial>::default(),
             dom_accumulate::DomAccumulatePlugin,
             progressive::ProgressivePlugin,
             LookPlugin,

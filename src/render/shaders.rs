@@ -13,6 +13,9 @@ pub const DOM_DEPTH: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b
 /// Deep opacity pass 2 (per-layer hair counts), a compute shader.
 pub const DOM_ACCUMULATE: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a05");
 
+/// The head's skin ([`super::material::HeadMaterial`]).
+pub const HEAD_MATERIAL: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a07");
+
 /// Progressive accumulation of jittered frames, a compute shader.
 pub const PROGRESSIVE: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a06");
 
@@ -35,7 +38,7 @@ pub const LIBRARY: [(&str, &str); 5] = [
 ];
 
 /// Entry shaders: (handle, path, source).
-pub const ENTRIES: [(Handle<Shader>, &str, &str); 5] = [
+pub const ENTRIES: [(Handle<Shader>, &str, &str); 6] = [
     (
         HAIR_MATERIAL,
         "shaders/hair_material.wgsl",
@@ -55,6 +58,11 @@ pub const ENTRIES: [(Handle<Shader>, &str, &str); 5] = [
         DOM_ACCUMULATE,
         "shaders/deep_opacity_accumulate.wgsl",
         include_str!("../../shaders/deep_opacity_accumulate.wgsl"),
+    ),
+    (
+        HEAD_MATERIAL,
+        "shaders/head_material.wgsl",
+        include_str!("../../shaders/head_material.wgsl"),
     ),
     (
         PROGRESSIVE,

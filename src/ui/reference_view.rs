@@ -4,8 +4,8 @@
 //! one starts once the view has stayed unchanged for [`ReferenceView::settle_s`].
 //!
 //! What it compares is what the window draws: the real-time lights, the background seen but not
-//! lighting the hair (as the real-time model), and the head as the real-time path has it, hiding the hair behind
-//! it without shadowing. The reference is rendered at the window's size divided by a whole factor k (at most
+//! lighting the hair (as the real-time model), and the head (`crate::head`), hiding and shadowing the hair and
+//! seen as lit skin. The reference is rendered at the window's size divided by a whole factor k (at most
 //! [`ReferenceView::max_pixels`] pixels); the real-time image is read back once it has converged and averaged over
 //! k×k blocks, so each coarse pixel of both integrates the same footprint.
 
@@ -16,28 +16,27 @@ use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use bevy_egui::egui;
 
 use crate::fiber::FiberParams;
+use crate::head::HeadSphere;
 use crate::linear_image::Image as LinearImage;
 use crate::reference::background::BackgroundRender;
-use crate::reference::bvh::{NO_SEGMENT, Ray, SegmentBvh};
+use crate::reference::bvh::SegmentBvh;
 use crate::reference::metrics::{self, BLOCK};
 use crate::reference::tracer::PathTracer;
-use crate::reference::{Camera as RefCamera, Estimate, Integrator, ReferenceScene, Rendered};
+use crate::reference::{Camera as RefCamera, ReferenceScene, Rendered};
 use crate::render::deep_opacity::HairLight;
-use crate::render::hair::{HEAD_RADIANCE, HEAD_SCALE};
 use crate::render::headless::rgba_f32;
 use crate::render::luts::HairLook;
 use crate::render::progressive::{Progressive, SampleSums};
 use crate::scene::{CameraDesc, Light, RenderSettings};
 use crate::strands::Strands;
-use crate::strands::groom::SplitMix64;
 
 /// The groom the Reference view traces, its head sphere and background (set once by the app).
 #[derive(Resource, Clone)]
 pub struct ReferenceSource {
     /// The strands; their BVH is built on the first render's thread and kept.
     pub strands: Arc<Strands>,
-    /// The head sphere (centre, scalp radius) the window draws, if any.
-    pub head: Option<(Vec3, f32)>,
+    /// The head the window draws, if any.
+    pub head: Option<HeadSphere>,
     /// Background radiance, linear RGB.
     pub background: Vec3,
     bvh: Arc<std::sync::OnceLock<Arc<SegmentBvh>>>,
@@ -58,11 +57,12 @@ impl ReferenceSource {
             fiber,
             settings: RenderSettings::default(),
             strands: self.strands.clone(),
+            head: self.head,
         }
     }
 
     /// The source for a groom (shared with whoever else holds it).
-    pub fn new(strands: Arc<Strands>, head: Option<(Vec3, f32)>, background: Vec3) -> Self {
+    pub fn new(strands: Arc<Strands>, head: Option<HeadSphere>, background: Vec3) -> Self {
         Self {
             strands,
             head,
@@ -262,38 +262,6 @@ fn box_average(full: &LinearImage, (x0, y0): (u32, u32), (w, h): (u32, u32), k: 
     out
 }
 
-/// The path tracer with the window's head in front of the hair: a camera ray that meets the head sphere before
-/// any fibre sees the head's radiance (and no hair); the head does not shadow, as in the real-time image.
-struct BehindHead {
-    tracer: PathTracer,
-    head: Option<(Vec3, f32)>,
-}
-
-/// Distance along `ray` (unit direction) to the sphere, if it is ahead.
-fn sphere_hit(ray: &Ray, centre: Vec3, radius: f32) -> Option<f32> {
-    let oc = ray.origin - centre;
-    let b = oc.dot(ray.dir);
-    let disc = b * b - (oc.length_squared() - radius * radius);
-    let t = -b - disc.max(0.0).sqrt();
-    (disc >= 0.0 && t > 0.0).then_some(t)
-}
-
-impl Integrator for BehindHead {
-    fn estimate(&self, scene: &ReferenceScene, ray: &Ray, rng: &mut SplitMix64) -> Estimate {
-        if let Some((centre, radius)) = self.head
-            && let Some(t) = sphere_hit(ray, centre, HEAD_SCALE * radius)
-            && scene.bvh.intersect(ray, t, NO_SEGMENT).is_none()
-        {
-            return Estimate {
-                radiance: HEAD_RADIANCE,
-                rays: 1,
-                ..default()
-            };
-        }
-        self.tracer.estimate(scene, ray, rng)
-    }
-}
-
 /// The window camera as a scene camera of its full size.
 pub fn camera_desc(transform: &GlobalTransform, projection: &Projection, size: UVec2) -> Option<CameraDesc> {
     let Projection::Perspective(p) = projection else {
@@ -366,10 +334,7 @@ fn start(view: &ReferenceView, source: &ReferenceSource) -> Option<BackgroundRen
     let key = view.key.clone()?;
     let (k, size, origin) = reduction(key.camera.resolution, view.max_pixels);
     let camera = RefCamera::new(&key.camera).window(origin, size, k);
-    let tracer = BehindHead {
-        tracer: PathTracer::new(&key.fiber).environment(false),
-        head: source.head,
-    };
+    let tracer = PathTracer::new(&key.fiber).environment(false);
     let source = source.clone();
     let scene = move || source.scene(camera, &key.lights, key.fiber);
     Some(BackgroundRender::start(
@@ -532,19 +497,5 @@ mod tests {
         // Block (0, 0) holds pixels 1, 2, 8, 9.
         assert_eq!(small.pixels[0], Vec3::splat(5.0));
         assert_eq!(small.pixels[5], Vec3::splat((19 + 20 + 26 + 27) as f32 / 4.0));
-    }
-
-    #[test]
-    fn the_head_hides_only_what_is_behind_it() {
-        let ray = Ray {
-            origin: Vec3::new(0.0, 0.0, -1.0),
-            dir: Vec3::Z,
-        };
-        assert!((sphere_hit(&ray, Vec3::ZERO, 0.5).unwrap() - 0.5).abs() < 1e-6);
-        assert!(sphere_hit(&ray, Vec3::new(0.0, 0.6, 0.0), 0.5).is_none());
-        assert!(
-            sphere_hit(&ray, Vec3::new(0.0, 0.0, -2.0), 0.5).is_none(),
-            "behind the eye"
-        );
     }
 }
