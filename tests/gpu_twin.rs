@@ -25,6 +25,14 @@ use hair_lookdev::strands::groom::{GroomRecipe, Scalp};
 mod common;
 use common::have_adapter;
 
+/// Chiang's fibre at its default lobes.
+fn chiang() -> FiberParams {
+    FiberParams {
+        model: FiberModel::Chiang(ChiangLobes::default()),
+        ..FiberParams::default()
+    }
+}
+
 /// The directional light of the twin scene; [`point_light`] is its point-light variant.
 fn directional_light() -> HairLight {
     HairLight {
@@ -242,18 +250,10 @@ fn gpu_shading_matches_the_cpu_twin() {
         global_forward: k & 2 != 0,
         all_orders: k & 4 != 0,
     };
-    let chiang = FiberParams {
-        model: FiberModel::Chiang(ChiangLobes::default()),
-        ..FiberParams::default()
-    };
     for (fiber, combos, light) in [
-        (
-            chiang.clone(),
-            (0..8).map(switches).collect::<Vec<_>>(),
-            directional_light(),
-        ),
+        (chiang(), (0..8).map(switches).collect::<Vec<_>>(), directional_light()),
         (FiberParams::default(), vec![Terms::DUAL], directional_light()),
-        (chiang, vec![Terms::DUAL], point_light()),
+        (chiang(), vec![Terms::DUAL], point_light()),
     ] {
         let lit = |terms| request_lit(fiber.clone(), terms, MaterialOutput::Radiance, light.clone());
         let req = lit(Terms::DUAL);
@@ -307,10 +307,7 @@ fn three_lights_shade_with_their_own_maps() {
     if !have_adapter("three_lights_shade_with_their_own_maps") {
         return;
     }
-    let fiber = FiberParams {
-        model: FiberModel::Chiang(ChiangLobes::default()),
-        ..FiberParams::default()
-    };
+    let fiber = chiang();
     let rim = HairLight {
         source: LightSource::Directional(Vec3::new(-0.3, 0.5, 1.0).normalize()),
         power: Vec3::new(1.0, 1.2, 1.5),
@@ -338,7 +335,8 @@ fn three_lights_shade_with_their_own_maps() {
     assert!(alone > 0.02, "the third light must add light: {alone}");
 }
 
-/// What the tangent debug view holds where the head is drawn (its skin material's alpha).
+/// Tangent-view alpha above which a pixel is the head's: its skin material writes 1, and a fibre's width (which
+/// the hair writes there, in metres) is far below.
 const HEAD_ALPHA: f32 = 0.5;
 
 /// The head, seen from the front-right and lit from the left and behind (and from the front): hair in its shadow
@@ -348,10 +346,7 @@ fn the_head_shadows_the_hair_and_is_lit_as_its_twin() {
     if !have_adapter("the_head_shadows_the_hair_and_is_lit_as_its_twin") {
         return;
     }
-    let fiber = FiberParams {
-        model: FiberModel::Chiang(ChiangLobes::default()),
-        ..FiberParams::default()
-    };
+    let fiber = chiang();
     let head = HeadSphere::in_scalp(Vec3::ZERO, 0.1);
     let base = request(fiber.clone(), Terms::DUAL, MaterialOutput::Radiance);
     // A cap of 50° around the crown leaves the face and the sides of the head bare.
