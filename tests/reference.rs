@@ -555,6 +555,16 @@ fn the_head_shadows_the_hair_and_is_seen_as_skin() {
     std::fs::write(&path, &with_head).unwrap();
     let (bare, headed) = (load(&lit_from_front), ReferenceScene::load(&path).unwrap());
     let head = headed.head.expect("the scene has a head");
+    // Mitsuba would render another head (lit by the hair, shadowed by it): the export refuses, naming the field,
+    // and writes nothing.
+    let xml = scratch("head.xml");
+    let refused = hair_lookdev::cli::export::run(&hair_lookdev::cli::export::ExportArgs {
+        mitsuba: true,
+        scene: path.clone(),
+        out: xml.clone(),
+        spp: None,
+    });
+    assert!(refused.is_err_and(|e| e.to_string().contains("`head`")) && !xml.exists());
     assert!(
         (head.radius - 0.97 * 0.03).abs() < 1e-6,
         "the scalp's sphere, drawn inside it"

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use super::reference::ReferenceCliError;
 use crate::reference::mitsuba::export;
-use crate::scene::Scene;
+use crate::scene::{FieldError, Scene, SceneError};
 
 /// Arguments of `export`.
 #[derive(clap::Args, Clone, Debug, PartialEq)]
@@ -27,6 +27,19 @@ pub struct ExportArgs {
 /// Runs `export`.
 pub fn run(args: &ExportArgs) -> Result<(), ReferenceCliError> {
     let scene = Scene::load(&args.scene)?;
+    if let Some(head) = &scene.head {
+        return Err(SceneError::Field {
+            path: args.scene.clone(),
+            source: FieldError {
+                field: "head".into(),
+                value: format!("Some({head:?})"),
+                expected: "must be left out to export for Mitsuba: a Mitsuba surface would light the hair and be \
+                           shadowed by it, which the project's head (src/head.rs), like dual scattering, does not"
+                    .into(),
+            },
+        }
+        .into());
+    }
     let strands = scene.strands(&args.scene)?;
     let fiber = scene.fiber_params(&args.scene)?;
     export(
