@@ -33,13 +33,14 @@ fn fragment(in: RibbonOut) -> @location(0) vec4<f32> {
     var debug = vec4<f32>(0.0);
     for (var l = 0u; l < hair.light_count; l++) {
         let light = hair.lights[l];
-        if head_blocks(hair.head, in.world_position, light.source) {
+        let wi = towards_light(light.source, in.world_position);
+        if head_blocks(hair.head, in.world_position, wi, light.source) {
             continue;
         }
-        let a = fiber_angles(in.tangent, towards_light(light.source, in.world_position), wo);
+        let a = fiber_angles(in.tangent, wi, wo);
         var count = vec2<f32>(0.0);
         if light.power.w > 0.5 {
-            count = hair_count(l, in.world_position, in.width);
+            count = hair_count(l, in.world_position, wi, in.width);
         }
         let irradiance = light.power.rgb * light_falloff(light.source, in.world_position);
         radiance += shade(a, count.x, count.y) * cos(a.theta_i) * irradiance;

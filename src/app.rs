@@ -13,9 +13,10 @@ use bevy_egui::input::EguiWantsInput;
 use bevy_egui::{EguiGlobalSettings, EguiPlugin, EguiPrimaryContextPass, PrimaryEguiContext};
 
 use crate::render::HairRenderPlugin;
-use crate::render::deep_opacity::{DeepOpacitySettings, HairLight};
+use crate::render::deep_opacity::DeepOpacitySettings;
 use crate::render::hair::{HairAssets, HairGeometry, spawn_hair, spawn_head};
 use crate::render::headless::{RenderError, RenderRequest};
+use crate::render::lights::HairLight;
 use crate::render::material::{HeadMaterial, MAX_LIGHTS};
 use crate::render::progressive::{DEFAULT_SAMPLES, progressive_camera};
 use crate::rig::{LightControl, LightRig, ViewRig, from_angles};

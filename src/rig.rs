@@ -3,7 +3,7 @@
 
 use bevy::prelude::*;
 
-use crate::render::deep_opacity::{HairLight, LightSource};
+use crate::render::lights::{HairLight, LightSource};
 
 /// The orbiting camera.
 #[derive(Resource, Clone, Debug, PartialEq)]

@@ -13,10 +13,11 @@ use hair_lookdev::dual::{ShadowPath, TableDims, Terms, bake_tables, shade};
 use hair_lookdev::fiber::frame::FiberAngles;
 use hair_lookdev::fiber::{ChiangLobes, FiberModel, FiberParams};
 use hair_lookdev::head::HeadSphere;
-use hair_lookdev::reference::Camera as ReferenceCamera;
-use hair_lookdev::render::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight, LightSource};
+use hair_lookdev::reference::{Camera as ReferenceCamera, light_sample};
+use hair_lookdev::render::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings};
 use hair_lookdev::render::dom_twin::LightMaps;
 use hair_lookdev::render::headless::{Capture, RenderError, RenderRequest, headless_app, render, settle};
+use hair_lookdev::render::lights::{HairLight, LightSource};
 use hair_lookdev::render::luts::HairLook;
 use hair_lookdev::render::material::{DebugView, MaterialOutput};
 use hair_lookdev::scene::CameraDesc;
@@ -103,8 +104,16 @@ struct TwinPixel {
     fibre: (Vec3, Vec3, f32),
 }
 
-/// The hair pixels of one request, with each stage recomputed on the CPU.
-fn twin_pixels(req: &RenderRequest) -> Vec<TwinPixel> {
+/// Each of the request's lights' deep opacity maps, built on the CPU as the GPU builds them.
+fn light_maps(req: &RenderRequest) -> Vec<LightMaps> {
+    req.lights
+        .iter()
+        .map(|l| LightMaps::build(&req.strands, l.source, &req.deep_opacity))
+        .collect()
+}
+
+/// The hair pixels of one request, with each stage recomputed on the CPU (`maps`: [`light_maps`]).
+fn twin_pixels(req: &RenderRequest, maps: &[LightMaps]) -> Vec<TwinPixel> {
     // The rounded value plus the remainder the half-float target dropped: the f32 the shader computed.
     let debug = |view| {
         let part = |remainder| {
@@ -122,8 +131,7 @@ fn twin_pixels(req: &RenderRequest) -> Vec<TwinPixel> {
         debug(DebugView::PositionCount),
         debug(DebugView::Tangent),
     );
-    let light = &req.lights[0];
-    let maps = LightMaps::build(&req.strands, light.source, &req.deep_opacity);
+    let (light, maps) = (&req.lights[0], &maps[0]);
     let xyz = |p: &[f32; 4]| Vec3::new(p[0], p[1], p[2]);
     inputs
         .pixels
@@ -198,36 +206,32 @@ fn count_error(pixels: &[TwinPixel]) -> (f32, f32, f32) {
 }
 
 /// Mean relative error of the GPU radiance against the CPU shading, summed over the request's lights, of each
-/// pixel's interpolants (angles from `FiberAngles::from_world`, n from each light's `LightMaps`).
+/// pixel's interpolants (angles from `FiberAngles::from_world`, n from each light's `maps`, the light arriving
+/// as the CPU renderers take it, `reference::light_sample`).
 fn radiance_error(
     fiber: &FiberParams,
     terms: Terms,
     req: &RenderRequest,
+    maps: &[LightMaps],
     pixels: &[TwinPixel],
     radiance: &Capture,
 ) -> f32 {
     let tables = bake_tables(fiber, TableDims::default());
-    let maps: Vec<LightMaps> = req
-        .lights
-        .iter()
-        .map(|l| LightMaps::build(&req.strands, l.source, &req.deep_opacity))
-        .collect();
     let (mut num, mut den) = (0.0f64, 0.0f64);
     for p in pixels {
         let (world, tangent, width) = p.fibre;
         let cpu: Vec3 = req
             .lights
             .iter()
-            .zip(&maps)
-            .filter(|(light, _)| {
-                let wi = light.source.towards(world);
-                !req.head
-                    .is_some_and(|h| h.blocks(world, wi, light.source.distance(world)))
-            })
-            .map(|(light, maps)| {
-                let a = FiberAngles::from_world(tangent, light.source.towards(world), req.camera.position - world);
+            .zip(maps)
+            .filter_map(|(light, maps)| {
+                let (wi, dist, irradiance) = light_sample(&light.to_scene(), world);
+                if req.head.is_some_and(|h| h.blocks(world, wi, dist)) {
+                    return None;
+                }
+                let a = FiberAngles::from_world(tangent, wi, req.camera.position - world);
                 let path = maps.shadow_path(world, width);
-                shade(&tables, a, path, terms) * a.theta_i.cos() * light.power * light.source.falloff(world)
+                Some(shade(&tables, a, path, terms) * a.theta_i.cos() * irradiance)
             })
             .sum();
         let r = radiance.pixels[p.index];
@@ -257,7 +261,8 @@ fn gpu_shading_matches_the_cpu_twin() {
     ] {
         let lit = |terms| request_lit(fiber.clone(), terms, MaterialOutput::Radiance, light.clone());
         let req = lit(Terms::DUAL);
-        let pixels = twin_pixels(&req);
+        let maps = light_maps(&req);
+        let pixels = twin_pixels(&req, &maps);
         assert!(
             pixels.len() > 500,
             "the hair must cover the image: {} pixels",
@@ -286,7 +291,7 @@ fn gpu_shading_matches_the_cpu_twin() {
         );
         for terms in combos {
             let radiance = render(lit(terms)).expect("radiance render");
-            let err = radiance_error(&fiber, terms, &req, &pixels, &radiance);
+            let err = radiance_error(&fiber, terms, &req, &maps, &pixels, &radiance);
             eprintln!(
                 "{:?}, {kind} light, {terms:?}: mean relative error {err:.5}",
                 fiber.model
@@ -317,19 +322,15 @@ fn three_lights_shade_with_their_own_maps() {
         lights: vec![directional_light(), rim, point_light()],
         ..request(fiber.clone(), Terms::DUAL, MaterialOutput::Radiance)
     };
-    let pixels = twin_pixels(&req);
+    let maps = light_maps(&req);
+    let pixels = twin_pixels(&req, &maps);
     let radiance = render(req.clone()).expect("radiance render");
-    let err = radiance_error(&fiber, Terms::DUAL, &req, &pixels, &radiance);
-    let alone = radiance_error(
-        &fiber,
-        Terms::DUAL,
-        &RenderRequest {
-            lights: req.lights[..2].to_vec(),
-            ..req.clone()
-        },
-        &pixels,
-        &radiance,
-    );
+    let err = radiance_error(&fiber, Terms::DUAL, &req, &maps, &pixels, &radiance);
+    let first_two = RenderRequest {
+        lights: req.lights[..2].to_vec(),
+        ..req.clone()
+    };
+    let alone = radiance_error(&fiber, Terms::DUAL, &first_two, &maps, &pixels, &radiance);
     eprintln!("three lights: mean relative error {err:.5} (against the first two alone: {alone:.3})");
     assert!(err < 0.0025, "three lights: GPU vs CPU mean relative error {err}");
     assert!(alone > 0.02, "the third light must add light: {alone}");
@@ -381,14 +382,15 @@ fn the_head_shadows_the_hair_and_is_lit_as_its_twin() {
         },
         ..base
     };
-    let pixels = twin_pixels(&req);
+    let maps = light_maps(&req);
+    let pixels = twin_pixels(&req, &maps);
     let light = &req.lights[0];
     let shadowed = pixels
         .iter()
         .filter(|p| head.blocks(p.fibre.0, light.source.towards(p.fibre.0), f32::INFINITY))
         .count();
     let radiance = render(req.clone()).expect("radiance render");
-    let err = radiance_error(&fiber, Terms::DUAL, &req, &pixels, &radiance);
+    let err = radiance_error(&fiber, Terms::DUAL, &req, &maps, &pixels, &radiance);
     // Skin: the pixels the head drew, against the Lambert twin where the pixel centre's ray meets the head.
     let tangents = render(RenderRequest {
         output: MaterialOutput::Debug {

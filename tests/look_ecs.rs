@@ -11,10 +11,9 @@ use hair_lookdev::dual::Terms;
 use hair_lookdev::fiber::FiberModel;
 use hair_lookdev::presets;
 use hair_lookdev::render::LookPlugin;
-use hair_lookdev::render::deep_opacity::{
-    DeepOpacityRebuilds, DeepOpacitySettings, HairBounds, HairLight, LightSource,
-};
+use hair_lookdev::render::deep_opacity::{DeepOpacityRebuilds, DeepOpacitySettings, HairBounds};
 use hair_lookdev::render::hair::{HairAssets, HairGroom, HairMaterialHandle, StrandDetail, spawn_hair};
+use hair_lookdev::render::lights::{HairLight, LightSource};
 use hair_lookdev::render::luts::{HairLook, LobeConstants, TableBakes};
 use hair_lookdev::render::material::HairMaterial;
 use hair_lookdev::render::progressive::{Progressive, SampleSums};

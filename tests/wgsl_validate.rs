@@ -20,12 +20,16 @@ const ENTRY: &str = r#"
 #import hair::fiber::fiber_angles
 #import hair::dual_scattering::shade
 #import hair::deep_opacity::hair_count
+#import hair::types::{towards_light, light_falloff, head_blocks}
 
 @fragment
 fn main(@location(0) p: vec3<f32>, @location(1) t: vec3<f32>, @location(2) w: f32) -> @location(0) vec4<f32> {
-    let a = fiber_angles(t, vec3<f32>(0.0, 1.0, 0.0), normalize(p));
-    let count = hair_count(0u, p, w) + hair_count(1u, p, w);
-    return vec4<f32>(shade(a, count.x, count.y), 1.0);
+    let source = vec4<f32>(0.0, 1.0, 0.0, 1.0);
+    let wi = towards_light(source, p);
+    let a = fiber_angles(t, wi, normalize(p));
+    let count = hair_count(0u, p, wi, w) + hair_count(1u, p, wi, w) + hair_count(2u, p, wi, w);
+    let lit = select(light_falloff(source, p), 0.0, head_blocks(vec4<f32>(0.0, 0.0, 0.0, 0.1), p, wi, source));
+    return vec4<f32>(shade(a, count.x, count.y) * lit, 1.0);
 }
 "#;
 

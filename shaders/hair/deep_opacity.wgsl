@@ -4,7 +4,7 @@
 // and the point, each layer's hair spread around its mean position in the layer, and the share of a texel its
 // fibres cover. Twins: `render::dom_twin::layered_count`, `render::dom_twin::LightMaps::shadow_path`.
 
-#import hair::types::{HairUniform, COUNT_SCALE, map_depth, texel_side, towards_light}
+#import hair::types::{HairUniform, COUNT_SCALE, map_depth, texel_side}
 #import hair::dual_scattering::hair
 
 // Per light: the nearest hair depth (pass 1) and the fixed-point layer counts, moments and overlap, 17 words per
@@ -90,11 +90,12 @@ fn own_crossing(dz: f32, own: f32, c: array<f32, 8>, m: array<f32, 8>) -> f32 {
     return min(own, c[k]) * layer_share(t, c[k], m[k]);
 }
 
-// (n, coverage) towards light `l` of a point on a fibre `width` wide, read one fibre width towards the light and
-// without the fibre's own crossing (pass 2 counted it at its centre line); (0, 0) outside the map.
-fn hair_count(l: u32, world: vec3<f32>, width: f32) -> vec2<f32> {
+// (n, coverage) towards light `l` (unit direction `towards`, `towards_light`) of a point on a fibre `width` wide,
+// read one fibre width towards the light and without the fibre's own crossing (pass 2 counted it at its centre
+// line); (0, 0) outside the map.
+fn hair_count(l: u32, world: vec3<f32>, towards: vec3<f32>, width: f32) -> vec2<f32> {
     let light = hair.lights[l];
-    let at_point = world + towards_light(light.source, world) * width;
+    let at_point = world + towards * width;
     let clip = light.clip_from_world * vec4<f32>(at_point, 1.0);
     if clip.w <= 0.0 {
         return vec2<f32>(0.0);

@@ -64,7 +64,7 @@ struct DomPass {
 };
 
 // Map depth of a world point: along a directional light's travel, or along a point light's view axis (its view
-// depth, linear in p). Twin: `render::deep_opacity::MapView::depth`.
+// depth, linear in p). Twin: `render::lights::MapView::depth`.
 fn map_depth(depth_axis: vec4<f32>, p: vec3<f32>) -> f32 {
     return dot(depth_axis.xyz, p) + depth_axis.w;
 }
@@ -98,10 +98,10 @@ fn head_hit(head: vec4<f32>, origin: vec3<f32>, dir: vec3<f32>) -> f32 {
     return -b - sqrt(disc);
 }
 
-// Whether the head stands between p and a light given as (direction, 0) or (position, 1).
-// Twin: `head::HeadSphere::blocks` with the light's distance.
-fn head_blocks(head: vec4<f32>, p: vec3<f32>, source: vec4<f32>) -> bool {
-    let t = head_hit(head, p, towards_light(source, p));
+// Whether the head stands between p and a light given as (direction, 0) or (position, 1), `towards` the unit
+// direction to it (`towards_light`). Twin: `head::HeadSphere::blocks` with the light's distance.
+fn head_blocks(head: vec4<f32>, p: vec3<f32>, towards: vec3<f32>, source: vec4<f32>) -> bool {
+    let t = head_hit(head, p, towards);
     if t < 0.0 {
         return false;
     }
@@ -109,7 +109,7 @@ fn head_blocks(head: vec4<f32>, p: vec3<f32>, source: vec4<f32>) -> bool {
 }
 
 // What a surface at p facing the light receives per unit of its power: 1, or 1/r² for a point light.
-// Twin: `LightSource::falloff`.
+// Twin: the irradiance of `reference::light_sample` over the light's power.
 fn light_falloff(source: vec4<f32>, p: vec3<f32>) -> f32 {
     if source.w == 0.0 {
         return 1.0;

@@ -14,8 +14,8 @@ use super::reference::{Method, ReferenceArgs, ReferenceCliError, integrator};
 use super::suite::scene_at_width;
 use crate::linear_image::Image;
 use crate::reference::{Camera, ReferenceScene, render};
-use crate::render::deep_opacity::HairLight;
 use crate::render::headless::RenderRequest;
+use crate::render::lights::HairLight;
 use crate::render::session::Session;
 use crate::scene::Light;
 

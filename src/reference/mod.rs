@@ -188,6 +188,17 @@ pub enum Surface {
     Head(Vec3),
 }
 
+impl ReferenceScene {
+    /// Radiance a camera ray sees where it meets no fibre: the head's skin at the point it met, or the
+    /// background.
+    pub fn seen_without_hair(&self, met: Option<Surface>) -> Vec3 {
+        match (met, self.head) {
+            (Some(Surface::Head(at)), Some(head)) => head.skin_radiance(at, &self.lights),
+            _ => self.background,
+        }
+    }
+}
+
 /// Light arriving at `p` from one light, ignoring occlusion: (unit direction towards the light, distance to
 /// it (∞ for directional), irradiance on a surface facing it, W/m²).
 pub fn light_sample(light: &Light, p: Vec3) -> (Vec3, f32, Vec3) {

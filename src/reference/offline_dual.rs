@@ -24,11 +24,11 @@ pub use crate::dual::shading::BackscatterNorm;
 use crate::dual::shading::shade_terms_with;
 use crate::dual::{DualTables, TableDims, Terms, bake_tables};
 use crate::fiber::frame::FiberAngles;
-use crate::render::deep_opacity::{DeepOpacitySettings, HairLight};
+use crate::render::deep_opacity::DeepOpacitySettings;
 use crate::render::dom_twin::LightMaps;
+use crate::render::lights::HairLight;
 use crate::scene::Light;
 use crate::strands::groom::SplitMix64;
-use glam::Vec3;
 
 /// Offline dual or single scattering: the baked tables and which terms to shade with.
 #[derive(Clone, Debug)]
@@ -111,13 +111,8 @@ impl Integrator for OfflineDual {
         let hit = match scene.intersect(ray, f32::INFINITY, NO_SEGMENT) {
             Some(Surface::Fibre(hit)) => hit,
             other => {
-                let head = |at| scene.head.map_or(Vec3::ZERO, |h| h.skin_radiance(at, &scene.lights));
                 return Estimate {
-                    radiance: if let Some(Surface::Head(at)) = other {
-                        head(at)
-                    } else {
-                        scene.background
-                    },
+                    radiance: scene.seen_without_hair(other),
                     hit: false,
                     rays: 1,
                     split: Split::default(),

@@ -76,9 +76,9 @@ impl Integrator for PathTracer {
             let hit = match scene.intersect(&ray, f32::INFINITY, skip) {
                 Some(Surface::Fibre(hit)) => hit,
                 // The head absorbs what reaches it; seen from the camera it is lit skin.
-                Some(Surface::Head(at)) => {
+                met @ Some(Surface::Head(_)) => {
                     if depth == 0 {
-                        radiance += scene.head.map_or(Vec3::ZERO, |h| h.skin_radiance(at, &scene.lights));
+                        radiance += scene.seen_without_hair(met);
                     }
                     break;
                 }

@@ -5,9 +5,8 @@
 
 use glam::{UVec2, Vec2, Vec3};
 
-use super::deep_opacity::{
-    COUNT_SCALE, DeepOpacitySettings, HairBounds, LightSource, MAX_LAYERS, MapView, NO_HAIR_DEPTH, light_view,
-};
+use super::deep_opacity::{COUNT_SCALE, DeepOpacitySettings, HairBounds, MAX_LAYERS, NO_HAIR_DEPTH};
+use super::lights::{LightSource, MapView, light_view};
 
 /// Fixed point of a sum of crossings (or of crossings × layer position), as pass 2 adds it atomically.
 fn fixed(x: f32) -> u32 {

@@ -7,9 +7,10 @@ use bevy::prelude::*;
 use bevy::render::storage::ShaderBuffer;
 
 use super::deep_opacity::{
-    DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, HairBounds, HairLight, MapView, counts_buffer,
-    float_target, map_depth, segments_buffer, spawn_maps,
+    DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, HairBounds, counts_buffer, float_target, segments_buffer,
+    spawn_maps,
 };
+use super::lights::{HairLight, MapView, map_depth};
 use super::luts::{CurrentTables, HairLook, LobeConstants, tables_buffer};
 use super::material::{GpuLight, HairMaterial, HairMaterialKey, HairUniform, HeadMaterial, MAX_LIGHTS};
 use crate::head::{HeadSphere, SKIN_ALBEDO};

@@ -19,8 +19,9 @@ use bevy::winit::WinitPlugin;
 use thiserror::Error;
 
 use super::HairRenderPlugin;
-use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, HairLight, MAX_GPU_RESOLUTION, PipelinesSettled};
+use super::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings, MAX_GPU_RESOLUTION, PipelinesSettled};
 use super::hair::{HairAssets, HairMaterialHandle, spawn_hair, spawn_head};
+use super::lights::HairLight;
 use super::luts::{CurrentTables, HairLook};
 use super::material::{HairMaterial, HeadMaterial, MaterialOutput};
 use super::progressive::{DEFAULT_SAMPLES, Progressive, progressive_camera};

@@ -17,15 +17,15 @@ pub const MAX_LIGHTS: usize = 3;
 /// One light as the shader sees it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ShaderType)]
 pub struct GpuLight {
-    /// World → the light's clip space (deep opacity look-ups; [`super::deep_opacity::MapView`]).
+    /// World → the light's clip space (deep opacity look-ups; [`super::lights::MapView`]).
     pub clip_from_world: Mat4,
-    /// [`super::deep_opacity::LightSource::homogeneous`]: (towards the light, 0) or (position, 1).
+    /// [`super::lights::LightSource::homogeneous`]: (towards the light, 0) or (position, 1).
     pub source: Vec4,
     /// rgb: irradiance, W/m² (directional) or intensity, W/sr (point); w: 1 when the light has deep opacity maps.
     pub power: Vec4,
-    /// [`super::deep_opacity::MapView::depth_axis`].
+    /// [`super::lights::MapView::depth_axis`].
     pub depth_axis: Vec4,
-    /// xy: [`super::deep_opacity::MapView::texel`]; zw unused.
+    /// xy: [`super::lights::MapView::texel`]; zw unused.
     pub texel: Vec4,
 }
 

@@ -8,6 +8,7 @@ pub mod dom_accumulate;
 pub mod dom_twin;
 pub mod hair;
 pub mod headless;
+pub mod lights;
 pub mod luts;
 pub mod material;
 pub mod progressive;

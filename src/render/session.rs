@@ -11,10 +11,11 @@ use bevy::render::render_resource::PollType;
 use bevy::render::renderer::RenderDevice;
 use bevy::render::{Render, RenderApp, RenderSystems};
 
-use super::deep_opacity::{DeepOpacitySettings, HairLight, LightSource};
+use super::deep_opacity::DeepOpacitySettings;
 use super::headless::{
     Capture, RenderError, RenderRequest, converged, everything_drawn, headless_app, read_back, settle, target_of,
 };
+use super::lights::{HairLight, LightSource};
 use super::progressive::Progressive;
 
 /// Frames [`Session::converge`] waits at most (a lost device, pipelines that never compile).

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::Strands;
+use super::parting::Parting;
 
 /// Most points a recipe may ask for (strands × points per strand): 50M, 800 MB of strands.
 pub const MAX_GROOM_POINTS: u64 = 50_000_000;
@@ -108,63 +109,6 @@ pub struct Clumping {
     pub strength: f32,
 }
 
-/// A parting: a bare line over the top of the head (roots facing up by at most 60° from +y), where a plane
-/// through the head's centre cuts the scalp, with the roots beside it combed away from it.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Parting {
-    /// Normal of the plane (normalised on use); +x parts left from right on a head facing ±z.
-    pub normal: Vec3,
-    /// Where the line lies: the sine of its angle from the centre plane, in (−1, 1) (0: a centre parting,
-    /// 0.3: a side parting 17° off).
-    pub offset: f32,
-    /// Half-width of the bare line, degrees of arc on the scalp, [0, 30].
-    pub gap_deg: f32,
-    /// How far the roots beside it are combed away (≥ 0): the growth direction gains `comb` × the unit
-    /// direction away from the line, fading to nothing 30° from it.
-    pub comb: f32,
-}
-
-impl Default for Parting {
-    fn default() -> Self {
-        Self {
-            normal: Vec3::X,
-            offset: 0.0,
-            gap_deg: 1.5,
-            comb: 1.5,
-        }
-    }
-}
-
-/// Roots facing up by at most this much from +y (cos 60°) may be parted.
-const PARTED_UP: f32 = 0.5;
-/// The comb fades to nothing this far from the parting line, radians (30°).
-const COMB_REACH: f32 = std::f32::consts::FRAC_PI_6;
-
-impl Parting {
-    /// Signed angle of a root direction from the parting line (radians, > 0 on the normal's side), if the root
-    /// is on the parted top of the head.
-    fn angle(&self, root: Vec3) -> Option<f32> {
-        let n = self.normal.normalize_or(Vec3::X);
-        (root.y >= PARTED_UP).then(|| root.dot(n).clamp(-1.0, 1.0).asin() - self.offset.clamp(-0.999, 0.999).asin())
-    }
-
-    /// Whether a root lies on the bare line.
-    fn bare(&self, root: Vec3) -> bool {
-        self.angle(root).is_some_and(|a| a.abs() < self.gap_deg.to_radians())
-    }
-
-    /// The comb's push on a root: `comb` × (1 − its angle from the line / 30°) along the scalp, away from it.
-    fn push(&self, root: Vec3) -> Vec3 {
-        let Some(angle) = self.angle(root) else {
-            return Vec3::ZERO;
-        };
-        let n = self.normal.normalize_or(Vec3::X);
-        let away = (n - n.dot(root) * root).normalize_or_zero() * angle.signum();
-        away * self.comb * (1.0 - angle.abs() / COMB_REACH).max(0.0)
-    }
-}
-
 /// A procedural groom: everything that defines it, as read from a `*.groom.ron` file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -254,7 +198,7 @@ pub enum GroomError {
     },
 }
 
-fn check(field: &'static str, value: f32, ok: bool, expected: &'static str) -> Result<(), GroomError> {
+pub(super) fn check(field: &'static str, value: f32, ok: bool, expected: &'static str) -> Result<(), GroomError> {
     if value.is_finite() && ok {
         Ok(())
     } else {
@@ -264,6 +208,14 @@ fn check(field: &'static str, value: f32, ok: bool, expected: &'static str) -> R
             expected,
         })
     }
+}
+
+/// Each component of `v` finite, named by `fields` (x, y, z).
+pub(super) fn check_finite(fields: [&'static str; 3], v: Vec3) -> Result<(), GroomError> {
+    for (f, x) in fields.into_iter().zip(v.to_array()) {
+        check(f, x, true, "must be finite")?;
+    }
+    Ok(())
 }
 
 /// Smooth 0→1 ramp between `a` and `b`.
@@ -321,13 +273,7 @@ impl GroomRecipe {
             "must be in [0, 1]",
         )?;
         let s = &self.scalp;
-        for (f, v) in [
-            ("scalp.center.x", s.center.x),
-            ("scalp.center.y", s.center.y),
-            ("scalp.center.z", s.center.z),
-        ] {
-            check(f, v, true, "must be finite")?;
-        }
+        check_finite(["scalp.center.x", "scalp.center.y", "scalp.center.z"], s.center)?;
         check("scalp.radius", s.radius, s.radius > 0.0, "must be > 0")?;
         check(
             "scalp.axis",
@@ -343,27 +289,7 @@ impl GroomRecipe {
             "must be in (0, 180]",
         )?;
         if let Some(p) = &self.parting {
-            for (f, v) in [
-                ("parting.normal.x", p.normal.x),
-                ("parting.normal.y", p.normal.y),
-                ("parting.normal.z", p.normal.z),
-            ] {
-                check(f, v, true, "must be finite")?;
-            }
-            check(
-                "parting.normal",
-                p.normal.length(),
-                p.normal.length() > 1e-6,
-                "must be non-zero",
-            )?;
-            check("parting.offset", p.offset, p.offset.abs() < 1.0, "must be in (−1, 1)")?;
-            check(
-                "parting.gap_deg",
-                p.gap_deg,
-                (0.0..=30.0).contains(&p.gap_deg),
-                "must be in [0, 30]",
-            )?;
-            check("parting.comb", p.comb, p.comb >= 0.0, "must be ≥ 0")?;
+            p.validate()?;
         }
         match self.style {
             Style::Straight => Ok(()),
@@ -573,54 +499,6 @@ mod tests {
             band(0.0, 0.5),
             band(0.8, 1.0)
         );
-    }
-
-    /// A parting leaves no roots on its line over the top of the head, and the strands beside it grow away.
-    #[test]
-    fn a_parting_is_bare_and_combed_away() {
-        let parting = Parting::default();
-        let r = GroomRecipe {
-            strands: 6000,
-            points_per_strand: 8,
-            clumping: Clumping::default(),
-            parting: Some(parting.clone()),
-            ..GroomRecipe::default()
-        };
-        let s = r.generate().unwrap();
-        let (mut on_line, mut near, mut away) = (0, 0, 0);
-        for rg in s.ranges() {
-            let root = s.points[rg.start].normalize();
-            if root.y < 0.6 {
-                continue;
-            }
-            let angle = root.x.asin();
-            on_line += usize::from(angle.abs() < 0.9 * parting.gap_deg.to_radians());
-            if angle.abs() < 0.2 {
-                near += 1;
-                // One point along (3.6 cm), the strand lies further from the parting plane, on the root's side.
-                let next = s.points[rg.start + 1];
-                away += usize::from(next.x * root.x.signum() > s.points[rg.start].x.abs());
-            }
-        }
-        assert_eq!(on_line, 0, "roots on the bare line");
-        assert!(
-            near > 100 && away as f32 > 0.95 * near as f32,
-            "{away} of {near} combed away"
-        );
-        let bad = GroomRecipe {
-            parting: Some(Parting {
-                gap_deg: 45.0,
-                ..parting
-            }),
-            ..r
-        };
-        assert!(matches!(
-            bad.validate(),
-            Err(GroomError::Field {
-                field: "parting.gap_deg",
-                ..
-            })
-        ));
     }
 
     #[test]

@@ -9,6 +9,7 @@ pub mod gltf;
 pub mod groom;
 pub mod hair_file;
 pub mod loader;
+pub mod parting;
 pub mod ribbons;
 
 use std::ops::Range;
