@@ -3,22 +3,24 @@
 
 use std::path::PathBuf;
 
-use bevy::camera::Hdr;
+use bevy::camera::visibility::RenderLayers;
+use bevy::camera::{CameraOutputMode, Hdr};
 use bevy::core_pipeline::prepass::DepthPrepass;
 use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
 use bevy::prelude::*;
+use bevy::render::render_resource::BlendState;
 use bevy::render::view::screenshot::{Screenshot, save_to_disk};
 use bevy_egui::input::EguiWantsInput;
 use bevy_egui::{EguiGlobalSettings, EguiPlugin, EguiPrimaryContextPass, PrimaryEguiContext};
 
 use crate::render::HairRenderPlugin;
 use crate::render::deep_opacity::DeepOpacitySettings;
-use crate::render::hair::{HairAssets, HairGeometry, spawn_hair, spawn_head};
+use crate::render::hair::{HairAssets, HairGeometry, HeadDrawn, spawn_hair, spawn_head};
 use crate::render::headless::{RenderError, RenderRequest};
 use crate::render::lights::HairLight;
 use crate::render::material::{HeadMaterial, MAX_LIGHTS};
-use crate::render::progressive::{DEFAULT_SAMPLES, progressive_camera};
+use crate::render::progressive::{DEFAULT_SAMPLES, Progressive, progressive_camera};
 use crate::rig::{LightControl, LightRig, ViewRig, from_angles};
 use crate::ui::auto_quality::{AutoQuality, AutoQualityPlugin};
 use crate::ui::reference_view::{ReferenceSource, ReferenceView, ReferenceViewPlugin};
@@ -82,8 +84,12 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
     // The lights the window draws (`spawn_hair` warns about any past the first MAX_LIGHTS).
     let drawn = request.lights.iter().take(MAX_LIGHTS);
     let lights = LightRig(drawn.map(|l| LightControl::of(l, pivot)).collect());
-    // The scene's image plus room for the panel.
-    let window_size = (request.camera.resolution.0 + 360, request.camera.resolution.1.max(600));
+    // The scene's image beside the panel (which may grow wider than this, leaving the view less).
+    let panel = ui::PANEL_WIDTH as u32;
+    let window_size = (
+        request.camera.resolution.0 + panel,
+        request.camera.resolution.1.max(600),
+    );
     let mut app = App::new();
     app.add_plugins(DefaultPlugins.set(WindowPlugin {
         primary_window: Some(Window {
@@ -147,8 +153,23 @@ fn setup(
         Msaa::Off,
         DepthPrepass,
         progressive_camera(DEFAULT_SAMPLES),
-        PrimaryEguiContext,
         Transform::default(),
+    ));
+    // The panel's own camera over the whole window, drawn after the hair's (whose viewport is the part of the
+    // window right of the panel, `ui::panel`): it renders nothing but egui and clears nothing.
+    commands.spawn((
+        Camera2d,
+        Camera {
+            order: 1,
+            output_mode: CameraOutputMode::Write {
+                blend_state: Some(BlendState::ALPHA_BLENDING),
+                clear_color: ClearColorConfig::None,
+            },
+            clear_color: ClearColorConfig::Custom(Color::NONE),
+            ..default()
+        },
+        RenderLayers::none(),
+        PrimaryEguiContext,
     ));
 }
 
@@ -193,7 +214,7 @@ fn flip_reference(keys: Res<ButtonInput<KeyCode>>, egui: Option<Res<EguiWantsInp
     }
 }
 
-fn apply_view(rig: Res<ViewRig>, mut camera: Query<(&mut Transform, &mut Projection), With<PrimaryEguiContext>>) {
+fn apply_view(rig: Res<ViewRig>, mut camera: Query<(&mut Transform, &mut Projection), With<Progressive>>) {
     if !rig.is_changed() {
         return;
     }
@@ -218,6 +239,27 @@ fn apply_lights(rig: Res<LightRig>, mut lights: Query<&mut HairLight>) {
     }
 }
 
+/// For the self-test: where the hair camera draws in the window and where the head's outline falls, window pixels
+/// (`view: x y w h`, `head: x y r`).
+fn print_view_geometry(camera: &Query<(&Camera, &GlobalTransform), With<Progressive>>, head: Option<&HeadDrawn>) {
+    let Some((camera, at)) = camera.iter().next() else {
+        return;
+    };
+    if let Some(r) = camera.logical_viewport_rect() {
+        println!("view: {} {} {} {}", r.min.x, r.min.y, r.width(), r.height());
+    }
+    let Some(sphere) = head.map(|h| h.sphere) else {
+        return;
+    };
+    let rim = sphere.centre + sphere.radius * at.right().as_vec3();
+    if let (Ok(c), Ok(e)) = (
+        camera.world_to_viewport(at, sphere.centre),
+        camera.world_to_viewport(at, rim),
+    ) {
+        println!("head: {} {} {}", c.x, c.y, c.distance(e));
+    }
+}
+
 /// Screenshot once everything is drawn and the image has converged, then a β change through the panel's own
 /// path, screenshot again, exit.
 #[allow(clippy::too_many_arguments)]
@@ -233,6 +275,8 @@ fn screenshot_test(
     mut reference: ResMut<ReferenceView>,
     mut auto: ResMut<AutoQuality>,
     mut exit: MessageWriter<AppExit>,
+    hair_camera: Query<(&Camera, &GlobalTransform), With<Progressive>>,
+    head: Option<Res<HeadDrawn>>,
 ) {
     let drawn = settled.0.load(std::sync::atomic::Ordering::Relaxed)
         && maps.iter().all(|m| m.frames_left == 0)
@@ -246,6 +290,7 @@ fn screenshot_test(
             commands
                 .spawn(Screenshot::primary_window())
                 .observe(save_to_disk(test.paths.before.clone()));
+            print_view_geometry(&hair_camera, head.as_deref());
             (test.phase, test.frame) = (1, 0);
         }
         1 => {

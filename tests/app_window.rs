@@ -1,4 +1,4 @@
-//! The lookdev window under Xvfb: it opens, shows the panel and the hair, a slider change (through the panel's
+//! The lookdev window under Xvfb: it opens, shows the panel and, right of it, the hair on its head, a slider change (through the panel's
 //! own commit path) alters the image, the Reference view path traces the view, reports the real-time
 //! image's error and flips to it, and Auto plans the view. Skips loudly without Xvfb or Vulkan, unless CI requires it.
 
@@ -81,19 +81,38 @@ fn window_opens_shows_panel_and_hair_and_a_slider_change_alters_the_image() {
     assert!(status.success(), "the app exits cleanly");
     let (a, b) = (load(&before), load(&after));
     assert_eq!(a.dimensions(), b.dimensions());
-    // The panel (left 300 px) carries text and widgets: far from a flat fill.
+    // Where the app says the hair camera draws (right of the panel) and where the head falls.
+    let numbers = |tag: &str| -> Vec<f32> {
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with(tag))
+            .unwrap_or_else(|| panic!("no {tag:?} line in the app's output:\n{stdout}"));
+        line[tag.len()..]
+            .split_whitespace()
+            .map(|w| w.parse().unwrap())
+            .collect()
+    };
+    let [x0, y0, w, h] = numbers("view:")[..] else {
+        panic!("view: x y w h")
+    };
+    assert!(
+        x0 >= 200.0 && y0 == 0.0 && x0 + w == a.width() as f32 && h == a.height() as f32,
+        "the view fills the window right of the panel: {x0} {y0} {w} {h}"
+    );
+    // The panel (left of the view) carries text and widgets: far from a flat fill.
     let panel: Vec<u8> = a
         .enumerate_pixels()
-        .filter(|(x, _, _)| *x < 300)
+        .filter(|(x, _, _)| (*x as f32) < x0)
         .map(|(_, _, p)| p[0])
         .collect();
     let distinct = panel.iter().copied().collect::<std::collections::BTreeSet<u8>>().len();
     assert!(distinct > 20, "panel shows widgets: {distinct} grey levels");
-    // The hair: the view (right of the panel) differs from the background, and changes with the slider.
+    // The hair: the view differs from the background, and changes with the slider.
+    let brightness = |p: &image::Rgba<u8>| p[0] as f32 + p[1] as f32 + p[2] as f32;
     let view = |img: &image::RgbaImage| -> Vec<f32> {
         img.enumerate_pixels()
-            .filter(|(x, _, _)| *x >= 370)
-            .map(|(_, _, p)| p[0] as f32 + p[1] as f32 + p[2] as f32)
+            .filter(|(x, _, _)| *x as f32 >= x0)
+            .map(|(_, _, p)| brightness(p))
             .collect()
     };
     let (va, vb) = (view(&a), view(&b));
@@ -103,6 +122,31 @@ fn window_opens_shows_panel_and_hair_and_a_slider_change_alters_the_image() {
         hair > va.len() / 20,
         "hair covers the view: {hair} of {} pixels",
         va.len()
+    );
+    // The head shows through the sparse groom as lit skin: within half its radius nearly every pixel is lit
+    // and brighter than the hair on average (without the head about half of them are background, darker than
+    // the hair).
+    let [hx, hy, hr] = numbers("head:")[..] else {
+        panic!("head: x y r")
+    };
+    let disc: Vec<f32> = a
+        .enumerate_pixels()
+        .filter(|(x, y, _)| (*x as f32 - hx).hypot(*y as f32 - hy) < 0.5 * hr)
+        .map(|(_, _, p)| brightness(p))
+        .collect();
+    let lit = disc.iter().filter(|v| (**v - bg).abs() > 30.0).count() as f32 / disc.len().max(1) as f32;
+    let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len().max(1) as f32;
+    let hair_mean = mean(
+        &va.iter()
+            .copied()
+            .filter(|v| (*v - bg).abs() > 30.0)
+            .collect::<Vec<_>>(),
+    );
+    assert!(
+        disc.len() > 100 && lit > 0.85 && mean(&disc) > 1.1 * hair_mean,
+        "the head is seen: {} pixels, {lit} lit, brightness {} against the hair's {hair_mean}",
+        disc.len(),
+        mean(&disc)
     );
     let changed = va.iter().zip(&vb).filter(|(x, y)| (**x - **y).abs() > 6.0).count();
     assert!(

@@ -570,7 +570,8 @@ fn auto_quality_plans_applies_and_replans_on_change() {
 }
 
 /// The view's chart: each configuration, once converged and read back, is a point (its time to converge, its
-/// block error against the latest reference); the current one is named; a new view starts a new chart.
+/// block error against the latest reference), and so are the CPU methods' renders of the view; the current one is
+/// named; a new view starts a new chart.
 #[test]
 fn view_chart_measures_each_configuration() {
     let mut app = app_with_reference();
@@ -590,15 +591,30 @@ fn view_chart_measures_each_configuration() {
         app.world_mut().resource_mut::<ReferenceView>().set_realtime(&realtime);
         app.update();
     }
+    // The CPU methods render the same view in the background and land as points too.
+    update_until_s(&mut app, 120, |w| w.resource::<ViewChart>().cpu.len() == 2);
+    app.update();
     let world = app.world();
     let (chart, view) = (world.resource::<ViewChart>(), world.resource::<ReferenceView>());
     let points = chart.points(view);
     assert_eq!(chart.points, points, "the panel's points are the latest reference's");
     assert_eq!(
         points.len(),
-        2,
+        4,
         "{:?}",
-        chart.measured.iter().map(|m| &m.label).collect::<Vec<_>>()
+        points.iter().map(|p| &p.method).collect::<Vec<_>>()
+    );
+    let cpu: Vec<_> = points[2..].iter().map(|p| p.method.as_str()).collect();
+    assert_eq!(cpu, ["CPU single · 16 spp", "CPU dual · 16 spp"]);
+    assert!(
+        points[2..]
+            .iter()
+            .all(|p| p.seconds > 0.0 && p.rel_rmse.is_finite() && p.rel_rmse > 0.0),
+        "{points:?}"
+    );
+    assert_ne!(
+        chart.cpu[0].image.pixels, chart.cpu[1].image.pixels,
+        "dual is not single"
     );
     assert!(chart.current.starts_with("single") && points[1].method == chart.current);
     // Block errors of scaled copies: |scale − 1| × rms/mean of the reference's block sums (≥ |scale − 1|).
@@ -610,8 +626,9 @@ fn view_chart_measures_each_configuration() {
     );
     move_light(&mut app);
     app.update();
+    let chart = app.world().resource::<ViewChart>();
     assert!(
-        app.world().resource::<ViewChart>().measured.is_empty(),
+        chart.measured.is_empty() && chart.cpu.is_empty(),
         "a new view, a new chart"
     );
 }

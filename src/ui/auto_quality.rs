@@ -161,7 +161,7 @@ pub fn track_auto_quality(
     mut settings: ResMut<DeepOpacitySettings>,
     mut detail: ResMut<StrandDetail>,
     lights: Query<&HairLight>,
-    cameras: Query<(&GlobalTransform, &Projection, &SampleSums), With<Progressive>>,
+    cameras: Query<(&GlobalTransform, &Projection, Option<&Camera>, &SampleSums), With<Progressive>>,
     bounds: Option<Res<HairBounds>>,
     rig: Option<Res<ViewRig>>,
     time: Res<Time>,
@@ -176,10 +176,10 @@ pub fn track_auto_quality(
         }
         return;
     };
-    let Some((transform, projection, sums)) = cameras.iter().next() else {
+    let Some((transform, projection, camera, sums)) = cameras.iter().next() else {
         return;
     };
-    let view = ViewKey::of(&look, lights.iter(), transform, projection, sums.size);
+    let view = ViewKey::of(&look, lights.iter(), (transform, projection, camera), sums.size);
     let centre = bounds.map_or(Vec3::ZERO, |b| 0.5 * (b.min + b.max));
     // The orbit's distance where the app orbits the camera, else the distance to the hair's centre.
     let distance = rig.map_or_else(|| (transform.translation() - centre).length(), |r| r.distance);
@@ -279,6 +279,8 @@ mod tests {
                 fov_y_deg: 30.0,
                 resolution: (64, 48),
             },
+            origin: UVec2::ZERO,
+            target: UVec2::new(64, 48),
         };
         plan_key(key, (position - Vec3::new(0.0, 0.1, 0.0)).length())
     }

@@ -7,6 +7,7 @@ pub mod view_chart;
 
 use std::path::PathBuf;
 
+use bevy::camera::Viewport;
 use bevy::prelude::*;
 use bevy_egui::{EguiContexts, egui};
 use glam::Vec3;
@@ -214,6 +215,30 @@ fn preset_controls(ui: &mut egui::Ui, editor: &mut LookEditor) -> bool {
     changed
 }
 
+/// The side panel's width at start, logical pixels (the window opens this much wider than the scene's image).
+pub const PANEL_WIDTH: f32 = 400.0;
+
+/// Makes each hair camera draw into the part of its window right of `left` (physical pixels, the panel's edge),
+/// so that the panel hides none of the view; changed only when the edge moves (a new viewport restarts the
+/// image).
+fn fit_view_right_of(left: f32, cameras: &mut Query<(&Progressive, &mut Camera)>) {
+    for (_, mut camera) in cameras.iter_mut() {
+        let Some(target) = camera.physical_target_size() else {
+            continue;
+        };
+        let x = (left.ceil().max(0.0) as u32).min(target.x.saturating_sub(1));
+        let (position, size) = (UVec2::new(x, 0), UVec2::new(target.x - x, target.y));
+        let now = camera.viewport.as_ref().map(|v| (v.physical_position, v.physical_size));
+        if now != Some((position, size)) {
+            camera.viewport = Some(Viewport {
+                physical_position: position,
+                physical_size: size,
+                ..default()
+            });
+        }
+    }
+}
+
 /// The side panel: look, terms, deep opacity, lights, presets, the Reference view and the stats line.
 #[allow(clippy::too_many_arguments)]
 pub fn panel(
@@ -225,7 +250,7 @@ pub fn panel(
     bakes: Res<TableBakes>,
     rebuilds: Res<DeepOpacityRebuilds>,
     geometry: Option<Res<HairGeometry>>,
-    progressive: Query<&Progressive>,
+    mut cameras: Query<(&Progressive, &mut Camera)>,
     time: Res<Time>,
     mut reference: Option<ResMut<ReferenceView>>,
     mut reference_texture: Local<Option<(u64, u32, egui::TextureHandle)>>,
@@ -250,7 +275,7 @@ pub fn panel(
     if let Some(view) = reference.as_deref() {
         reference_view::overlay(&root, view, &mut reference_texture);
     }
-    egui::Panel::left("lookdev").resizable(true).show(&mut root, |ui| {
+    let panel = egui::Panel::left("lookdev").resizable(true).default_size(PANEL_WIDTH).show(&mut root, |ui| {
         egui::ScrollArea::vertical().show(ui, |ui| {
             ui.heading("Fibre");
             draft_changed |= fibre_controls(ui, &mut editor.draft);
@@ -308,7 +333,7 @@ pub fn panel(
             }
             ui.separator();
             let (strands, segments) = geometry.as_deref().map_or((0, 0), |g| g.drawn);
-            if let Some(p) = progressive.iter().next() {
+            if let Some((p, _)) = cameras.iter().next() {
                 ui.label(if p.converged() {
                     format!("{} samples: converged (the hair is not redrawn until something changes)", p.samples)
                 } else {
@@ -327,6 +352,7 @@ pub fn panel(
             ));
         });
     });
+    fit_view_right_of(panel.response.rect.right() * ctx.pixels_per_point(), &mut cameras);
     if draft_changed {
         editor.message = None;
         editor.commit(&mut look);

@@ -79,23 +79,31 @@ pub struct ViewKey {
     pub fiber: FiberParams,
     /// The lights, as the scene describes them.
     pub lights: Vec<Light>,
-    /// The window's camera at its full size.
+    /// The window's camera over its view (the part of the window right of the panel).
     pub camera: CameraDesc,
+    /// Where that view starts in the camera's target, pixels from the top left.
+    pub origin: UVec2,
+    /// The camera's whole target (the window), pixels.
+    pub target: UVec2,
 }
 
 impl ViewKey {
-    /// The view of the first progressive camera (of target size `size`), the look and the real-time lights.
+    /// The view of the first progressive camera (of target size `target`, drawing into its viewport if it has one),
+    /// the look and the real-time lights.
     pub fn of<'a>(
         look: &HairLook,
         lights: impl Iterator<Item = &'a HairLight>,
-        transform: &GlobalTransform,
-        projection: &Projection,
-        size: UVec2,
+        (transform, projection, camera): (&GlobalTransform, &Projection, Option<&Camera>),
+        target: UVec2,
     ) -> Option<Self> {
+        let viewport = camera.and_then(|c| c.viewport.as_ref());
+        let (origin, size) = viewport.map_or((UVec2::ZERO, target), |v| (v.physical_position, v.physical_size));
         Some(Self {
             fiber: look.fiber.clone(),
             lights: lights.map(HairLight::to_scene).collect(),
             camera: camera_desc(transform, projection, size)?,
+            origin,
+            target,
         })
     }
 }
@@ -173,13 +181,13 @@ impl ReferenceView {
     }
 
     /// The part of the window the reference covers, as fractions of its size (top left, bottom right): the
-    /// centred k·w × k·h pixels of the reduction.
+    /// centred k·w × k·h pixels of the reduction of the view.
     pub fn covered(&self) -> Option<(Vec2, Vec2)> {
-        let (w, h) = self.key.as_ref()?.camera.resolution;
-        let (k, (rw, rh), (x0, y0)) = reduction((w, h), self.max_pixels);
-        let size = Vec2::new(w as f32, h as f32);
-        let lo = Vec2::new(x0 as f32, y0 as f32);
-        Some((lo / size, (lo + k as f32 * Vec2::new(rw as f32, rh as f32)) / size))
+        let key = self.key.as_ref()?;
+        let (k, (rw, rh), (x0, y0)) = reduction(key.camera.resolution, self.max_pixels);
+        let window = key.target.as_vec2();
+        let lo = key.origin.as_vec2() + Vec2::new(x0 as f32, y0 as f32);
+        Some((lo / window, (lo + k as f32 * Vec2::new(rw as f32, rh as f32)) / window))
     }
 
     /// Whether a reference render is running now.
@@ -187,13 +195,14 @@ impl ReferenceView {
         self.job.as_ref().is_some_and(|j| !j.finished())
     }
 
-    /// Hands in the real-time image of the window at full size (the mean of its samples) for the current view;
-    /// it is averaged down to the reference's size. The app's readback calls this; tests may too.
+    /// Hands in the real-time image of the whole window (the mean of its samples) for the current view; its view
+    /// is averaged down to the reference's size. The app's readback calls this; tests may too.
     pub fn set_realtime(&mut self, full: &LinearImage) {
         let Some(key) = &self.key else {
             return;
         };
-        let (k, (w, h), origin) = reduction(key.camera.resolution, self.max_pixels);
+        let (k, (w, h), (x0, y0)) = reduction(key.camera.resolution, self.max_pixels);
+        let origin = (key.origin.x + x0, key.origin.y + y0);
         self.realtime = Some(box_average(full, origin, (w, h), k));
         self.update_error();
     }
@@ -284,7 +293,13 @@ pub fn track_reference(
     source: Option<Res<ReferenceSource>>,
     look: Res<HairLook>,
     lights: Query<&HairLight>,
-    cameras: Query<(&GlobalTransform, &Projection, &SampleSums, &Progressive)>,
+    cameras: Query<(
+        &GlobalTransform,
+        &Projection,
+        Option<&Camera>,
+        &SampleSums,
+        &Progressive,
+    )>,
     time: Res<Time>,
 ) {
     let (Some(source), true) = (source, view.enabled) else {
@@ -293,10 +308,10 @@ pub fn track_reference(
         }
         return;
     };
-    let Some((transform, projection, sums, progressive)) = cameras.iter().next() else {
+    let Some((transform, projection, camera, sums, progressive)) = cameras.iter().next() else {
         return;
     };
-    let key = ViewKey::of(&look, lights.iter(), transform, projection, sums.size);
+    let key = ViewKey::of(&look, lights.iter(), (transform, projection, camera), sums.size);
     if key != view.key || source.is_changed() {
         view.new_view(key);
         return;
@@ -329,16 +344,23 @@ pub fn spare_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1).max(1))
 }
 
+impl ReferenceView {
+    /// The current view as the reference renders it (at the reference's size), made where it is called (the BVH
+    /// is built the first time): for the path tracer and for the chart's CPU methods.
+    pub fn scene_of_view(&self, source: &ReferenceSource) -> Option<impl FnOnce() -> ReferenceScene + Send + 'static> {
+        let key = self.key.clone()?;
+        let (k, size, origin) = reduction(key.camera.resolution, self.max_pixels);
+        let camera = RefCamera::new(&key.camera).window(origin, size, k);
+        let source = source.clone();
+        Some(move || source.scene(camera, &key.lights, key.fiber))
+    }
+}
+
 /// Starts the path trace of the current view on all cores but one.
 fn start(view: &ReferenceView, source: &ReferenceSource) -> Option<BackgroundRender> {
-    let key = view.key.clone()?;
-    let (k, size, origin) = reduction(key.camera.resolution, view.max_pixels);
-    let camera = RefCamera::new(&key.camera).window(origin, size, k);
-    let tracer = PathTracer::new(&key.fiber).environment(false);
-    let source = source.clone();
-    let scene = move || source.scene(camera, &key.lights, key.fiber);
+    let tracer = PathTracer::new(&view.key.as_ref()?.fiber).environment(false);
     Some(BackgroundRender::start(
-        scene,
+        view.scene_of_view(source)?,
         tracer,
         view.target_spp,
         1,

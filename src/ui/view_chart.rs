@@ -1,20 +1,28 @@
 //! This view's speed-against-error chart, in the panel: every real-time configuration shown since the Reference
 //! view started on this view is a point at (seconds from its change to its converged image, as the window
 //! measured it, so with vsync on at least samples/refresh rate; its 8×8-block relative RMSE against the reference), all against the latest reference pass, so the
-//! points stay comparable as the reference converges. The current configuration is marked and the Pareto front
-//! drawn (the points no other beats on both). A new view (the reference restarts) starts a new chart.
+//! points stay comparable as the reference converges. The CPU methods (single scattering and offline dual, at
+//! [`CPU_SPP`] samples per pixel) render the same view in the background once the reference has its first pass,
+//! and are points too (seconds from their start, table bake included, to their image). The current
+//! configuration is marked and the Pareto front drawn (the points no other beats on both). A new view (the
+//! reference restarts) cancels them and starts a new chart.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use bevy::prelude::*;
 use bevy_egui::egui;
 use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
 
-use super::reference_view::ReferenceView;
+use super::reference_view::{ReferenceSource, ReferenceView, spare_threads};
 use crate::dual::Terms;
 use crate::linear_image::Image as LinearImage;
+use crate::reference::background::spawn_pooled;
 use crate::reference::chart::{ChartPoint, pareto_front};
 use crate::reference::metrics::{BLOCK, block_rel_rmse};
+use crate::reference::offline_dual::OfflineDual;
+use crate::reference::{ReferenceScene, render_while};
 use crate::render::deep_opacity::DeepOpacitySettings;
 use crate::render::hair::StrandDetail;
 use crate::render::luts::HairLook;
@@ -31,11 +39,60 @@ pub struct Measured {
     pub image: LinearImage,
 }
 
+/// Samples per pixel of the CPU methods' renders of the view.
+pub const CPU_SPP: u32 = 16;
+
+/// The CPU methods rendering one view in the background, one after the other.
+struct CpuRenders {
+    cancel: Arc<AtomicBool>,
+    done: Arc<Mutex<Vec<Measured>>>,
+}
+
+impl CpuRenders {
+    /// Renders single scattering, then offline dual, of the scene `scene` makes, on all cores but one; each lands
+    /// in `done` as it finishes. Stops between passes once cancelled.
+    fn start(scene: impl FnOnce() -> ReferenceScene + Send + 'static) -> Self {
+        let (cancel, done) = (Arc::new(AtomicBool::new(false)), Arc::new(Mutex::new(Vec::new())));
+        let job = (cancel.clone(), done.clone());
+        spawn_pooled(spare_threads(), move || {
+            let (cancel, done) = job;
+            let scene = scene();
+            for (name, terms) in [("single", Terms::SINGLE), ("dual", Terms::DUAL)] {
+                let started = Instant::now();
+                let method = OfflineDual::new(&scene, terms);
+                let r = render_while(&scene, &method, CPU_SPP, 1, CPU_SPP, |_| {
+                    !cancel.load(Ordering::Relaxed)
+                });
+                if r.spp < CPU_SPP {
+                    return;
+                }
+                if let Ok(mut done) = done.lock() {
+                    done.push(Measured {
+                        label: format!("CPU {name} · {CPU_SPP} spp"),
+                        seconds: started.elapsed().as_secs_f64(),
+                        image: r.image,
+                    });
+                }
+            }
+        });
+        Self { cancel, done }
+    }
+}
+
+impl Drop for CpuRenders {
+    fn drop(&mut self) {
+        self.cancel.store(true, Ordering::Relaxed);
+    }
+}
+
 /// The chart of the current view.
 #[derive(Resource, Default)]
 pub struct ViewChart {
     /// Every configuration measured on this view, one per label (the latest measurement).
     pub measured: Vec<Measured>,
+    /// The CPU methods' renders of this view, as they land.
+    pub cpu: Vec<Measured>,
+    cpu_renders: Option<CpuRenders>,
     /// The configuration shown now.
     pub current: String,
     /// The measured configurations against the latest reference pass ([`ViewChart::points`]), scored once per
@@ -59,6 +116,7 @@ impl ViewChart {
         };
         self.measured
             .iter()
+            .chain(&self.cpu)
             .filter_map(|m| {
                 let e = block_rel_rmse(&m.image, &r.image, &r.coverage, BLOCK).ok()?;
                 Some(ChartPoint {
@@ -102,10 +160,22 @@ pub fn record_configurations(
     settings: Res<DeepOpacitySettings>,
     detail: Res<StrandDetail>,
     cameras: Query<&Progressive>,
+    source: Option<Res<ReferenceSource>>,
 ) {
     if chart.generation != view.generation {
-        (chart.generation, chart.measured) = (view.generation, Vec::new());
+        (chart.generation, chart.measured, chart.cpu, chart.cpu_renders) =
+            (view.generation, Vec::new(), Vec::new(), None);
     }
+    // The CPU methods start once the reference has its first pass (its BVH is built then, and shared).
+    if let (None, true, Some(source)) = (&chart.cpu_renders, view.reference.is_some(), source.as_deref()) {
+        chart.cpu_renders = view.scene_of_view(source).map(CpuRenders::start);
+    }
+    let landed: Vec<Measured> = chart
+        .cpu_renders
+        .as_ref()
+        .and_then(|c| c.done.lock().ok().map(|mut d| std::mem::take(&mut *d)))
+        .unwrap_or_default();
+    chart.cpu.extend(landed);
     chart.current = configuration(look.terms, look.dims.theta, &settings, *detail);
     let Some(p) = cameras.iter().next() else {
         return;
@@ -134,7 +204,7 @@ pub fn record_configurations(
     let now = (
         view.generation,
         view.reference.as_ref().map_or(0, |r| r.spp),
-        chart.measured.len(),
+        chart.measured.len() + chart.cpu.len(),
     );
     if chart.scored != now {
         (chart.points, chart.scored) = (chart.points(&view), now);
