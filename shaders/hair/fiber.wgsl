@@ -41,24 +41,36 @@ fn gaussian(x: f32, variance: f32) -> f32 {
     return exp(-0.5 * x * x / variance) / sqrt(TAU * variance);
 }
 
-// chiang::bessel_i0 (power series to k = 20)
+// chiang::BESSEL_SPLIT
+const BESSEL_SPLIT: f32 = 3.75;
+
+// chiang::bessel_i0_small (Abramowitz & Stegun 9.8.1)
+fn bessel_i_zero_small(x: f32) -> f32 {
+    let t = (x / BESSEL_SPLIT) * (x / BESSEL_SPLIT);
+    return 1.0 + t * (3.515623 + t * (3.0899424 + t * (1.2067492 + t * (0.2659732 + t * (0.0360768 + t * 0.0045813)))));
+}
+
+// chiang::bessel_i0_scaled_large (Abramowitz & Stegun 9.8.2): √x e^{−x} I0(x) for x ≥ 3.75
+fn bessel_i_zero_scaled_large(x: f32) -> f32 {
+    let u = BESSEL_SPLIT / x;
+    return 0.3989423 + u * (0.01328592 + u * (0.00225319 + u * (-0.00157565 + u * (0.00916281
+        + u * (-0.02057706 + u * (0.02635537 + u * (-0.01647633 + u * 0.00392377)))))));
+}
+
+// chiang::bessel_i0
 fn bessel_i_zero(x: f32) -> f32 {
-    let q = 0.25 * x * x;
-    var val = 1.0;
-    var term = 1.0;
-    for (var k = 1; k <= 20; k++) {
-        term *= q / f32(k * k);
-        val += term;
+    if x <= BESSEL_SPLIT {
+        return bessel_i_zero_small(x);
     }
-    return val;
+    return exp(x) / sqrt(x) * bessel_i_zero_scaled_large(x);
 }
 
 // chiang::log_bessel_i0
 fn log_bessel_i_zero(x: f32) -> f32 {
-    if x > 12.0 {
-        return x - 0.5 * log(TAU * x) + log(1.0 + 1.0 / (8.0 * x) + 9.0 / (128.0 * x * x));
+    if x <= BESSEL_SPLIT {
+        return log(bessel_i_zero_small(x));
     }
-    return log(bessel_i_zero(x));
+    return x - 0.5 * log(x) + log(bessel_i_zero_scaled_large(x));
 }
 
 // chiang::deon_lobe

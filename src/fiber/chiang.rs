@@ -41,26 +41,46 @@ pub struct FiberSample {
     pub pdf: f32,
 }
 
-/// I0, the modified Bessel function of the first kind: its power series Σ_k ((x/2)^k / k!)² to k = 20, exact to
-/// f32 precision for x ≤ 12, where [`log_bessel_i0`] hands over. pbrt's 10-term series is 2 % low at x = 12, which
-/// made lobes of variance v ≈ 0.08–0.2 (the default R lobe) as much too dark at their peak.
-fn bessel_i0(x: f32) -> f32 {
-    let q = 0.25 * x * x;
-    let (mut val, mut term) = (1.0f32, 1.0f32);
-    for k in 1..=20 {
-        term *= q / (k * k) as f32;
-        val += term;
-    }
-    val
+/// Where [`bessel_i0`] changes from its small-argument polynomial to its large-argument one.
+const BESSEL_SPLIT: f32 = 3.75;
+
+/// I0 for |x| ≤ 3.75: Abramowitz & Stegun 9.8.1, a polynomial in t² = (x/3.75)² (relative error under 2·10⁻⁷).
+fn bessel_i0_small(x: f32) -> f32 {
+    let t = (x / BESSEL_SPLIT) * (x / BESSEL_SPLIT);
+    1.0 + t
+        * (3.515_623 + t * (3.089_942_4 + t * (1.206_749_2 + t * (0.265_973_2 + t * (0.036_076_8 + t * 0.004_581_3)))))
 }
 
-/// ln I0(x): the series up to 12, above it the asymptotic x − ½ ln(2πx) + ln(1 + 1/(8x) + 9/(128x²)) (relative
-/// error in I0 under 5·10⁻⁵ at 12, falling as 1/x³).
-fn log_bessel_i0(x: f32) -> f32 {
-    if x > 12.0 {
-        x - 0.5 * (TAU * x).ln() + (1.0 + 1.0 / (8.0 * x) + 9.0 / (128.0 * x * x)).ln()
+/// √x e^{−x} I0(x) for x ≥ 3.75: Abramowitz & Stegun 9.8.2, a polynomial in u = 3.75/x (absolute error under
+/// 2·10⁻⁷ on a value near 0.4, so I0 to 5·10⁻⁷ relative).
+fn bessel_i0_scaled_large(x: f32) -> f32 {
+    let u = BESSEL_SPLIT / x;
+    0.398_942_3
+        + u * (0.013_285_92
+            + u * (0.002_253_19
+                + u * (-0.001_575_65
+                    + u * (0.009_162_81
+                        + u * (-0.020_577_06 + u * (0.026_355_37 + u * (-0.016_476_33 + u * 0.003_923_77)))))))
+}
+
+/// I0, the modified Bessel function of the first kind (x ≥ 0), to 5·10⁻⁷ relative everywhere from two
+/// polynomials: a few multiply-adds, where the GPU twin once ran a 20-term series for every lobe it evaluated.
+/// (pbrt's 10-term series is 2 % low at x = 12, which made lobes of variance v ≈ 0.08–0.2, the default R lobe, as
+/// much too dark at their peak.)
+fn bessel_i0(x: f32) -> f32 {
+    if x <= BESSEL_SPLIT {
+        bessel_i0_small(x)
     } else {
-        bessel_i0(x).ln()
+        x.exp() / x.sqrt() * bessel_i0_scaled_large(x)
+    }
+}
+
+/// ln I0(x) (x ≥ 0), finite for any x: above 3.75 as x − ½ ln x + ln(√x e^{−x} I0(x)).
+fn log_bessel_i0(x: f32) -> f32 {
+    if x <= BESSEL_SPLIT {
+        bessel_i0_small(x).ln()
+    } else {
+        x - 0.5 * x.ln() + bessel_i0_scaled_large(x).ln()
     }
 }
 
@@ -271,22 +291,47 @@ mod tests {
         assert!(deon_lobe(0.0, 1.0, 0.0, 1.0, 1e-4).is_finite());
     }
 
-    /// I0 against reference values (to 1e-6 relative) on both sides of the hand-over at 12.
+    /// I0 and ln I0 against reference values (to 1e-6 relative) on both sides of the hand-over at 3.75, and
+    /// against the power series Σ ((x/2)^k / k!)² in f64 over the range the lobes use.
     #[test]
     fn bessel_i0_matches_reference_values() {
         for (x, i0) in [
             (0.5f32, 1.063_483_4f64),
+            (3.75, 9.118_945),
+            (3.751, 9.126_729),
             (5.0, 27.239_872),
             (10.0, 2_815.716_6),
             (12.0, 18948.925),
-            (12.001, 18967.075),
             (20.0, 43_558_282.6),
             (40.0, 1.489_477_5e16),
         ] {
             let got = log_bessel_i0(x) as f64;
-            assert!((got - i0.ln()).abs() < 5e-5, "ln I0({x}) = {got}, expected {}", i0.ln());
+            assert!(
+                (got - i0.ln()).abs() < 1e-6 * i0.ln().max(1.0),
+                "ln I0({x}) = {got}, expected {}",
+                i0.ln()
+            );
+            if x <= 20.0 {
+                assert!(
+                    (bessel_i0(x) as f64 / i0 - 1.0).abs() < 1e-6,
+                    "I0({x}) = {}",
+                    bessel_i0(x)
+                );
+            }
         }
-        assert!((bessel_i0(10.0) / 2_815.716_6 - 1.0).abs() < 1e-6);
+        let series = |x: f64| {
+            let (q, mut term, mut sum) = (0.25 * x * x, 1.0f64, 1.0f64);
+            for k in 1..80 {
+                term *= q / (k * k) as f64;
+                sum += term;
+            }
+            sum
+        };
+        for k in 0..=300 {
+            let x = k as f32 * 0.1;
+            let rel = bessel_i0(x) as f64 / series(x as f64) - 1.0;
+            assert!(rel.abs() < 1e-6, "I0({x}): relative error {rel}");
+        }
     }
 
     #[test]
