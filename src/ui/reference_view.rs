@@ -190,6 +190,16 @@ impl ReferenceView {
         Some((lo / window, (lo + k as f32 * Vec2::new(rw as f32, rh as f32)) / window))
     }
 
+    /// The current view as the reference renders it (at the reference's size), made where it is called (the BVH
+    /// is built the first time): for the path tracer and for the chart's CPU methods.
+    pub fn scene_of_view(&self, source: &ReferenceSource) -> Option<impl FnOnce() -> ReferenceScene + Send + 'static> {
+        let key = self.key.clone()?;
+        let (k, size, origin) = reduction(key.camera.resolution, self.max_pixels);
+        let camera = RefCamera::new(&key.camera).window(origin, size, k);
+        let source = source.clone();
+        Some(move || source.scene(camera, &key.lights, key.fiber))
+    }
+
     /// Whether a reference render is running now.
     pub fn rendering(&self) -> bool {
         self.job.as_ref().is_some_and(|j| !j.finished())
@@ -342,18 +352,6 @@ pub fn track_reference(
 /// All cores but one (at least one): background work leaves a core to the frame.
 pub fn spare_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1).max(1))
-}
-
-impl ReferenceView {
-    /// The current view as the reference renders it (at the reference's size), made where it is called (the BVH
-    /// is built the first time): for the path tracer and for the chart's CPU methods.
-    pub fn scene_of_view(&self, source: &ReferenceSource) -> Option<impl FnOnce() -> ReferenceScene + Send + 'static> {
-        let key = self.key.clone()?;
-        let (k, size, origin) = reduction(key.camera.resolution, self.max_pixels);
-        let camera = RefCamera::new(&key.camera).window(origin, size, k);
-        let source = source.clone();
-        Some(move || source.scene(camera, &key.lights, key.fiber))
-    }
 }
 
 /// Starts the path trace of the current view on all cores but one.
