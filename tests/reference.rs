@@ -618,3 +618,41 @@ fn the_head_shadows_the_hair_and_is_seen_as_skin() {
         assert!(seen > 10, "{name}: {seen} rays saw lit skin");
     }
 }
+
+/// `dual-lit` (lit fibres also get their neighbours' forward light): it changes nothing but the light at lit
+/// points, which it only ever adds to, pixel by pixel; and on back-lit near-white hair, where dual misses that
+/// light (white_curly_back at 64²: dual −10.8 %, dual-lit +2.6 %), it brings dual closer to the path tracer.
+#[test]
+fn lit_fibres_get_their_neighbours_forward_light() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/suite/white_curly_back.scene.ron");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let scene = load_at(&text.replace("resolution: (64, 64)", "resolution: (24, 24)"), &path);
+    let dual = go(&scene, &OfflineDual::new(&scene, Terms::DUAL), 16, 1);
+    let lit = go(&scene, &OfflineDual::new(&scene, Terms::DUAL).lit_forward(), 16, 1);
+    let mut gained = Vec3::ZERO;
+    for (d, l) in dual.aovs.pixels.iter().zip(&lit.aovs.pixels) {
+        for k in [0, 2, 3] {
+            assert_eq!(d.terms[k], l.terms[k], "term {k} is not the neighbours' light");
+        }
+        assert!(
+            l.terms[1].cmpge(d.terms[1] - Vec3::splat(1e-6)).all(),
+            "{} < {}",
+            l.terms[1],
+            d.terms[1]
+        );
+        gained += l.terms[1] - d.terms[1];
+    }
+    assert!(
+        gained.min_element() > 0.0,
+        "lit fibres inside dense hair get their neighbours' light"
+    );
+    let reference = go(&scene, &PathTracer::new(&scene.fiber).environment(false), 256, 5);
+    let bias = |r: &Rendered| {
+        compare(&r.image, &reference.image, &reference.coverage)
+            .unwrap()
+            .bias_overall
+    };
+    let (dual, lit) = (bias(&dual), bias(&lit));
+    eprintln!("white_curly_back 24²: dual {dual:+.3}, dual-lit {lit:+.3}");
+    assert!(lit.abs() < dual.abs() - 0.03, "dual-lit {lit} vs dual {dual}");
+}

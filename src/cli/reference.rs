@@ -32,6 +32,8 @@ pub enum Method {
     /// Offline dual with the real-time renderer's deep opacity maps (their CPU twin) instead of traced shadow
     /// rays: `--layers`, `--map-resolution`; the error they add is this against `dual`.
     DualMaps,
+    /// Offline dual, and lit fibres also get their neighbours' forward light (one turned shadow ray per sample).
+    DualLit,
     /// Single scattering with hard shadows through the hair.
     Single,
 }
@@ -211,6 +213,11 @@ pub fn integrator(args: &ReferenceArgs, scene: &ReferenceScene) -> Result<Box<dy
                     .deep_opacity_maps(scene, &maps),
             )
         }
+        Method::DualLit => Box::new(
+            OfflineDual::new(scene, Terms::DUAL)
+                .backscatter_norm(norm)
+                .lit_forward(),
+        ),
         Method::Single => Box::new(OfflineDual::new(scene, Terms::SINGLE)),
     })
 }

@@ -36,6 +36,8 @@ pub enum SuiteMethod {
     DualGrid,
     /// Offline dual scattering with the real-time renderer's deep opacity maps (`--layers`, `--map-resolution`).
     DualMaps,
+    /// Offline dual scattering, with lit fibres lit by their neighbours' forward light too.
+    DualLit,
     /// The real-time renderer (GPU, headless), converged over `--realtime-samples` jittered samples, without the
     /// head sphere (the CPU renderers have no head).
     Realtime,
@@ -50,6 +52,7 @@ impl SuiteMethod {
             Self::DualPrinted => (Method::Dual, true),
             Self::DualGrid => (Method::DualGrid, false),
             Self::DualMaps => (Method::DualMaps, false),
+            Self::DualLit => (Method::DualLit, false),
             Self::Realtime => return None,
         })
     }
@@ -62,6 +65,7 @@ impl SuiteMethod {
             Self::DualPrinted => "dual-printed",
             Self::DualGrid => "dual-grid",
             Self::DualMaps => "dual-maps",
+            Self::DualLit => "dual-lit",
             Self::Realtime => "realtime",
         }
     }

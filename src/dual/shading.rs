@@ -165,7 +165,7 @@ pub enum BackscatterNorm {
 }
 
 /// f_back with extra variance `spread`, per channel (table look-ups at θ_d), in the given form.
-fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32, norm: BackscatterNorm) -> Vec3 {
+pub(super) fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32, norm: BackscatterNorm) -> Vec3 {
     let theta_d = a.theta_d();
     let ab = lerp_theta(
         &t.dims,

@@ -19,16 +19,17 @@ use super::bvh::{NO_SEGMENT, Ray};
 use super::shadow_grid::{GridError, RAYS_PER_NODE, ShadowGrid};
 use super::shadow_path::{PathSums, trace_sums};
 use super::{Estimate, Integrator, ReferenceScene, Surface, light_sample};
-use crate::dual::ShadowPath;
 pub use crate::dual::shading::BackscatterNorm;
 use crate::dual::shading::shade_terms_with;
 use crate::dual::{DualTables, TableDims, Terms, bake_tables};
+use crate::dual::{ShadowPath, neighbours};
 use crate::fiber::frame::FiberAngles;
 use crate::render::deep_opacity::DeepOpacitySettings;
 use crate::render::dom_twin::LightMaps;
 use crate::render::lights::HairLight;
 use crate::scene::Light;
 use crate::strands::groom::SplitMix64;
+use glam::Vec3;
 
 /// Offline dual or single scattering: the baked tables and which terms to shade with.
 #[derive(Clone, Debug)]
@@ -39,6 +40,8 @@ pub struct OfflineDual {
     grid: Option<ShadowGrid>,
     /// Per light: its deep opacity maps, when they replace the traced shadow rays.
     maps: Option<Vec<LightMaps>>,
+    /// Whether lit fibres also get their neighbours' forward light ([`crate::dual::neighbours`]).
+    lit_forward: bool,
 }
 
 impl OfflineDual {
@@ -54,7 +57,15 @@ impl OfflineDual {
             norm: BackscatterNorm::Derived,
             grid: None,
             maps: None,
+            lit_forward: false,
         }
+    }
+
+    /// Adds the forward light lit fibres get from the fibres beside them, one turned shadow ray per sample and
+    /// light ([`crate::dual::neighbours`]; `--method dual-lit`); with traced shadow rays only (not the grid or maps).
+    pub fn lit_forward(mut self) -> Self {
+        self.lit_forward = true;
+        self
     }
 
     /// Chooses the f_back form (default [`BackscatterNorm::Derived`]); [`BackscatterNorm::Printed`] also takes
@@ -83,6 +94,30 @@ impl OfflineDual {
         self
     }
 
+    /// One sample of the neighbours' forward light at a lit point (position, tangent, unit view) for light
+    /// direction `wi` at distance `dist`, F-like (1/sr, RGB): a deflection δ drawn uniformly on (−π/2, π/2), the
+    /// ray turned by it traced, its crossings' response weighted by w(δ) ([`crate::dual::neighbours`]).
+    fn neighbour_forward(
+        &self,
+        scene: &ReferenceScene,
+        (p, tangent, wo): (Vec3, Vec3, Vec3),
+        wi: Vec3,
+        dist: f32,
+        skip: u32,
+        rng: &mut SplitMix64,
+    ) -> Vec3 {
+        let delta = (rng.f32() - 0.5) * std::f32::consts::PI;
+        let dir = neighbours::turned(wi, tangent, delta).normalize();
+        let sums = trace_sums(&scene.bvh, &self.tables, &Ray { origin: p, dir }, dist, skip);
+        if sums.n == 0.0 {
+            return Vec3::ZERO;
+        }
+        let theta_i = wi.dot(tangent).clamp(-1.0, 1.0).asin();
+        let a = FiberAngles::from_world(tangent, dir, wo);
+        neighbours::deflection_weight(&self.tables, theta_i, delta)
+            * neighbours::neighbour_forward(&self.tables, a, sums.neg_ln_af, sums.sigma_f2, self.terms, self.norm)
+    }
+
     /// What lies between `p` (on segment `skip`) and light `light`: traced, or from the grid or the maps.
     fn shadow_path(&self, scene: &ReferenceScene, light: usize, ray: &Ray, dist: f32, skip: u32) -> ShadowPath {
         if let Some(maps) = self.maps.as_ref().map(|m| &m[light]) {
@@ -106,7 +141,7 @@ impl OfflineDual {
 }
 
 impl Integrator for OfflineDual {
-    fn estimate(&self, scene: &ReferenceScene, ray: &Ray, _rng: &mut SplitMix64) -> Estimate {
+    fn estimate(&self, scene: &ReferenceScene, ray: &Ray, rng: &mut SplitMix64) -> Estimate {
         let bvh = &scene.bvh;
         let hit = match scene.intersect(ray, f32::INFINITY, NO_SEGMENT) {
             Some(Surface::Fibre(hit)) => hit,
@@ -122,6 +157,11 @@ impl Integrator for OfflineDual {
         let p = ray.origin + hit.t * ray.dir;
         let tangent = bvh.segments[hit.segment as usize].tangent();
         let mut split = Split::default();
+        let mut rays = 1 + if self.grid.is_some() || self.maps.is_some() {
+            0
+        } else {
+            scene.lights.len() as u64
+        };
         for (i, light) in scene.lights.iter().enumerate() {
             let (wi, dist, irradiance) = light_sample(light, p);
             if scene.head.is_some_and(|h| h.blocks(p, wi, dist)) {
@@ -129,20 +169,22 @@ impl Integrator for OfflineDual {
             }
             let path = self.shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment);
             let a = FiberAngles::from_world(tangent, wi, -ray.dir);
-            let terms = shade_terms_with(&self.tables, a, path, self.terms, self.norm);
+            let mut terms = shade_terms_with(&self.tables, a, path, self.terms, self.norm);
+            let lit = matches!(path, ShadowPath::Accumulated { n, .. } if n == 0.0);
+            let neighbours_lit = lit && self.lit_forward && self.terms.global_forward && self.grid.is_none();
+            if neighbours_lit {
+                terms.lit_multiple += self.neighbour_forward(scene, (p, tangent, -ray.dir), wi, dist, hit.segment, rng);
+            }
             for (acc, term) in split.terms.iter_mut().zip(terms.to_array()) {
                 *acc += term * a.theta_i.cos() * irradiance;
             }
+            rays += u64::from(neighbours_lit);
         }
         Estimate {
             radiance: split.terms.iter().sum(),
             split,
             hit: true,
-            rays: 1 + if self.grid.is_some() || self.maps.is_some() {
-                0
-            } else {
-                scene.lights.len() as u64
-            },
+            rays,
         }
     }
 
