@@ -69,7 +69,8 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
     let request = match &options.scene {
         Some(path) => RenderRequest::from_scene(path)?,
         None => RenderRequest::embedded_default(),
-    };
+    }
+    .checked()?;
     let c = &request.camera;
     let offset = c.position - c.target;
     let rig = ViewRig {

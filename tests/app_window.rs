@@ -33,7 +33,7 @@ fn load(path: &Path) -> image::RgbaImage {
 
 #[test]
 fn window_opens_shows_panel_and_hair_and_a_slider_change_alters_the_image() {
-    if !Path::new("/usr/share/vulkan/icd.d").exists() {
+    if !hair_lookdev::render::headless::vulkan_driver_installed() {
         return skip("no Vulkan driver (apt-get install mesa-vulkan-drivers)");
     }
     let display = format!(":{}", 90 + std::process::id() % 9);

@@ -2,7 +2,7 @@
 //! tonemapped PNG by `linear_image`, the same writers as the CPU reference's).
 //! The same camera and lights as the CPU reference renderers read from the `*.scene.ron`.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
@@ -62,11 +62,62 @@ pub enum RenderError {
     /// Deep opacity maps larger than the GPU path draws.
     #[error("deep-opacity map resolution {0} is above the GPU's {MAX_GPU_RESOLUTION} texels a side")]
     MapResolution(u32),
+    /// No Vulkan driver is installed, so Bevy would find no adapter (and panic).
+    #[error(
+        "no Vulkan driver installed (no ICD file in {}): the real-time renderer needs one; on Debian or Ubuntu: apt-get install mesa-vulkan-drivers libvulkan1",
+        ICD_DIRS.join(", ")
+    )]
+    NoVulkanDriver,
+}
+
+/// Where the Vulkan loader looks for driver manifests (ICD files) on Linux, besides `$XDG_DATA_DIRS` and
+/// `~/.local/share`.
+pub const ICD_DIRS: [&str; 3] = [
+    "/usr/share/vulkan/icd.d",
+    "/etc/vulkan/icd.d",
+    "/usr/local/share/vulkan/icd.d",
+];
+
+/// Whether a Vulkan driver is installed: a manifest in a directory the loader searches, or one named by
+/// `VK_ICD_FILENAMES` / `VK_DRIVER_FILES`. Always true off Linux, where drivers are found another way.
+pub fn vulkan_driver_installed() -> bool {
+    if !cfg!(target_os = "linux")
+        || ["VK_ICD_FILENAMES", "VK_DRIVER_FILES"]
+            .iter()
+            .any(|v| std::env::var_os(v).is_some())
+    {
+        return true;
+    }
+    let xdg = std::env::var("XDG_DATA_DIRS").unwrap_or_default();
+    let home = std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".local/share/vulkan/icd.d"));
+    any_manifest(
+        ICD_DIRS
+            .iter()
+            .map(PathBuf::from)
+            .chain(
+                xdg.split(':')
+                    .filter(|d| !d.is_empty())
+                    .map(|d| Path::new(d).join("vulkan/icd.d")),
+            )
+            .chain(home),
+    )
+}
+
+/// Whether any of `dirs` holds a file (a driver manifest).
+fn any_manifest(dirs: impl IntoIterator<Item = PathBuf>) -> bool {
+    dirs.into_iter()
+        .filter_map(|d| std::fs::read_dir(d).ok())
+        .flatten()
+        .next()
+        .is_some()
 }
 
 impl RenderRequest {
-    /// The request, or why the GPU cannot draw it.
+    /// The request, or why the GPU cannot draw it (no Vulkan driver, maps too large).
     pub fn checked(self) -> Result<Self, RenderError> {
+        if !vulkan_driver_installed() {
+            return Err(RenderError::NoVulkanDriver);
+        }
         match self.deep_opacity.resolution {
             r if r > MAX_GPU_RESOLUTION => Err(RenderError::MapResolution(r)),
             _ => Ok(self),
@@ -365,5 +416,23 @@ impl Capture {
             height: self.height,
             pixels: self.pixels.iter().map(|p| Vec3::new(p[0], p[1], p[2])).collect(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A driver counts as installed only where a searched directory holds a manifest.
+    #[test]
+    fn a_driver_is_a_manifest_in_a_searched_directory() {
+        let dir = std::env::temp_dir().join(format!("hair-lookdev-icd-{}", std::process::id()));
+        let (empty, with) = (dir.join("empty"), dir.join("with"));
+        std::fs::create_dir_all(&empty).unwrap();
+        std::fs::create_dir_all(&with).unwrap();
+        assert!(!any_manifest([dir.join("missing"), empty.clone()]));
+        std::fs::write(with.join("lvp_icd.x86_64.json"), "{}").unwrap();
+        assert!(any_manifest([empty, with]));
+        std::fs::remove_dir_all(dir).unwrap();
     }
 }

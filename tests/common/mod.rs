@@ -13,12 +13,7 @@ pub fn scratch(binary: &str, name: &str) -> PathBuf {
 /// True when a Vulkan driver is installed; otherwise the test skips loudly, or fails under CI's
 /// `HAIR_LOOKDEV_REQUIRE_GPU=1`.
 pub fn have_adapter(test: &str) -> bool {
-    let icds = ["/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d"]
-        .iter()
-        .filter_map(|d| std::fs::read_dir(d).ok())
-        .flatten()
-        .count();
-    if icds > 0 {
+    if hair_lookdev::render::headless::vulkan_driver_installed() {
         return true;
     }
     assert!(
