@@ -33,7 +33,7 @@ pub struct AppOptions {
     pub scene: Option<PathBuf>,
     /// Self-test: screenshot, change β_R as the slider does, screenshot again, then (given a third path) turn the
     /// Reference view on, wait for its samples and error, flip to it, screenshot it, turn Auto on, wait for its
-    /// plan, exit.
+    /// plan, scroll the panel to its end and print where its last line lands, exit.
     pub screenshot_test: Option<ScreenshotPaths>,
 }
 
@@ -127,6 +127,7 @@ pub fn run(options: AppOptions) -> Result<(), RenderError> {
             frame: 0,
             phase: 0,
         })
+        .init_resource::<ui::PanelReach>()
         .add_systems(Update, screenshot_test);
     }
     app.run();
@@ -278,6 +279,7 @@ fn screenshot_test(
     mut exit: MessageWriter<AppExit>,
     hair_camera: Query<(&Camera, &GlobalTransform), With<Progressive>>,
     head: Option<Res<HeadDrawn>>,
+    mut reach: ResMut<ui::PanelReach>,
 ) {
     let drawn = settled.0.load(std::sync::atomic::Ordering::Relaxed)
         && maps.iter().all(|m| m.frames_left == 0)
@@ -351,6 +353,19 @@ fn screenshot_test(
             (test.phase, test.frame) = (6, 0);
         }
         6 if test.frame > 20 => {
+            reach.scroll_to_end = true;
+            (test.phase, test.frame) = (7, 0);
+        }
+        7 if test.frame > 20 => {
+            if let Some((visible, content, last)) = reach.seen {
+                println!(
+                    "panel: {} {} {content} {} {}",
+                    visible.top(),
+                    visible.bottom(),
+                    last.top(),
+                    last.bottom()
+                );
+            }
             exit.write(AppExit::Success);
         }
         _ => {}

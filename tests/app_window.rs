@@ -148,6 +148,18 @@ fn window_opens_shows_panel_and_hair_and_a_slider_change_alters_the_image() {
         disc.len(),
         mean(&disc)
     );
+    // The whole panel is reachable: at this window size its content is taller than what shows, and scrolled to
+    // its end the last line (the stats) lies inside the visible part.
+    let [top, bottom, content, last_top, last_bottom] = numbers("panel:")[..] else {
+        panic!("panel: top bottom content last_top last_bottom")
+    };
+    eprintln!(
+        "panel: visible {top}–{bottom}, content {content}, scrolled to the end the last line at {last_top}–{last_bottom}"
+    );
+    assert!(
+        content > bottom - top && last_top >= top - 0.5 && last_bottom <= bottom + 0.5,
+        "scrolled to the end, the last line shows: visible {top}–{bottom}, content {content}, last line {last_top}–{last_bottom}"
+    );
     let changed = va.iter().zip(&vb).filter(|(x, y)| (**x - **y).abs() > 6.0).count();
     assert!(
         changed > hair / 20,

@@ -239,6 +239,16 @@ fn fit_view_right_of(left: f32, cameras: &mut Query<(&Progressive, &mut Camera)>
     }
 }
 
+/// How much of the panel can be seen, for the window self-test: it asks the panel to scroll to its end and
+/// reads back where the last line (the stats) lands against the scroll area's visible rect (logical points).
+#[derive(Resource, Default, Debug)]
+pub struct PanelReach {
+    /// Scroll the panel so that its last line shows.
+    pub scroll_to_end: bool,
+    /// The scroll area's visible rect, its content height and the last line's rect, as last drawn.
+    pub seen: Option<(egui::Rect, f32, egui::Rect)>,
+}
+
 /// The side panel: look, terms, deep opacity, lights, presets, the Reference view and the stats line.
 #[allow(clippy::too_many_arguments)]
 pub fn panel(
@@ -256,7 +266,7 @@ pub fn panel(
     mut reference_texture: Local<Option<(u64, u32, egui::TextureHandle)>>,
     mut auto: Option<ResMut<AutoQuality>>,
     mut detail: ResMut<StrandDetail>,
-    chart: Option<Res<view_chart::ViewChart>>,
+    (chart, mut reach): (Option<Res<view_chart::ViewChart>>, Option<ResMut<PanelReach>>),
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     let mut draft_changed = false;
@@ -340,7 +350,7 @@ pub fn panel(
                     format!("sample {} of {}", p.samples, p.target)
                 });
             }
-            ui.label(format!(
+            let stats = ui.label(format!(
                 "frame {:.1} ms · bake {:.1} ms ({} bakes) · deep-opacity rebuild ≈ {:.0} ms ({} rebuilds) · {} strands, {} segments",
                 time.delta_secs() * 1e3,
                 bakes.last_ms,
@@ -350,8 +360,16 @@ pub fn panel(
                 strands,
                 segments
             ));
-        });
+            if reach.as_ref().is_some_and(|r| r.scroll_to_end) {
+                stats.scroll_to_me(Some(egui::Align::Max));
+            }
+            stats.rect
+        })
     });
+    if let Some(reach) = reach.as_deref_mut() {
+        let scroll = &panel.inner;
+        reach.seen = Some((scroll.inner_rect, scroll.content_size.y, scroll.inner));
+    }
     fit_view_right_of(panel.response.rect.right() * ctx.pixels_per_point(), &mut cameras);
     if draft_changed {
         editor.message = None;
