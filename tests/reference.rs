@@ -619,40 +619,34 @@ fn the_head_shadows_the_hair_and_is_seen_as_skin() {
     }
 }
 
-/// `dual-lit` (lit fibres also get their neighbours' forward light): it changes nothing but the light at lit
-/// points, which it only ever adds to, pixel by pixel; and on back-lit near-white hair, where dual misses that
-/// light (white_curly_back at 64²: dual −10.8 %, dual-lit +2.6 %), it brings dual closer to the path tracer.
+/// `dual-cone` (forward light along the specular cone, from the first fibre met): the fibre's direct light is
+/// dual's, pixel by pixel, and on the two scenes where dual's straight-ray T_f fails in opposite directions it
+/// is much closer to the path tracer: lone fibres (blond_sparse_side at 64²: dual +34 %, dual-cone +7 %) and
+/// back-lit dense hair, whose lit fibres dual leaves without forward light (blond_back: −16 % and +1 %).
 #[test]
-fn lit_fibres_get_their_neighbours_forward_light() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/suite/white_curly_back.scene.ron");
-    let text = std::fs::read_to_string(&path).unwrap();
-    let scene = load_at(&text.replace("resolution: (64, 64)", "resolution: (24, 24)"), &path);
-    let dual = go(&scene, &OfflineDual::new(&scene, Terms::DUAL), 16, 1);
-    let lit = go(&scene, &OfflineDual::new(&scene, Terms::DUAL).lit_forward(), 16, 1);
-    let mut gained = Vec3::ZERO;
-    for (d, l) in dual.aovs.pixels.iter().zip(&lit.aovs.pixels) {
-        for k in [0, 2, 3] {
-            assert_eq!(d.terms[k], l.terms[k], "term {k} is not the neighbours' light");
+fn forward_light_along_the_cone_fixes_lone_fibres_and_lit_fibres() {
+    for (name, size, tolerance) in [("suite/blond_sparse_side", 64, 0.10), ("blond_back", 512, 0.06)] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("assets/scenes/{name}.scene.ron"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let size = format!("resolution: ({size}, {size})");
+        let scene = load_at(&text.replace(&size, "resolution: (24, 24)"), &path);
+        assert_eq!(scene.camera.width, 24);
+        let dual = go(&scene, &OfflineDual::new(&scene, Terms::DUAL), 16, 1);
+        let cone = go(&scene, &OfflineDual::new(&scene, Terms::DUAL).cone_forward(), 16, 1);
+        for (d, c) in dual.aovs.pixels.iter().zip(&cone.aovs.pixels) {
+            assert_eq!(d.terms[0], c.terms[0], "{name}: the direct light is dual's");
         }
+        let reference = go(&scene, &PathTracer::new(&scene.fiber).environment(false), 256, 5);
+        let bias = |r: &Rendered| {
+            compare(&r.image, &reference.image, &reference.coverage)
+                .unwrap()
+                .bias_overall
+        };
+        let (dual, cone) = (bias(&dual), bias(&cone));
+        eprintln!("{name} 24²: dual {dual:+.3}, dual-cone {cone:+.3}");
         assert!(
-            l.terms[1].cmpge(d.terms[1] - Vec3::splat(1e-6)).all(),
-            "{} < {}",
-            l.terms[1],
-            d.terms[1]
+            cone.abs() < tolerance && cone.abs() < dual.abs() - 0.05,
+            "{name}: dual-cone {cone} vs dual {dual}"
         );
-        gained += l.terms[1] - d.terms[1];
     }
-    assert!(
-        gained.min_element() > 0.0,
-        "lit fibres inside dense hair get their neighbours' light"
-    );
-    let reference = go(&scene, &PathTracer::new(&scene.fiber).environment(false), 256, 5);
-    let bias = |r: &Rendered| {
-        compare(&r.image, &reference.image, &reference.coverage)
-            .unwrap()
-            .bias_overall
-    };
-    let (dual, lit) = (bias(&dual), bias(&lit));
-    eprintln!("white_curly_back 24²: dual {dual:+.3}, dual-lit {lit:+.3}");
-    assert!(lit.abs() < dual.abs() - 0.03, "dual-lit {lit} vs dual {dual}");
 }

@@ -32,8 +32,9 @@ pub enum Method {
     /// Offline dual with the real-time renderer's deep opacity maps (their CPU twin) instead of traced shadow
     /// rays: `--layers`, `--map-resolution`; the error they add is this against `dual`.
     DualMaps,
-    /// Offline dual, and lit fibres also get their neighbours' forward light (one turned shadow ray per sample).
-    DualLit,
+    /// Offline dual with forward light along the specular cone: the last deflection sampled, the light taken from
+    /// the first fibre met that way (two rays per sample and light) instead of T_f along the straight shadow ray.
+    DualCone,
     /// Single scattering with hard shadows through the hair.
     Single,
 }
@@ -213,10 +214,10 @@ pub fn integrator(args: &ReferenceArgs, scene: &ReferenceScene) -> Result<Box<dy
                     .deep_opacity_maps(scene, &maps),
             )
         }
-        Method::DualLit => Box::new(
+        Method::DualCone => Box::new(
             OfflineDual::new(scene, Terms::DUAL)
                 .backscatter_norm(norm)
-                .lit_forward(),
+                .cone_forward(),
         ),
         Method::Single => Box::new(OfflineDual::new(scene, Terms::SINGLE)),
     })

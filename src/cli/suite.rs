@@ -36,8 +36,8 @@ pub enum SuiteMethod {
     DualGrid,
     /// Offline dual scattering with the real-time renderer's deep opacity maps (`--layers`, `--map-resolution`).
     DualMaps,
-    /// Offline dual scattering, with lit fibres lit by their neighbours' forward light too.
-    DualLit,
+    /// Offline dual scattering with forward light along the specular cone (`reference --method dual-cone`).
+    DualCone,
     /// The real-time renderer (GPU, headless), converged over `--realtime-samples` jittered samples, without the
     /// head sphere (the CPU renderers have no head).
     Realtime,
@@ -52,7 +52,7 @@ impl SuiteMethod {
             Self::DualPrinted => (Method::Dual, true),
             Self::DualGrid => (Method::DualGrid, false),
             Self::DualMaps => (Method::DualMaps, false),
-            Self::DualLit => (Method::DualLit, false),
+            Self::DualCone => (Method::DualCone, false),
             Self::Realtime => return None,
         })
     }
@@ -65,7 +65,7 @@ impl SuiteMethod {
             Self::DualPrinted => "dual-printed",
             Self::DualGrid => "dual-grid",
             Self::DualMaps => "dual-maps",
-            Self::DualLit => "dual-lit",
+            Self::DualCone => "dual-cone",
             Self::Realtime => "realtime",
         }
     }

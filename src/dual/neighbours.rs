@@ -1,30 +1,32 @@
-//! Forward light a *lit* fibre gets from the fibres beside it: the term behind `--method dual-lit`, which the
-//! dual model leaves out (a lit point receives only direct light and d_b f_back from the hair behind it).
+//! Forward light along the specular cone: the estimator behind `--method dual-cone`, which replaces dual's
+//! straight-ray global term. Dual gives a lit fibre no forward light at all (only direct light and d_b f_back
+//! from the hair behind it), and gives a shadowed one T_f = d_f Π a_f along its straight shadow ray, the full
+//! forward light of every fibre it crosses, as if nothing of it spread sideways (d_f standing in for the balance).
 //!
 //! Light scattered by a fibre leaves on its specular cone: it keeps its component along the fibre and turns
 //! about it by an azimuthal deflection δ from straight on. Where strands run locally parallel, the forward
-//! light (|δ| < π/2) that reaches a point x therefore arrives along the light direction ω_i turned about x's
-//! tangent u by δ,
+//! light (|δ| < π/2) that reaches a point x therefore last left a fibre k lying along the light direction ω_i
+//! turned about x's tangent u by δ,
 //!
 //! ```text
 //! ω(δ) = (ω_i·u) u + cos δ ω_⊥ + sin δ (u × ω_⊥),    ω_⊥ = ω_i − (ω_i·u) u,
 //! ```
 //!
-//! from whatever fibre lies on that ray. One sample of δ, weighted by how much forward light a fibre sends at
-//! that deflection, w(δ) = Σ_p N_p(θ_i, π + δ) / mean_{|δ|<π/2} Σ_p N_p(θ_i, π + δ), and one ray traced along
-//! ω(δ) give an unbiased estimate of it: Π_k a_f(θ_k) over the fibres that ray crosses (0 if it crosses none)
-//! times the fibre's response to light arriving from ω(δ), f_s with M_p widened by Σ β_f² (the crossings'
-//! longitudinal spread) plus its local backscatter d_b f_back^sc. No d_f: d_f stands in for the forward light
-//! lost sideways off a straight shadow ray, and here the sideways paths are the ones sampled.
+//! and k is the first fibre on that ray. One sample of δ, weighted by how much forward light a fibre sends at
+//! that deflection, w(δ) = Σ_p N_p(θ_i, π + δ) / mean_{|δ|<π/2} Σ_p N_p(θ_i, π + δ), and one ray along ω(δ) give
+//! an unbiased estimate of that light: nothing if the ray meets no fibre; otherwise k's forward albedo a_f(θ_k)
+//! times the light k receives, dual's own answer for k (1 if k's shadow ray is clear, else d_f Π a_f along it),
+//! times x's response to light from ω(δ): its own N_p at that azimuth (the last deflection is sampled, so no
+//! N^G), M_p widened by β_f²(θ_k) plus k's path's Σ β_f², and its local backscatter d_b f_back^sc.
 //!
-//! A lone fibre at distance ℓ and width w is met by the turned rays over an angle w/ℓ, so it lights x by
-//! a_f w/(π ℓ) (uniform N): the fan of its forward light, thinning as 1/ℓ, as it should.
+//! A lone fibre at distance ℓ and width w is met over an angle w/ℓ, so it lights x by a_f w/(π ℓ) (uniform N):
+//! the fan of its forward light, thinning as 1/ℓ, where the straight ray gives d_f a_f whatever ℓ is.
 
 use glam::Vec3;
 use std::f32::consts::PI;
 
 use super::shading::{BackscatterNorm, Terms, backscatter};
-use super::tables::{DualTables, lerp_theta_phi};
+use super::tables::{DualTables, lerp_theta, lerp_theta_phi};
 use crate::fiber::cross_section::N_LOBES;
 use crate::fiber::frame::FiberAngles;
 
@@ -59,20 +61,43 @@ pub fn deflection_weight(t: &DualTables, theta: f32, delta: f32) -> f32 {
     }
 }
 
-/// The fibre's response (1/sr, RGB) to forward light arriving from the turned direction, `a` the angles of
-/// that direction and the view, after crossings with Σ −ln a_f = `neg_ln_af` and Σ β_f² = `sigma_f2`:
-/// Π a_f (Σ_p M_p(β_p² + σ_f²) N_p(φ) × cos factor + d_b f_back^sc). Multiply by w(δ), cos θ_i and E.
-pub fn neighbour_forward(
+/// The fibre the forward light last left, at the light's inclination θ_k on it: its forward albedo and
+/// longitudinal spread.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Crossing {
+    /// a_f(θ_k), RGB.
+    pub a_f: Vec3,
+    /// β_f²(θ_k), channel mean, radians².
+    pub beta_f2: f32,
+}
+
+impl Crossing {
+    /// The table's values at θ_k.
+    pub fn of(t: &DualTables, theta_k: f32) -> Self {
+        Self {
+            a_f: lerp_theta(&t.dims, &t.a_f, theta_k),
+            beta_f2: lerp_theta(&t.dims, &t.beta_f2, theta_k).element_sum() / 3.0,
+        }
+    }
+}
+
+/// The fibre's response (1/sr, RGB) to the forward light of `crossing` arriving from the turned direction (`a`:
+/// the angles of that direction and the view), per unit of the light `crossing` received, whose own path
+/// spread it by `upstream_sigma_f2` (Σ β_f², radians²): a_f (Σ_p M_p(β_p² + σ²) N_p(φ) × cos factor, d_b f_back^sc)
+/// with σ² = β_f²(θ_k) + `upstream_sigma_f2`, the fibre's own lobe and its local backscatter apart. Multiply
+/// by w(δ), cos θ_i and E.
+pub fn cone_response(
     t: &DualTables,
     a: FiberAngles,
-    neg_ln_af: Vec3,
-    sigma_f2: f32,
+    crossing: Crossing,
+    upstream_sigma_f2: f32,
     terms: Terms,
     norm: BackscatterNorm,
-) -> Vec3 {
+) -> (Vec3, Vec3) {
     let fiber = &t.fiber;
+    let sigma_f2 = crossing.beta_f2 + upstream_sigma_f2.max(0.0);
     let theta_n = fiber.azimuthal_inclination(a);
-    let spread: Vec3 = (0..N_LOBES)
+    let own: Vec3 = (0..N_LOBES)
         .map(|p| {
             fiber.longitudinal_widened(p, a.theta_i, a.theta_o, sigma_f2)
                 * lerp_theta_phi(&t.dims, &t.azimuthal[p], theta_n, a.phi)
@@ -84,7 +109,7 @@ pub fn neighbour_forward(
     } else {
         Vec3::ZERO
     };
-    (-neg_ln_af.max(Vec3::ZERO)).exp() * (spread + back)
+    (crossing.a_f * own, crossing.a_f * back)
 }
 
 #[cfg(test)]
@@ -106,6 +131,37 @@ mod tests {
                 "turned by δ = {delta}"
             );
         }
+    }
+
+    /// Unspread light of unit field from a lossless crossing is answered by the fibre's own lobe, as direct light.
+    #[test]
+    fn unspread_cone_light_meets_the_fibres_own_lobe() {
+        let t = bake_tables(&FiberParams::default(), TableDims::default());
+        let a = FiberAngles {
+            theta_i: 0.3,
+            theta_o: -0.2,
+            phi: 2.5,
+        };
+        let lossless = Crossing {
+            a_f: Vec3::ONE,
+            beta_f2: 0.0,
+        };
+        let (own, back) = cone_response(&t, a, lossless, 0.0, Terms::DUAL, BackscatterNorm::Derived);
+        let direct = t.fiber_eval(a);
+        assert!(
+            (own - direct).abs().max_element() < 1e-5 * direct.max_element(),
+            "{own} vs {direct}"
+        );
+        assert!(back.min_element() > 0.0, "local backscatter of the arriving light");
+        let half = Crossing {
+            a_f: Vec3::splat(0.5),
+            beta_f2: 0.0,
+        };
+        let (own_half, _) = cone_response(&t, a, half, 0.0, Terms::DUAL, BackscatterNorm::Derived);
+        assert!(
+            (own_half - 0.5 * own).abs().max_element() < 1e-6,
+            "scales with the crossing's a_f"
+        );
     }
 
     /// w(δ) has unit mean over the forward half circle (it reweights a uniform δ into the fibre's density)

@@ -40,8 +40,8 @@ pub struct OfflineDual {
     grid: Option<ShadowGrid>,
     /// Per light: its deep opacity maps, when they replace the traced shadow rays.
     maps: Option<Vec<LightMaps>>,
-    /// Whether lit fibres also get their neighbours' forward light ([`crate::dual::neighbours`]).
-    lit_forward: bool,
+    /// Whether forward light arrives along the specular cone from the first fibre met ([`crate::dual::neighbours`]).
+    cone: bool,
 }
 
 impl OfflineDual {
@@ -57,14 +57,15 @@ impl OfflineDual {
             norm: BackscatterNorm::Derived,
             grid: None,
             maps: None,
-            lit_forward: false,
+            cone: false,
         }
     }
 
-    /// Adds the forward light lit fibres get from the fibres beside them, one turned shadow ray per sample and
-    /// light ([`crate::dual::neighbours`]; `--method dual-lit`); with traced shadow rays only (not the grid or maps).
-    pub fn lit_forward(mut self) -> Self {
-        self.lit_forward = true;
+    /// Forward light along the specular cone ([`crate::dual::neighbours`]; `--method dual-cone`): at every fibre,
+    /// lit or not, the last forward deflection sampled and the light taken from the first fibre met that way,
+    /// instead of T_f along the straight shadow ray; with traced shadow rays only (not the grid or maps).
+    pub fn cone_forward(mut self) -> Self {
+        self.cone = true;
         self
     }
 
@@ -94,10 +95,13 @@ impl OfflineDual {
         self
     }
 
-    /// One sample of the neighbours' forward light at a lit point (position, tangent, unit view) for light
-    /// direction `wi` at distance `dist`, F-like (1/sr, RGB): a deflection δ drawn uniformly on (−π/2, π/2), the
-    /// ray turned by it traced, its crossings' response weighted by w(δ) ([`crate::dual::neighbours`]).
-    fn neighbour_forward(
+    /// One sample of the forward light reaching a fibre at `p` (tangent, unit view `wo`) from light direction `wi`
+    /// at distance `dist` along the specular cone ([`crate::dual::neighbours`]), F-like (1/sr, RGB), split into
+    /// the fibre's own response and its local backscatter: δ uniform on (−π/2, π/2) weighted by w(δ), the first
+    /// fibre k on the turned ray, and k's field: 1 if its own shadow ray is clear, else dual's d_f Π a_f along it.
+    /// Also the rays it traced.
+    #[allow(clippy::too_many_arguments)]
+    fn cone_sample(
         &self,
         scene: &ReferenceScene,
         (p, tangent, wo): (Vec3, Vec3, Vec3),
@@ -105,17 +109,29 @@ impl OfflineDual {
         dist: f32,
         skip: u32,
         rng: &mut SplitMix64,
-    ) -> Vec3 {
+    ) -> ((Vec3, Vec3), u64) {
         let delta = (rng.f32() - 0.5) * std::f32::consts::PI;
         let dir = neighbours::turned(wi, tangent, delta).normalize();
-        let sums = trace_sums(&scene.bvh, &self.tables, &Ray { origin: p, dir }, dist, skip);
-        if sums.n == 0.0 {
-            return Vec3::ZERO;
-        }
-        let theta_i = wi.dot(tangent).clamp(-1.0, 1.0).asin();
+        let Some(hit) = scene.bvh.intersect(&Ray { origin: p, dir }, dist, skip) else {
+            return ((Vec3::ZERO, Vec3::ZERO), 1);
+        };
+        let q = p + hit.t * dir;
+        let theta_k = wi
+            .dot(scene.bvh.segments[hit.segment as usize].tangent())
+            .clamp(-1.0, 1.0)
+            .asin();
+        let upstream = trace_sums(&scene.bvh, &self.tables, &Ray { origin: q, dir: wi }, dist, hit.segment);
+        let field = if upstream.n == 0.0 {
+            Vec3::ONE
+        } else {
+            self.tables.d_f * (-upstream.neg_ln_af).exp()
+        };
+        let crossing = neighbours::Crossing::of(&self.tables, theta_k);
         let a = FiberAngles::from_world(tangent, dir, wo);
-        neighbours::deflection_weight(&self.tables, theta_i, delta)
-            * neighbours::neighbour_forward(&self.tables, a, sums.neg_ln_af, sums.sigma_f2, self.terms, self.norm)
+        let (own, back) =
+            neighbours::cone_response(&self.tables, a, crossing, upstream.sigma_f2, self.terms, self.norm);
+        let scale = neighbours::deflection_weight(&self.tables, wi.dot(tangent).clamp(-1.0, 1.0).asin(), delta) * field;
+        ((own * scale, back * scale), 2)
     }
 
     /// What lies between `p` (on segment `skip`) and light `light`: traced, or from the grid or the maps.
@@ -170,15 +186,18 @@ impl Integrator for OfflineDual {
             let path = self.shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment);
             let a = FiberAngles::from_world(tangent, wi, -ray.dir);
             let mut terms = shade_terms_with(&self.tables, a, path, self.terms, self.norm);
-            let lit = matches!(path, ShadowPath::Accumulated { n, .. } if n == 0.0);
-            let neighbours_lit = lit && self.lit_forward && self.terms.global_forward && self.grid.is_none();
-            if neighbours_lit {
-                terms.lit_multiple += self.neighbour_forward(scene, (p, tangent, -ray.dir), wi, dist, hit.segment, rng);
+            if self.cone && self.terms.global_forward && self.grid.is_none() && self.maps.is_none() {
+                let ((own, back), traced) = self.cone_sample(scene, (p, tangent, -ray.dir), wi, dist, hit.segment, rng);
+                if matches!(path, ShadowPath::Accumulated { n, .. } if n == 0.0) {
+                    terms.lit_multiple += own + back;
+                } else {
+                    (terms.shadowed_forward, terms.shadowed_back) = (own, back);
+                }
+                rays += traced;
             }
             for (acc, term) in split.terms.iter_mut().zip(terms.to_array()) {
                 *acc += term * a.theta_i.cos() * irradiance;
             }
-            rays += u64::from(neighbours_lit);
         }
         Estimate {
             radiance: split.terms.iter().sum(),
