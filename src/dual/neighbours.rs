@@ -25,7 +25,7 @@
 use glam::Vec3;
 use std::f32::consts::PI;
 
-use super::shading::{BackscatterNorm, Terms, backscatter};
+use super::shading::{BackscatterNorm, Terms, backscatter, widened_lobes};
 use super::tables::{DualTables, lerp_theta, lerp_theta_phi};
 use crate::fiber::cross_section::N_LOBES;
 use crate::fiber::frame::FiberAngles;
@@ -47,22 +47,41 @@ fn forward_density(t: &DualTables, theta: f32, delta: f32) -> f32 {
         .sum()
 }
 
-/// w(δ): the forward deflection density at light inclination `theta`, over its mean on |δ| < π/2 (so a
-/// uniform δ weighted by it samples the density). 0 where the fibre sends nothing forward.
-pub fn deflection_weight(t: &DualTables, theta: f32, delta: f32) -> f32 {
-    let mean = (0..DEFLECTION_NODES)
-        .map(|j| forward_density(t, theta, ((j as f32 + 0.5) / DEFLECTION_NODES as f32 - 0.5) * PI))
-        .sum::<f32>()
-        / DEFLECTION_NODES as f32;
-    if mean > 0.0 {
-        forward_density(t, theta, delta) / mean
-    } else {
-        0.0
+/// The forward deflection density's mean on |δ| < π/2 at each θ node of the tables, computed once: the density
+/// is linear in θ between nodes, so its mean at any θ is the same interpolation of these.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DeflectionWeights {
+    /// Per θ node, the mean (splatted over RGB to interpolate as the tables do).
+    means: Vec<Vec3>,
+}
+
+impl DeflectionWeights {
+    /// The means for tables `t` (midpoint rule, [`DEFLECTION_NODES`] points).
+    pub fn of(t: &DualTables) -> Self {
+        let means = (0..t.dims.theta)
+            .map(|k| {
+                let theta = t.dims.theta_at(k);
+                let nodes = (0..DEFLECTION_NODES).map(|j| (j as f32 + 0.5) / DEFLECTION_NODES as f32 - 0.5);
+                Vec3::splat(nodes.map(|u| forward_density(t, theta, u * PI)).sum::<f32>() / DEFLECTION_NODES as f32)
+            })
+            .collect();
+        Self { means }
+    }
+
+    /// w(δ): the forward deflection density at light inclination `theta`, over its mean on |δ| < π/2 (so a
+    /// uniform δ weighted by it samples the density). 0 where the fibre sends nothing forward.
+    pub fn weight(&self, t: &DualTables, theta: f32, delta: f32) -> f32 {
+        let mean = lerp_theta(&t.dims, &self.means, theta).x;
+        if mean > 0.0 {
+            forward_density(t, theta, delta) / mean
+        } else {
+            0.0
+        }
     }
 }
 
-/// The fibre the forward light last left, at the light's inclination θ_k on it: its forward albedo and
-/// longitudinal spread.
+/// A fibre the light crosses (for the cone, the one its forward light last left), at the light's inclination θ_k
+/// on it: its forward albedo and longitudinal spread.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Crossing {
     /// a_f(θ_k), RGB.
@@ -94,16 +113,8 @@ pub fn cone_response(
     terms: Terms,
     norm: BackscatterNorm,
 ) -> (Vec3, Vec3) {
-    let fiber = &t.fiber;
     let sigma_f2 = crossing.beta_f2 + upstream_sigma_f2.max(0.0);
-    let theta_n = fiber.azimuthal_inclination(a);
-    let own: Vec3 = (0..N_LOBES)
-        .map(|p| {
-            fiber.longitudinal_widened(p, a.theta_i, a.theta_o, sigma_f2)
-                * lerp_theta_phi(&t.dims, &t.azimuthal[p], theta_n, a.phi)
-        })
-        .sum::<Vec3>()
-        * fiber.cos_factor(a);
+    let own = widened_lobes(t, &t.azimuthal, a, sigma_f2);
     let back = if terms.local_backscatter {
         t.d_b * backscatter(t, terms, a, sigma_f2, norm)
     } else {
@@ -176,14 +187,15 @@ mod tests {
             ..FiberParams::default()
         };
         let t = bake_tables(&params, TableDims::default());
+        let w = DeflectionWeights::of(&t);
         let n = 2000;
         for theta in [0.0, 0.5, 1.2] {
             let mean = (0..n)
-                .map(|j| deflection_weight(&t, theta, ((j as f32 + 0.5) / n as f32 - 0.5) * PI))
+                .map(|j| w.weight(&t, theta, ((j as f32 + 0.5) / n as f32 - 0.5) * PI))
                 .sum::<f32>()
                 / n as f32;
             assert!((mean - 1.0).abs() < 0.01, "mean of w at θ = {theta}: {mean}");
         }
-        assert!(deflection_weight(&t, 0.2, 0.0) > 1.5 * deflection_weight(&t, 0.2, 1.4));
+        assert!(w.weight(&t, 0.2, 0.0) > 1.5 * w.weight(&t, 0.2, 1.4));
     }
 }

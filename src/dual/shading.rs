@@ -189,6 +189,20 @@ pub(super) fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: 
     ab * g * shape / theta_d.cos().powi(2)
 }
 
+/// Σ_p M_p(θ_i, θ_o; β_p² + σ_f²) N_p(θ, φ) × cos factor (1/sr, RGB): the fibre's lobes with their longitudinal
+/// variance widened by `sigma_f2` (radians²), N_p read from `azimuthal` (the fibre's own N_p, or N^G_p).
+pub(super) fn widened_lobes(t: &DualTables, azimuthal: &[Vec<Vec3>; N_LOBES], a: FiberAngles, sigma_f2: f32) -> Vec3 {
+    let fiber = &t.fiber;
+    let theta_n = fiber.azimuthal_inclination(a);
+    (0..N_LOBES)
+        .map(|p| {
+            fiber.longitudinal_widened(p, a.theta_i, a.theta_o, sigma_f2)
+                * lerp_theta_phi(&t.dims, &azimuthal[p], theta_n, a.phi)
+        })
+        .sum::<Vec3>()
+        * fiber.cos_factor(a)
+}
+
 /// The four parts of F, as the dual model splits the light (each RGB, 1/sr); [`shade`] is their sum.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ShadeTerms {
@@ -238,7 +252,6 @@ pub fn shade_terms_with(
     norm: BackscatterNorm,
 ) -> ShadeTerms {
     let (s, tf, sigma_f2) = resolve(t, path, a.theta_i);
-    let fiber = &t.fiber;
     let direct = t.fiber_eval(a);
     let local = terms.local_backscatter;
     let mut out = ShadeTerms {
@@ -251,15 +264,7 @@ pub fn shade_terms_with(
         ..ShadeTerms::default()
     };
     if terms.global_forward && s > 0.0 {
-        let theta_n = fiber.azimuthal_inclination(a);
-        let spread: Vec3 = (0..N_LOBES)
-            .map(|p| {
-                let m = fiber.longitudinal_widened(p, a.theta_i, a.theta_o, sigma_f2);
-                m * lerp_theta_phi(&t.dims, &t.azimuthal_global[p], theta_n, a.phi)
-            })
-            .sum::<Vec3>()
-            * fiber.cos_factor(a);
-        out.shadowed_forward = s * tf * spread;
+        out.shadowed_forward = s * tf * widened_lobes(t, &t.azimuthal_global, a, sigma_f2);
         if local {
             let pi = if norm == BackscatterNorm::Printed { PI } else { 1.0 };
             out.shadowed_back = s * tf * t.d_b * pi * backscatter(t, terms, a, sigma_f2, norm);

@@ -40,8 +40,9 @@ pub struct OfflineDual {
     grid: Option<ShadowGrid>,
     /// Per light: its deep opacity maps, when they replace the traced shadow rays.
     maps: Option<Vec<LightMaps>>,
-    /// Whether forward light arrives along the specular cone from the first fibre met ([`crate::dual::neighbours`]).
-    cone: bool,
+    /// With forward light along the specular cone from the first fibre met ([`crate::dual::neighbours`]): the
+    /// tables' forward deflection weights.
+    cone: Option<neighbours::DeflectionWeights>,
 }
 
 impl OfflineDual {
@@ -57,7 +58,7 @@ impl OfflineDual {
             norm: BackscatterNorm::Derived,
             grid: None,
             maps: None,
-            cone: false,
+            cone: None,
         }
     }
 
@@ -65,7 +66,7 @@ impl OfflineDual {
     /// lit or not, the last forward deflection sampled and the light taken from the first fibre met that way,
     /// instead of T_f along the straight shadow ray; with traced shadow rays only (not the grid or maps).
     pub fn cone_forward(mut self) -> Self {
-        self.cone = true;
+        self.cone = Some(neighbours::DeflectionWeights::of(&self.tables));
         self
     }
 
@@ -103,6 +104,7 @@ impl OfflineDual {
     #[allow(clippy::too_many_arguments)]
     fn cone_sample(
         &self,
+        weights: &neighbours::DeflectionWeights,
         scene: &ReferenceScene,
         (p, tangent, wo): (Vec3, Vec3, Vec3),
         wi: Vec3,
@@ -130,7 +132,7 @@ impl OfflineDual {
         let a = FiberAngles::from_world(tangent, dir, wo);
         let (own, back) =
             neighbours::cone_response(&self.tables, a, crossing, upstream.sigma_f2, self.terms, self.norm);
-        let scale = neighbours::deflection_weight(&self.tables, wi.dot(tangent).clamp(-1.0, 1.0).asin(), delta) * field;
+        let scale = weights.weight(&self.tables, wi.dot(tangent).clamp(-1.0, 1.0).asin(), delta) * field;
         ((own * scale, back * scale), 2)
     }
 
@@ -186,8 +188,13 @@ impl Integrator for OfflineDual {
             let path = self.shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment);
             let a = FiberAngles::from_world(tangent, wi, -ray.dir);
             let mut terms = shade_terms_with(&self.tables, a, path, self.terms, self.norm);
-            if self.cone && self.terms.global_forward && self.grid.is_none() && self.maps.is_none() {
-                let ((own, back), traced) = self.cone_sample(scene, (p, tangent, -ray.dir), wi, dist, hit.segment, rng);
+            if let Some(weights) = self
+                .cone
+                .as_ref()
+                .filter(|_| self.terms.global_forward && self.grid.is_none() && self.maps.is_none())
+            {
+                let ((own, back), traced) =
+                    self.cone_sample(weights, scene, (p, tangent, -ray.dir), wi, dist, hit.segment, rng);
                 if matches!(path, ShadowPath::Accumulated { n, .. } if n == 0.0) {
                     terms.lit_multiple += own + back;
                 } else {

@@ -5,7 +5,7 @@
 use glam::Vec3;
 
 use super::bvh::{Ray, SegmentBvh};
-use crate::dual::tables::lerp_theta;
+use crate::dual::neighbours::Crossing;
 use crate::dual::{DualTables, ShadowPath};
 
 /// What a shadow ray crosses, summed over the fibres as [`ShadowPath::Accumulated`] holds it: the count n,
@@ -37,9 +37,10 @@ pub fn trace_sums(bvh: &SegmentBvh, tables: &DualTables, ray: &Ray, dist: f32, s
     let mut s = PathSums::default();
     bvh.for_each_crossing(ray, dist, skip, |k| {
         let theta = ray.dir.dot(bvh.segments[k as usize].tangent()).clamp(-1.0, 1.0).asin();
+        let crossed = Crossing::of(tables, theta);
         s.n += 1.0;
-        s.neg_ln_af -= lerp_theta(&tables.dims, &tables.a_f, theta).max(Vec3::splat(1e-6)).ln();
-        s.sigma_f2 += lerp_theta(&tables.dims, &tables.beta_f2, theta).element_sum() / 3.0;
+        s.neg_ln_af -= crossed.a_f.max(Vec3::splat(1e-6)).ln();
+        s.sigma_f2 += crossed.beta_f2;
     });
     s
 }
