@@ -10,6 +10,7 @@
 #import hair::fiber::fiber_angles
 #import hair::dual_scattering::{hair, shade}
 #import hair::deep_opacity::hair_count
+#import hair::cone::cone_light
 #import hair::types::{towards_light, light_falloff, head_blocks}
 
 @vertex
@@ -43,7 +44,13 @@ fn fragment(in: RibbonOut) -> @location(0) vec4<f32> {
             count = hair_count(l, in.world_position, wi, in.width);
         }
         let irradiance = light.power.rgb * light_falloff(light.source, in.world_position);
-        radiance += shade(a, count.x, count.y) * cos(a.theta_i) * irradiance;
+        var f = shade(a, count.x, count.y);
+#ifdef DUAL_CONE_FORWARD
+        if light.power.w > 0.5 {
+            f += cone_light(l, in.world_position, in.tangent, wo, wi, in.width);
+        }
+#endif
+        radiance += f * cos(a.theta_i) * irradiance;
         if l == 0u {
             debug = vec4<f32>(a.theta_i, a.theta_o, a.phi, count.x);
         }

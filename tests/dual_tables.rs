@@ -103,8 +103,8 @@ fn interpolation_error(params: &FiberParams) -> (f32, f32, f32) {
                     phi: -PI + 2.0 * PI * l as f32 / 11.0,
                 };
                 let (x, y) = (
-                    shade(&coarse, a, ShadowPath::poisson(n), Terms::DUAL),
-                    shade(&fine, a, ShadowPath::poisson(n), Terms::DUAL),
+                    shade(&coarse, a, ShadowPath::poisson(n), Terms::STRAIGHT),
+                    shade(&fine, a, ShadowPath::poisson(n), Terms::STRAIGHT),
                 );
                 num += (x - y).abs().element_sum();
                 den += y.element_sum();
@@ -200,11 +200,11 @@ fn assert_sane(t: &DualTables, what: &str) {
                     },
                 ] {
                     for terms in [
-                        Terms::DUAL,
+                        Terms::STRAIGHT,
                         Terms::SINGLE,
                         Terms {
-                            all_orders: true,
-                            ..Terms::DUAL
+                            all_orders: false,
+                            ..Terms::STRAIGHT
                         },
                     ] {
                         let f = shade(
@@ -285,6 +285,7 @@ fn backscatter_lobe_carries_the_energy_a_b() {
             local_backscatter: true,
             global_forward: false,
             all_orders: false,
+            cone_forward: false,
         };
         let theta_o = 0.3f32;
         let q = hair_lookdev::fiber::quadrature::gauss_legendre(200);
@@ -436,6 +437,7 @@ fn backscatter_leaves_towards_the_light() {
         local_backscatter: true,
         global_forward: false,
         all_orders: true,
+        cone_forward: false,
     };
     let back = |phi: f32| {
         let a = FiberAngles {
@@ -600,6 +602,7 @@ fn ten_thousand_random_valid_looks_stay_finite() {
                 local_backscatter: k & 1 != 0,
                 global_forward: k & 2 != 0,
                 all_orders: k & 4 != 0,
+                cone_forward: false,
             };
             let f = shade(&t, a, path, terms);
             assert!(

@@ -9,7 +9,9 @@ use std::sync::{Arc, Mutex};
 
 use bevy::prelude::*;
 use bevy::render::gpu_readback::{Readback, ReadbackComplete};
-use hair_lookdev::dual::{ShadowPath, TableDims, Terms, bake_tables, shade};
+use hair_lookdev::dual::neighbours::{ConeMarch, shade_in_medium};
+use hair_lookdev::dual::shading::BackscatterNorm;
+use hair_lookdev::dual::{ShadowPath, TableDims, Terms, bake_tables};
 use hair_lookdev::fiber::frame::FiberAngles;
 use hair_lookdev::fiber::{ChiangLobes, FiberModel, FiberParams};
 use hair_lookdev::head::HeadSphere;
@@ -229,9 +231,16 @@ fn radiance_error(
                 if req.head.is_some_and(|h| h.blocks(world, wi, dist)) {
                     return None;
                 }
-                let a = FiberAngles::from_world(tangent, wi, req.camera.position - world);
+                let wo = (req.camera.position - world).normalize();
+                let a = FiberAngles::from_world(tangent, wi, wo);
                 let path = maps.shadow_path(world, width);
-                Some(shade(&tables, a, path, terms) * a.theta_i.cos() * irradiance)
+                let march = ConeMarch {
+                    first: width,
+                    last: maps.span(),
+                };
+                let norm = BackscatterNorm::Derived;
+                let f = shade_in_medium(&tables, (world, tangent, wo), wi, path, march, maps, terms, norm);
+                Some(f.total() * a.theta_i.cos() * irradiance)
             })
             .sum();
         let r = radiance.pixels[p.index];
@@ -253,9 +262,11 @@ fn gpu_shading_matches_the_cpu_twin() {
         local_backscatter: k & 1 != 0,
         global_forward: k & 2 != 0,
         all_orders: k & 4 != 0,
+        cone_forward: true,
     };
+    let chiang_combos = (0..8).map(switches).chain([Terms::STRAIGHT]).collect::<Vec<_>>();
     for (fiber, combos, light) in [
-        (chiang(), (0..8).map(switches).collect::<Vec<_>>(), directional_light()),
+        (chiang(), chiang_combos, directional_light()),
         (FiberParams::default(), vec![Terms::DUAL], directional_light()),
         (chiang(), vec![Terms::DUAL], point_light()),
     ] {
@@ -296,11 +307,17 @@ fn gpu_shading_matches_the_cpu_twin() {
                 "{:?}, {kind} light, {terms:?}: mean relative error {err:.5}",
                 fiber.model
             );
-            // Measured 0.06–0.07 % for every combination (the camera target holds radiance at half precision).
+            // Measured 0.05–0.07 % for every combination (the camera target holds radiance at half precision).
             assert!(
                 err < 0.0025,
                 "{kind} light, {terms:?}: GPU vs CPU mean relative error {err}"
             );
+            if terms == Terms::DUAL {
+                // The cone's light is part of what was compared: without it the CPU is far off.
+                let straight = radiance_error(&fiber, Terms::STRAIGHT, &req, &maps, &pixels, &radiance);
+                eprintln!("{kind} light: against the straight-ray CPU shading {straight:.4}");
+                assert!(straight > 0.02, "{kind} light: the cone adds light: {straight}");
+            }
         }
     }
 }

@@ -258,7 +258,8 @@ fn cli_renders_compares_and_exports() {
     );
 }
 
-/// On real hair (40 µm fibres, far thinner than the 0.5 cm cells) the voxel grid keeps traced dual's mean
+/// On real hair (40 µm fibres, far thinner than the 0.5 cm cells) the voxel grid keeps traced dual's mean (both
+/// with the paper's straight-ray global term, the grid's form)
 /// within 5 % (+3.5 % here since the global term reduces to the fibre's own lobe; −1.4 % before); averaging
 /// crossing counts instead of E[s], E[s T_f] was +25 %.
 /// Thick test fibres would not do: the grid cannot skip the shaded fibre, whose own shadow then fills its cells.
@@ -268,8 +269,8 @@ fn voxel_grid_keeps_traced_duals_mean_on_real_hair() {
     let text = std::fs::read_to_string(&path).unwrap();
     let scene = load_at(&text.replace("resolution: (512, 512)", "resolution: (24, 24)"), &path);
     assert_eq!(scene.camera.width, 24);
-    let dual = OfflineDual::new(&scene, Terms::DUAL);
-    let grid = OfflineDual::new(&scene, Terms::DUAL)
+    let dual = OfflineDual::new(&scene, Terms::STRAIGHT);
+    let grid = OfflineDual::new(&scene, Terms::STRAIGHT)
         .voxel_grid(&scene, hair_lookdev::reference::shadow_grid::PAPER_CELL)
         .unwrap();
     let (dual, grid) = (go(&scene, &dual, 4, 1), go(&scene, &grid, 4, 1));
@@ -619,10 +620,11 @@ fn the_head_shadows_the_hair_and_is_seen_as_skin() {
     }
 }
 
-/// `dual-cone` (forward light along the specular cone, from the first fibre met): the fibre's direct light is
-/// dual's, pixel by pixel, and on the two scenes where dual's straight-ray T_f fails in opposite directions it
-/// is much closer to the path tracer: lone fibres (blond_sparse_side at 64²: dual +34 %, dual-cone +7 %) and
-/// back-lit dense hair, whose lit fibres dual leaves without forward light (blond_back: −16 % and +1 %).
+/// The default model's forward light along the specular cone (from the first fibre a turned ray meets) against
+/// the paper's T_f along the straight shadow ray: the fibre's direct light is the same, pixel by pixel, and on
+/// the two scenes where the straight ray fails in opposite directions the cone is much closer to the path
+/// tracer: lone fibres (blond_sparse_side at 64²: straight +34 %, cone +7 %) and back-lit dense hair, whose lit
+/// fibres the straight ray leaves without forward light (blond_back: −16 % and +1 %).
 #[test]
 fn forward_light_along_the_cone_fixes_lone_fibres_and_lit_fibres() {
     for (name, size, tolerance) in [("suite/blond_sparse_side", 64, 0.10), ("blond_back", 512, 0.06)] {
@@ -631,10 +633,10 @@ fn forward_light_along_the_cone_fixes_lone_fibres_and_lit_fibres() {
         let size = format!("resolution: ({size}, {size})");
         let scene = load_at(&text.replace(&size, "resolution: (24, 24)"), &path);
         assert_eq!(scene.camera.width, 24);
-        let dual = go(&scene, &OfflineDual::new(&scene, Terms::DUAL), 16, 1);
-        let cone = go(&scene, &OfflineDual::new(&scene, Terms::DUAL).cone_forward(), 16, 1);
-        for (d, c) in dual.aovs.pixels.iter().zip(&cone.aovs.pixels) {
-            assert_eq!(d.terms[0], c.terms[0], "{name}: the direct light is dual's");
+        let straight = go(&scene, &OfflineDual::new(&scene, Terms::STRAIGHT), 16, 1);
+        let cone = go(&scene, &OfflineDual::new(&scene, Terms::DUAL), 16, 1);
+        for (d, c) in straight.aovs.pixels.iter().zip(&cone.aovs.pixels) {
+            assert_eq!(d.terms[0], c.terms[0], "{name}: the direct light is the same");
         }
         let reference = go(&scene, &PathTracer::new(&scene.fiber).environment(false), 256, 5);
         let bias = |r: &Rendered| {
@@ -642,11 +644,11 @@ fn forward_light_along_the_cone_fixes_lone_fibres_and_lit_fibres() {
                 .unwrap()
                 .bias_overall
         };
-        let (dual, cone) = (bias(&dual), bias(&cone));
-        eprintln!("{name} 24²: dual {dual:+.3}, dual-cone {cone:+.3}");
+        let (straight, cone) = (bias(&straight), bias(&cone));
+        eprintln!("{name} 24²: straight {straight:+.3}, cone {cone:+.3}");
         assert!(
-            cone.abs() < tolerance && cone.abs() < dual.abs() - 0.05,
-            "{name}: dual-cone {cone} vs dual {dual}"
+            cone.abs() < tolerance && cone.abs() < straight.abs() - 0.05,
+            "{name}: cone {cone} vs straight {straight}"
         );
     }
 }

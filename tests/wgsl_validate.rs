@@ -8,11 +8,12 @@ use hair_lookdev::render::shaders::{ENTRIES, LIBRARY};
 use naga_oil::compose::{ComposableModuleDescriptor, Composer, NagaModuleDescriptor, ShaderDefValue};
 
 /// Library modules with no Bevy imports (ribbon.wgsl needs Bevy's view and mesh bindings).
-const PURE: [&str; 4] = [
+const PURE: [&str; 5] = [
     "shaders/hair/types.wgsl",
     "shaders/hair/fiber.wgsl",
     "shaders/hair/dual_scattering.wgsl",
     "shaders/hair/deep_opacity.wgsl",
+    "shaders/hair/cone.wgsl",
 ];
 
 /// A fragment entry point that calls everything the material calls.
@@ -20,6 +21,7 @@ const ENTRY: &str = r#"
 #import hair::fiber::fiber_angles
 #import hair::dual_scattering::shade
 #import hair::deep_opacity::hair_count
+#import hair::cone::cone_light
 #import hair::types::{towards_light, light_falloff, head_blocks}
 
 @fragment
@@ -29,7 +31,11 @@ fn main(@location(0) p: vec3<f32>, @location(1) t: vec3<f32>, @location(2) w: f3
     let a = fiber_angles(t, wi, normalize(p));
     let count = hair_count(0u, p, wi, w) + hair_count(1u, p, wi, w) + hair_count(2u, p, wi, w);
     let lit = select(light_falloff(source, p), 0.0, head_blocks(vec4<f32>(0.0, 0.0, 0.0, 0.1), p, wi, source));
-    return vec4<f32>(shade(a, count.x, count.y) * lit, 1.0);
+    var f = shade(a, count.x, count.y);
+#ifdef DUAL_CONE_FORWARD
+    f += cone_light(0u, p, t, normalize(p), wi, w);
+#endif
+    return vec4<f32>(f * lit, 1.0);
 }
 "#;
 
@@ -39,6 +45,7 @@ fn every_library_and_def_combination_validates() {
         "DUAL_LOCAL_BACKSCATTER",
         "DUAL_GLOBAL_FORWARD",
         "DUAL_ALL_ORDERS",
+        "DUAL_CONE_FORWARD",
         "HAIR_DEBUG_INPUTS",
     ];
     for mask in 0..(1u32 << defs.len()) {
@@ -58,7 +65,7 @@ fn every_library_and_def_combination_validates() {
                 ..Default::default()
             });
             if let Err(e) = added {
-                panic!("{path} (defs {mask:04b}): {}", e.emit_to_string(&composer));
+                panic!("{path} (defs {mask:05b}): {}", e.emit_to_string(&composer));
             }
         }
         let made = composer.make_naga_module(NagaModuleDescriptor {
@@ -69,14 +76,14 @@ fn every_library_and_def_combination_validates() {
         });
         let module = match made {
             Ok(m) => m,
-            Err(e) => panic!("entry (defs {mask:04b}): {}", e.emit_to_string(&composer)),
+            Err(e) => panic!("entry (defs {mask:05b}): {}", e.emit_to_string(&composer)),
         };
         naga::valid::Validator::new(
             naga::valid::ValidationFlags::all(),
             naga::valid::Capabilities::default(),
         )
         .validate(&module)
-        .unwrap_or_else(|e| panic!("validation (defs {mask:04b}): {e:?}"));
+        .unwrap_or_else(|e| panic!("validation (defs {mask:05b}): {e:?}"));
     }
 }
 

@@ -90,39 +90,66 @@ fn own_crossing(dz: f32, own: f32, c: array<f32, 8>, m: array<f32, 8>) -> f32 {
     return min(own, c[k]) * layer_share(t, c[k], m[k]);
 }
 
-// (n, coverage) towards light `l` (unit direction `towards`, `towards_light`) of a point on a fibre `width` wide,
-// read one fibre width towards the light and without the fibre's own crossing (pass 2 counted it at its centre
-// line); (0, 0) outside the map.
-fn hair_count(l: u32, world: vec3<f32>, towards: vec3<f32>, width: f32) -> vec2<f32> {
+// Light l's texel under a world point, unfixed, and the point's depth in it (`LightMaps::texel_of`).
+struct MapTexel {
+    valid: bool,
+    c: array<f32, 8>,
+    m: array<f32, 8>,
+    coverage: f32,
+    // The point's map depth, and its depth past the texel's first hair.
+    depth: f32,
+    dz: f32,
+};
+
+fn map_texel(l: u32, world: vec3<f32>) -> MapTexel {
+    var t: MapTexel;
+    t.valid = false;
     let light = hair.lights[l];
-    let at_point = world + towards * width;
-    let clip = light.clip_from_world * vec4<f32>(at_point, 1.0);
+    let clip = light.clip_from_world * vec4<f32>(world, 1.0);
     if clip.w <= 0.0 {
-        return vec2<f32>(0.0);
+        return t;
     }
     let ndc = clip.xy / clip.w;
     let uv = vec2<f32>(0.5 * ndc.x + 0.5, 0.5 - 0.5 * ndc.y);
     if any(uv < vec2<f32>(0.0)) || any(uv >= vec2<f32>(1.0)) {
-        return vec2<f32>(0.0);
+        return t;
     }
     let size = map_size(l);
     let texel = vec2<u32>(uv * vec2<f32>(size));
-    let first_depth_here = map_first_depth(l, texel);
     let base = (texel.y * size.x + texel.x) * 17u;
-    var c: array<f32, 8>;
-    var m: array<f32, 8>;
-    for (var k = 0u; k < hair.dom_layers; k++) {
-        c[k] = map_word(l, base + k);
-        m[k] = map_word(l, base + 8u + k);
-    }
-    let overlap = map_word(l, base + 16u);
     var total = 0.0;
     for (var k = 0u; k < hair.dom_layers; k++) {
-        total += c[k];
+        t.c[k] = map_word(l, base + k);
+        t.m[k] = map_word(l, base + 8u + k);
+        total += t.c[k];
     }
-    let coverage = select(0.0, clamp(overlap / total, 0.0, 1.0), total > 0.0);
-    let depth = map_depth(light.depth_axis, at_point);
-    let dz = depth - first_depth_here;
-    let own = min(width / texel_side(light.texel, depth), 1.0);
-    return vec2<f32>(max(layered_count(dz, c, m) - own_crossing(dz, own, c, m), 0.0), coverage);
+    let overlap = map_word(l, base + 16u);
+    t.coverage = select(0.0, clamp(overlap / total, 0.0, 1.0), total > 0.0);
+    t.depth = map_depth(light.depth_axis, world);
+    t.dz = t.depth - map_first_depth(l, texel);
+    t.valid = true;
+    return t;
+}
+
+// (n, coverage) towards light `l` (unit direction `towards`, `towards_light`) of a point on a fibre `width` wide,
+// read one fibre width towards the light and without the fibre's own crossing (pass 2 counted it at its centre
+// line); (0, 0) outside the map.
+fn hair_count(l: u32, world: vec3<f32>, towards: vec3<f32>, width: f32) -> vec2<f32> {
+    let t = map_texel(l, world + towards * width);
+    if !t.valid {
+        return vec2<f32>(0.0);
+    }
+    let own = min(width / texel_side(hair.lights[l].texel, t.depth), 1.0);
+    return vec2<f32>(max(layered_count(t.dz, t.c, t.m) - own_crossing(t.dz, own, t.c, t.m), 0.0), t.coverage);
+}
+
+// The maps as a density (`HairMedium for LightMaps`): at `q`, (n, coverage) towards light `l` and the count's
+// growth over `len` along the light around it, the fibres a turned ray crosses over `len` there; 0 outside.
+fn hair_medium(l: u32, q: vec3<f32>, len: f32) -> vec3<f32> {
+    let t = map_texel(l, q);
+    if !t.valid {
+        return vec3<f32>(0.0);
+    }
+    let grown = layered_count(t.dz + 0.5 * len, t.c, t.m) - layered_count(t.dz - 0.5 * len, t.c, t.m);
+    return vec3<f32>(max(layered_count(t.dz, t.c, t.m), 0.0), t.coverage, max(grown, 0.0));
 }

@@ -7,8 +7,8 @@
 #import hair::fiber::{Angles, gaussian, longitudinal, cos_factor, azimuthal_inclination, wrap_angle}
 
 @group(#{MATERIAL_BIND_GROUP}) @binding(0) var<uniform> hair: HairUniform;
-// `render::luts::pack_tables`: rows over θ (a_f, β_f² channel mean, A_b paper, A_b all orders, Δ_b, σ_b²),
-// then N_p and N^G_p, each [lobe][θ][φ].
+// `render::luts::pack_tables`: rows over θ (a_f, β_f² channel mean, A_b paper, A_b all orders, Δ_b, σ_b², the
+// forward deflection density's mean), then N_p and N^G_p, each [lobe][θ][φ].
 @group(#{MATERIAL_BIND_GROUP}) @binding(1) var<storage, read> tables: array<vec4<f32>>;
 
 const ROW_A_F: u32 = 0u;
@@ -17,7 +17,8 @@ const ROW_A_B_PAPER: u32 = 2u;
 const ROW_A_B_ALL: u32 = 3u;
 const ROW_DELTA_B: u32 = 4u;
 const ROW_SIGMA_B_SQ: u32 = 5u;
-const THETA_ROWS: u32 = 6u;
+const ROW_FORWARD_MEAN: u32 = 6u;
+const THETA_ROWS: u32 = 7u;
 
 // TableDims::theta_index
 fn theta_index(theta: f32) -> f32 {
@@ -101,42 +102,69 @@ fn ln_1p(x: vec3<f32>) -> vec3<f32> {
 const MIN_COVERAGE: f32 = 1e-6;
 const MAX_COVERAGE: f32 = 0.999;
 
-// shading::shade with ShadowPath::Count { n, coverage }: F = F_direct + F_scatter, RGB, 1/sr. The crossings are
-// binomial, m = n/c fibres each met with probability c (shading::resolve): s = 1 − (1 − c)^m,
-// T_f = d_f ((1 − c + c a_f)^m − (1 − c)^m)/s, σ_f² = n β_f²/s.
-fn shade(a: Angles, n: f32, coverage: f32) -> vec3<f32> {
-    let af = lerp_theta(ROW_A_F, a.theta_i);
+// The shadow state (shading::resolve) of a Count path: s, T_f, σ_f².
+struct Resolved {
+    s: f32,
+    tf: vec3<f32>,
+    sigma_f_sq: f32,
+};
+
+// shading::resolve with ShadowPath::Count { n, coverage }, every fibre at `theta_i`. The crossings are binomial,
+// m = n/c fibres each met with probability c: s = 1 − (1 − c)^m, T_f = d_f ((1 − c + c a_f)^m − (1 − c)^m)/s,
+// σ_f² = n β_f²/s.
+fn resolve(theta_i: f32, n: f32, coverage: f32) -> Resolved {
     let nn = max(n, 0.0);
     let c = clamp(coverage, MIN_COVERAGE, MAX_COVERAGE);
     let m = nn / c;
     let ln_clear = m * ln_1p(vec3<f32>(-c)).x;
-    let s = -exp_m1(vec3<f32>(ln_clear)).x;
-    let inv_s = select(0.0, 1.0 / s, s > 0.0);
-    let sigma_f_sq = nn * lerp_theta(ROW_BETA_F_SQ, a.theta_i).x * inv_s;
+    var r: Resolved;
+    r.s = -exp_m1(vec3<f32>(ln_clear)).x;
+    if r.s <= 0.0 {
+        r.s = 0.0;
+        r.tf = vec3<f32>(hair.d_f);
+        r.sigma_f_sq = 0.0;
+        return r;
+    }
+    let af = lerp_theta(ROW_A_F, theta_i);
     // e^{B + d}(1 − e^{−d}) with B = ln_clear, d = m ln(1 + c a_f/(1 − c)): no 0 × ∞ when wide fibres stack.
     let d = m * ln_1p(c * af / (1.0 - c));
-    let tf = hair.d_f * exp(ln_clear + d) * -exp_m1(-d) * inv_s;
+    r.tf = hair.d_f * exp(ln_clear + d) * -exp_m1(-d) / r.s;
+    r.sigma_f_sq = nn * lerp_theta(ROW_BETA_F_SQ, theta_i).x / r.s;
+    return r;
+}
+
+// shading::widened_lobes: Σ_p M_p(β_p² + σ_f²) N_p × cos factor, N_p from the fibre's own table, or N^G_p
+// with `global`. M_p widened as Fiber::longitudinal_widened does: the variance plus σ_f² (×4 for d'Eon's v).
+fn widened_lobes(a: Angles, sigma_f_sq: f32, global: bool) -> vec3<f32> {
+    let theta_n = azimuthal_inclination(hair.model, a);
+    var sum = vec3<f32>(0.0);
+    for (var p = 0u; p < 4u; p++) {
+        let m = longitudinal(hair.model, p, hair.lobe_alpha[p], hair.lobe_beta_sq[p] + sigma_f_sq, hair.chiang_v[p] + 4.0 * sigma_f_sq, hair.chiang_tilt, a);
+        let base = select(azimuthal_base(p), azimuthal_global_base(p), global);
+        sum += m * lerp_theta_phi(base, theta_n, a.phi);
+    }
+    return sum * cos_factor(hair.model, a);
+}
+
+// shading::shade_terms_with with ShadowPath::Count { n, coverage }, summed: F = F_direct + F_scatter, RGB, 1/sr.
+// With DUAL_CONE_FORWARD the global forward light is left out here: `hair::cone` adds it from the maps.
+fn shade(a: Angles, n: f32, coverage: f32) -> vec3<f32> {
+    let r = resolve(a.theta_i, n, coverage);
     var local_back = vec3<f32>(0.0);
 #ifdef DUAL_LOCAL_BACKSCATTER
     local_back = hair.d_b * backscatter(a, 0.0);
 #endif
-    var f = (1.0 - s) * (fiber_direct(a) + local_back);
+    var f = (1.0 - r.s) * (fiber_direct(a) + local_back);
 #ifdef DUAL_GLOBAL_FORWARD
-    if s > 0.0 {
-        let theta_n = azimuthal_inclination(hair.model, a);
-        var spread = vec3<f32>(0.0);
-        for (var p = 0u; p < 4u; p++) {
-            // Fiber::longitudinal_widened: the lobe's own variance plus σ_f² (×4 for d'Eon's v, a θ_i variance).
-            let m = longitudinal(hair.model, p, hair.lobe_alpha[p], hair.lobe_beta_sq[p] + sigma_f_sq, hair.chiang_v[p] + 4.0 * sigma_f_sq, hair.chiang_tilt, a);
-            spread += m * lerp_theta_phi(azimuthal_global_base(p), theta_n, a.phi);
-        }
-        spread *= cos_factor(hair.model, a);
+#ifndef DUAL_CONE_FORWARD
+    if r.s > 0.0 {
         var back = vec3<f32>(0.0);
 #ifdef DUAL_LOCAL_BACKSCATTER
-        back = hair.d_b * backscatter(a, sigma_f_sq);
+        back = hair.d_b * backscatter(a, r.sigma_f_sq);
 #endif
-        f += s * tf * (spread + back);
+        f += r.s * r.tf * (widened_lobes(a, r.sigma_f_sq, true) + back);
     }
+#endif
 #endif
     return f;
 }

@@ -24,6 +24,7 @@ use crate::reference::chart::{
 use crate::reference::metrics::{Metrics, compare};
 use crate::reference::render;
 use crate::render::headless::RenderRequest;
+use crate::render::luts::REALTIME_TERMS;
 use crate::render::session::Session;
 
 /// Arguments of `chart`.
@@ -74,13 +75,15 @@ pub struct RealtimeConfig {
 
 /// The real-time configurations the chart measures: the default at every sample count, then one change at a
 /// time at the largest count: the terms built up from single scattering (local backscatter with the paper's
-/// A_1 + A_3, then global forward scattering: the paper's dual), fewer deep-opacity layers, smaller and larger
+/// A_1 + A_3, then global forward scattering: the paper's dual), the default with the forward light along the cone,
+/// fewer deep-opacity layers, smaller and larger
 /// maps, half and a quarter of the strands (widened). (The per-fibre map variant exists on the CPU twin only: `--method dual-maps` measured it.)
 pub fn realtime_configs() -> Vec<RealtimeConfig> {
     let paper = |local_backscatter, global_forward| Terms {
         local_backscatter,
         global_forward,
         all_orders: false,
+        cone_forward: false,
     };
     let config = |name, terms, layers, resolution| RealtimeConfig {
         name,
@@ -92,21 +95,22 @@ pub fn realtime_configs() -> Vec<RealtimeConfig> {
     };
     let lod = |name, strand_step| RealtimeConfig {
         strand_step,
-        ..config(name, Terms::DUAL, None, 512)
+        ..config(name, REALTIME_TERMS, None, 512)
     };
     vec![
         RealtimeConfig {
             every_count: true,
-            ..config("realtime", Terms::DUAL, None, 512)
+            ..config("realtime", REALTIME_TERMS, None, 512)
         },
         config("realtime-single", Terms::SINGLE, None, 512),
         config("realtime-local", paper(true, false), None, 512),
         config("realtime-paper-terms", paper(true, true), None, 512),
-        config("realtime-layers-1", Terms::DUAL, Some(1), 512),
-        config("realtime-layers-2", Terms::DUAL, Some(2), 512),
-        config("realtime-layers-4", Terms::DUAL, Some(4), 512),
-        config("realtime-maps-256", Terms::DUAL, None, 256),
-        config("realtime-maps-1024", Terms::DUAL, None, 1024),
+        config("realtime-cone", Terms::DUAL, None, 512),
+        config("realtime-layers-1", REALTIME_TERMS, Some(1), 512),
+        config("realtime-layers-2", REALTIME_TERMS, Some(2), 512),
+        config("realtime-layers-4", REALTIME_TERMS, Some(4), 512),
+        config("realtime-maps-256", REALTIME_TERMS, None, 256),
+        config("realtime-maps-1024", REALTIME_TERMS, None, 1024),
         lod("realtime-lod-2", 2),
         lod("realtime-lod-4", 4),
     ]

@@ -81,7 +81,7 @@ impl Quality {
     /// (the scene's), every strand.
     pub fn full(theta_samples: usize) -> Self {
         Self {
-            terms: Terms::DUAL,
+            terms: crate::render::luts::REALTIME_TERMS,
             layers: DeepOpacitySettings::default().layers,
             resolution: DeepOpacitySettings::default().resolution,
             theta_samples,

@@ -25,16 +25,18 @@ use crate::scene::SceneError;
 pub enum Method {
     /// Path-traced ground truth (full fibre BCSDF at every hit, NEE, roulette after `--rr-depth`).
     Path,
-    /// The paper's offline dual scattering (traced shadow rays, per-fibre T_f and σ_f²).
+    /// Offline dual scattering, the default model: traced shadow rays (per-fibre T_f and σ_f²), the forward light
+    /// along the specular cone from the first fibre met by a turned ray (one more ray per sample and light).
     Dual,
-    /// The paper's voxel-grid variant: shadowed fraction, T_f and σ_f² averaged on 0.5 cm cells (`--cell`), interpolated.
+    /// `dual` with the paper's global term: T_f along the straight shadow ray, at shadowed fibres only.
+    DualStraight,
+    /// The paper's voxel-grid variant: shadowed fraction, T_f and σ_f² averaged on 0.5 cm cells (`--cell`),
+    /// interpolated, with the paper's straight-ray global term.
     DualGrid,
-    /// Offline dual with the real-time renderer's deep opacity maps (their CPU twin) instead of traced shadow
-    /// rays: `--layers`, `--map-resolution`; the error they add is this against `dual`.
+    /// Offline dual with the real-time renderer's deep opacity maps (their CPU twin) instead of traced rays:
+    /// the shadow paths, and the hair each turned ray meets as a density (`--layers`, `--map-resolution`).
+    /// What the GPU shades; the error the maps add is this against `dual`.
     DualMaps,
-    /// Offline dual with forward light along the specular cone: the last deflection sampled, the light taken from
-    /// the first fibre met that way (two rays per sample and light) instead of T_f along the straight shadow ray.
-    DualCone,
     /// Single scattering with hard shadows through the hair.
     Single,
 }
@@ -180,6 +182,18 @@ pub fn write_outputs(r: &Rendered, out: &Path) -> Result<(), ImageError> {
     write_mask_png(&sidecar(out, "mask.png"), r.image.width, r.image.height, &r.coverage)
 }
 
+/// The deep opacity maps `args` ask for: `--layers` (default the scene's) and `--map-resolution`.
+fn map_settings(args: &ReferenceArgs, scene: &ReferenceScene) -> DeepOpacitySettings {
+    DeepOpacitySettings {
+        layers: args
+            .layers
+            .unwrap_or(scene.settings.deep_opacity_layers)
+            .clamp(1, MAX_LAYERS as u32),
+        resolution: args.map_resolution.clamp(1, 8192),
+        ..DeepOpacitySettings::default()
+    }
+}
+
 /// The integrator `args` ask for.
 pub fn integrator(args: &ReferenceArgs, scene: &ReferenceScene) -> Result<Box<dyn Integrator>, ReferenceCliError> {
     let norm = if args.printed_backscatter {
@@ -194,30 +208,16 @@ pub fn integrator(args: &ReferenceArgs, scene: &ReferenceScene) -> Result<Box<dy
                 .environment(!args.no_environment),
         ),
         Method::Dual => Box::new(OfflineDual::new(scene, Terms::DUAL).backscatter_norm(norm)),
+        Method::DualStraight => Box::new(OfflineDual::new(scene, Terms::STRAIGHT).backscatter_norm(norm)),
         Method::DualGrid => Box::new(
-            OfflineDual::new(scene, Terms::DUAL)
+            OfflineDual::new(scene, Terms::STRAIGHT)
                 .backscatter_norm(norm)
                 .voxel_grid(scene, args.cell)?,
         ),
-        Method::DualMaps => {
-            let maps = DeepOpacitySettings {
-                layers: args
-                    .layers
-                    .unwrap_or(scene.settings.deep_opacity_layers)
-                    .clamp(1, MAX_LAYERS as u32),
-                resolution: args.map_resolution.clamp(1, 8192),
-                ..DeepOpacitySettings::default()
-            };
-            Box::new(
-                OfflineDual::new(scene, Terms::DUAL)
-                    .backscatter_norm(norm)
-                    .deep_opacity_maps(scene, &maps),
-            )
-        }
-        Method::DualCone => Box::new(
+        Method::DualMaps => Box::new(
             OfflineDual::new(scene, Terms::DUAL)
                 .backscatter_norm(norm)
-                .cone_forward(),
+                .deep_opacity_maps(scene, &map_settings(args, scene)),
         ),
         Method::Single => Box::new(OfflineDual::new(scene, Terms::SINGLE)),
     })

@@ -24,7 +24,7 @@ use super::temporal::{Orbit, frames_csv, orbit_frames, steps};
 #[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct StabilityArgs {
     /// Methods to compare.
-    #[arg(long, value_enum, num_args = 1.., default_values_t = [SuiteMethod::Single, SuiteMethod::Dual, SuiteMethod::DualPrinted])]
+    #[arg(long, value_enum, num_args = 1.., default_values_t = [SuiteMethod::Single, SuiteMethod::Dual, SuiteMethod::DualStraight, SuiteMethod::DualPrinted])]
     pub methods: Vec<SuiteMethod>,
     /// Samples per pixel of each method.
     #[arg(long, default_value_t = 16)]

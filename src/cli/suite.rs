@@ -16,6 +16,7 @@ use glam::Vec3;
 
 use super::reference::{Method, ReferenceArgs, ReferenceCliError, integrator};
 use super::suite_report::{csv, heat_map, markdown};
+use crate::dual::Terms;
 use crate::linear_image::Image;
 use crate::reference::attribution::{Aovs, Split};
 use crate::reference::metrics::{BLOCK, MASK_THRESHOLD, block_rel_rmse, compare};
@@ -30,17 +31,20 @@ pub enum SuiteMethod {
     Single,
     /// Offline dual scattering, the project's derived form (the default model).
     Dual,
-    /// Offline dual scattering with the paper's printed f_back normalisation.
+    /// Offline dual with the paper's straight-ray global term (`reference --method dual-straight`).
+    DualStraight,
+    /// Offline dual scattering in the paper's published form: its printed f_back normalisation, A_1 + A_3 and
+    /// the straight-ray global term.
     DualPrinted,
     /// Offline dual scattering with the paper's voxel grid of shadow paths (0.5 cm cells).
     DualGrid,
     /// Offline dual scattering with the real-time renderer's deep opacity maps (`--layers`, `--map-resolution`).
     DualMaps,
-    /// Offline dual scattering with forward light along the specular cone (`reference --method dual-cone`).
-    DualCone,
-    /// The real-time renderer (GPU, headless), converged over `--realtime-samples` jittered samples, without the
-    /// head sphere (the CPU renderers have no head).
+    /// The real-time renderer (GPU, headless), converged over `--realtime-samples` jittered samples, with its
+    /// default terms (the straight ray, [`crate::render::luts::REALTIME_TERMS`]) and the scene's head.
     Realtime,
+    /// The real-time renderer with the forward light along the cone (the offline default's model).
+    RealtimeCone,
 }
 
 impl SuiteMethod {
@@ -52,8 +56,8 @@ impl SuiteMethod {
             Self::DualPrinted => (Method::Dual, true),
             Self::DualGrid => (Method::DualGrid, false),
             Self::DualMaps => (Method::DualMaps, false),
-            Self::DualCone => (Method::DualCone, false),
-            Self::Realtime => return None,
+            Self::DualStraight => (Method::DualStraight, false),
+            Self::Realtime | Self::RealtimeCone => return None,
         })
     }
 
@@ -65,8 +69,9 @@ impl SuiteMethod {
             Self::DualPrinted => "dual-printed",
             Self::DualGrid => "dual-grid",
             Self::DualMaps => "dual-maps",
-            Self::DualCone => "dual-cone",
+            Self::DualStraight => "dual-straight",
             Self::Realtime => "realtime",
+            Self::RealtimeCone => "realtime-cone",
         }
     }
 }
@@ -78,7 +83,7 @@ pub struct SuiteArgs {
     #[arg(long, num_args = 1..)]
     pub scenes: Vec<PathBuf>,
     /// Methods to compare.
-    #[arg(long, value_enum, num_args = 1.., default_values_t = [SuiteMethod::Single, SuiteMethod::Dual, SuiteMethod::DualPrinted])]
+    #[arg(long, value_enum, num_args = 1.., default_values_t = [SuiteMethod::Single, SuiteMethod::Dual, SuiteMethod::DualStraight, SuiteMethod::DualPrinted])]
     pub methods: Vec<SuiteMethod>,
     /// Samples per pixel of each method.
     #[arg(long, default_value_t = 16)]
@@ -332,7 +337,8 @@ fn run_scene(
         r.spp, reference.noise
     )
     .map_err(ReferenceCliError::Stdout)?;
-    let mut dual_image: Option<Image> = None;
+    // Offline dual of each model, for the real-time rows: the straight ray's and the cone's.
+    let (mut dual_image, mut straight_image): (Option<Image>, Option<Image>) = (None, None);
     for &method in &args.methods {
         let file = dir.join(format!("{}.exr", method.name()));
         let start = Instant::now();
@@ -346,7 +352,14 @@ fn run_scene(
                 let test = render(&scene, integrator(&a, &scene)?.as_ref(), args.spp, 1, 1, |_| {});
                 (test.image, test.aovs.sums(hair))
             }
-            None => (realtime(path, &desc, &scene, args)?, Default::default()),
+            None => {
+                let terms = if method == SuiteMethod::RealtimeCone {
+                    Terms::DUAL
+                } else {
+                    crate::render::luts::REALTIME_TERMS
+                };
+                (realtime(path, &desc, &scene, args, terms)?, Default::default())
+            }
         };
         let seconds = start.elapsed().as_secs_f64();
         image.write(&file)?;
@@ -362,10 +375,19 @@ fn run_scene(
             ))
         };
         let (m, block) = against(&r.image)?;
-        let against_dual = match (&dual_image, method) {
-            (Some(dual), SuiteMethod::Realtime | SuiteMethod::DualMaps) => {
-                if method == SuiteMethod::Realtime {
-                    write_side_by_side(&dir.join("side_by_side.png"), [&image, dual, &r.image], &r.coverage)?;
+        let model = match method {
+            SuiteMethod::Realtime => straight_image.as_ref().or(dual_image.as_ref()),
+            SuiteMethod::RealtimeCone | SuiteMethod::DualMaps => dual_image.as_ref(),
+            _ => None,
+        };
+        let against_dual = match model {
+            Some(dual) => {
+                if matches!(method, SuiteMethod::Realtime | SuiteMethod::RealtimeCone) {
+                    let file = match method {
+                        SuiteMethod::RealtimeCone => "side_by_side_cone.png",
+                        _ => "side_by_side.png",
+                    };
+                    write_side_by_side(&dir.join(file), [&image, dual, &r.image], &r.coverage)?;
                 }
                 let (m, block) = against(dual)?;
                 Some((m.bias_overall, block))
@@ -389,8 +411,10 @@ fn run_scene(
             lit_light_side: path_terms[8].element_sum() / path_total.max(1e-20),
             against_dual,
         };
-        if method == SuiteMethod::Dual {
-            dual_image = Some(image);
+        match method {
+            SuiteMethod::Dual => dual_image = Some(image),
+            SuiteMethod::DualStraight => straight_image = Some(image),
+            _ => {}
         }
         writeln!(
             out,
@@ -423,8 +447,15 @@ fn write_side_by_side(
 /// The scene through the real-time renderer at the suite's resolution (`desc`, its strands and fibre already
 /// loaded in `scene`), converged over `--realtime-samples`, with the suite's deep-opacity layers and map
 /// resolution, and the scene's head.
-fn realtime(path: &Path, desc: &Scene, scene: &ReferenceScene, args: &SuiteArgs) -> Result<Image, ReferenceCliError> {
+fn realtime(
+    path: &Path,
+    desc: &Scene,
+    scene: &ReferenceScene,
+    args: &SuiteArgs,
+    terms: Terms,
+) -> Result<Image, ReferenceCliError> {
     let mut request = RenderRequest::new(desc, (*scene.strands).clone(), scene.fiber.clone());
+    request.look.terms = terms;
     request.head = scene.head;
     request.samples = args.realtime_samples;
     request.deep_opacity.resolution = args.map_resolution;

@@ -1,7 +1,8 @@
-//! Forward light along the specular cone: the estimator behind `--method dual-cone`, which replaces dual's
-//! straight-ray global term. Dual gives a lit fibre no forward light at all (only direct light and d_b f_back
-//! from the hair behind it), and gives a shadowed one T_f = d_f Π a_f along its straight shadow ray, the full
-//! forward light of every fibre it crosses, as if nothing of it spread sideways (d_f standing in for the balance).
+//! Forward light along the specular cone: the default model's global term ([`Terms::cone_forward`]), in place
+//! of the paper's straight-ray T_f ([`Terms::STRAIGHT`]). The paper gives a lit fibre no forward light at all
+//! (only direct light and d_b f_back from the hair behind it), and gives a shadowed one T_f = d_f Π a_f along
+//! its straight shadow ray, the full forward light of every fibre it crosses, as if nothing of it spread
+//! sideways (d_f standing in for the balance).
 //!
 //! Light scattered by a fibre leaves on its specular cone: it keeps its component along the fibre and turns
 //! about it by an azimuthal deflection δ from straight on. Where strands run locally parallel, the forward
@@ -12,12 +13,15 @@
 //! ω(δ) = (ω_i·u) u + cos δ ω_⊥ + sin δ (u × ω_⊥),    ω_⊥ = ω_i − (ω_i·u) u,
 //! ```
 //!
-//! and k is the first fibre on that ray. One sample of δ, weighted by how much forward light a fibre sends at
-//! that deflection, w(δ) = Σ_p N_p(θ_i, π + δ) / mean_{|δ|<π/2} Σ_p N_p(θ_i, π + δ), and one ray along ω(δ) give
-//! an unbiased estimate of that light: nothing if the ray meets no fibre; otherwise k's forward albedo a_f(θ_k)
-//! times the light k receives, dual's own answer for k (1 if k's shadow ray is clear, else d_f Π a_f along it),
-//! times x's response to light from ω(δ): its own N_p at that azimuth (the last deflection is sampled, so no
-//! N^G), M_p widened by β_f²(θ_k) plus k's path's Σ β_f², and its local backscatter d_b f_back^sc.
+//! and k is the first fibre on that ray. Weighted by how much forward light a fibre sends at that deflection,
+//! w(δ) = Σ_p N_p(θ_i, π + δ) / mean_{|δ|<π/2} Σ_p N_p(θ_i, π + δ), the light arriving along ω(δ) is nothing if
+//! the ray meets no fibre; otherwise k's forward albedo a_f(θ_k) times the light k receives, dual's own answer
+//! for k (1 if k's shadow ray is clear, else d_f Π a_f along it), times x's response to light from ω(δ): its
+//! own N_p at that azimuth (the deflection is integrated here, so no N^G), M_p widened by β_f²(θ_k) plus k's
+//! path's Σ β_f², and its local backscatter d_b f_back^sc. Offline (`reference --method dual`) one δ and one
+//! traced ray per sample and light estimate it without bias; with the hair as a density (the deep opacity
+//! maps: [`cone_through_medium`], the real-time renderer's model and `--method dual-maps`) δ is a quadrature
+//! and the first fibre a march.
 //!
 //! A lone fibre at distance ℓ and width w is met over an angle w/ℓ, so it lights x by a_f w/(π ℓ) (uniform N):
 //! the fan of its forward light, thinning as 1/ℓ, where the straight ray gives d_f a_f whatever ℓ is.
@@ -25,7 +29,9 @@
 use glam::Vec3;
 use std::f32::consts::PI;
 
-use super::shading::{BackscatterNorm, Terms, backscatter, widened_lobes};
+use super::shading::{
+    BackscatterNorm, ShadeTerms, ShadowPath, Terms, backscatter, received, shade_terms_with, widened_lobes,
+};
 use super::tables::{DualTables, lerp_theta, lerp_theta_phi};
 use crate::fiber::cross_section::N_LOBES;
 use crate::fiber::frame::FiberAngles;
@@ -47,36 +53,27 @@ fn forward_density(t: &DualTables, theta: f32, delta: f32) -> f32 {
         .sum()
 }
 
-/// The forward deflection density's mean on |δ| < π/2 at each θ node of the tables, computed once: the density
-/// is linear in θ between nodes, so its mean at any θ is the same interpolation of these.
-#[derive(Clone, Debug, PartialEq)]
-pub struct DeflectionWeights {
-    /// Per θ node, the mean (splatted over RGB to interpolate as the tables do).
-    means: Vec<Vec3>,
+/// The forward deflection density's mean on |δ| < π/2 at each θ node of the tables (midpoint rule,
+/// [`DEFLECTION_NODES`] points; [`DualTables::forward_density_mean`]). The density is linear in θ between
+/// nodes, so its mean at any θ is the same interpolation of these.
+pub(super) fn forward_density_means(t: &DualTables) -> Vec<Vec3> {
+    (0..t.dims.theta)
+        .map(|k| {
+            let theta = t.dims.theta_at(k);
+            let nodes = (0..DEFLECTION_NODES).map(|j| (j as f32 + 0.5) / DEFLECTION_NODES as f32 - 0.5);
+            Vec3::splat(nodes.map(|u| forward_density(t, theta, u * PI)).sum::<f32>() / DEFLECTION_NODES as f32)
+        })
+        .collect()
 }
 
-impl DeflectionWeights {
-    /// The means for tables `t` (midpoint rule, [`DEFLECTION_NODES`] points).
-    pub fn of(t: &DualTables) -> Self {
-        let means = (0..t.dims.theta)
-            .map(|k| {
-                let theta = t.dims.theta_at(k);
-                let nodes = (0..DEFLECTION_NODES).map(|j| (j as f32 + 0.5) / DEFLECTION_NODES as f32 - 0.5);
-                Vec3::splat(nodes.map(|u| forward_density(t, theta, u * PI)).sum::<f32>() / DEFLECTION_NODES as f32)
-            })
-            .collect();
-        Self { means }
-    }
-
-    /// w(δ): the forward deflection density at light inclination `theta`, over its mean on |δ| < π/2 (so a
-    /// uniform δ weighted by it samples the density). 0 where the fibre sends nothing forward.
-    pub fn weight(&self, t: &DualTables, theta: f32, delta: f32) -> f32 {
-        let mean = lerp_theta(&t.dims, &self.means, theta).x;
-        if mean > 0.0 {
-            forward_density(t, theta, delta) / mean
-        } else {
-            0.0
-        }
+/// w(δ): the forward deflection density at light inclination `theta`, over its mean on |δ| < π/2 (so a uniform
+/// δ weighted by it samples the density). 0 where the fibre sends nothing forward.
+pub fn deflection_weight(t: &DualTables, theta: f32, delta: f32) -> f32 {
+    let mean = lerp_theta(&t.dims, &t.forward_density_mean, theta).x;
+    if mean > 0.0 {
+        forward_density(t, theta, delta) / mean
+    } else {
+        0.0
     }
 }
 
@@ -121,6 +118,105 @@ pub fn cone_response(
         Vec3::ZERO
     };
     (crossing.a_f * own, crossing.a_f * back)
+}
+
+/// Deflections of the quadrature over δ in [`cone_through_medium`]: the midpoint rule on |δ| < π/2, each
+/// point weighted by w(δ).
+pub const CONE_DEFLECTIONS: usize = 4;
+/// Steps of the march along each turned ray in [`cone_through_medium`], geometric in distance.
+pub const CONE_STEPS: usize = 6;
+
+/// The hair around a point as a density, not as fibres (the deep opacity maps): what a turned ray meets there.
+pub trait HairMedium {
+    /// At `q`: the shadow path from `q` to the light, and the fibres a ray crosses over a length `len` of it
+    /// there. With locally parallel strands a turned ray crosses as many per length as the light's own ray
+    /// (turning keeps its angle to the strands), so this is the count's growth over `len` along the light.
+    fn at(&self, q: Vec3, len: f32) -> (ShadowPath, f32);
+}
+
+/// The distances a march along a turned ray covers, scene units: from `first` (past the shaded fibre) to
+/// `last` (the hair's extent), in [`CONE_STEPS`] steps of equal ratio.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConeMarch {
+    /// Start, > 0.
+    pub first: f32,
+    /// End, > `first`.
+    pub last: f32,
+}
+
+/// The forward light along the specular cone at a fibre at `p` (unit `tangent`, unit view `wo`) lit from unit
+/// `wi`, with the hair as a density (`medium`): the module's estimator with δ by quadrature and the first fibre
+/// met by a march instead of a ray. Along each turned ray the fibre is met between t_j and t_{j+1} with
+/// probability e^{−τ_j}(1 − e^{−Δτ_j}) (τ_j the crossings before t_j), and the light it received is dual's own
+/// answer for its shadow path there ([`received`], every fibre at θ_i as the maps' count model takes them); the
+/// fibre's response is taken once per δ, at the met light's mean variance. The fibre's own response and its
+/// local backscatter apart (1/sr, RGB); multiply by cos θ_i and E.
+#[allow(clippy::too_many_arguments)]
+pub fn cone_through_medium(
+    t: &DualTables,
+    (p, tangent, wo): (Vec3, Vec3, Vec3),
+    wi: Vec3,
+    march: ConeMarch,
+    medium: &impl HairMedium,
+    terms: Terms,
+    norm: BackscatterNorm,
+) -> (Vec3, Vec3) {
+    let tangent = tangent.normalize();
+    let theta_i = wi.dot(tangent).clamp(-1.0, 1.0).asin();
+    let crossing = Crossing::of(t, theta_i);
+    let ratio = (march.last / march.first).max(1.0).powf(1.0 / CONE_STEPS as f32);
+    let (mut own_sum, mut back_sum) = (Vec3::ZERO, Vec3::ZERO);
+    for k in 0..CONE_DEFLECTIONS {
+        let delta = ((k as f32 + 0.5) / CONE_DEFLECTIONS as f32 - 0.5) * PI;
+        let w = deflection_weight(t, theta_i, delta);
+        if w <= 0.0 {
+            continue;
+        }
+        let dir = turned(wi, tangent, delta).normalize();
+        let (mut tau, mut light, mut spread, mut near) = (0.0f32, Vec3::ZERO, 0.0, march.first);
+        for _ in 0..CONE_STEPS {
+            let far = near * ratio;
+            let (path, crossings) = medium.at(p + dir * (0.5 * (near + far)), far - near);
+            let meet = (-tau).exp() * -(-crossings.max(0.0)).exp_m1();
+            let (e, e_spread) = received(t, path, theta_i);
+            (light, spread) = (light + meet * e, spread + meet * e_spread);
+            tau += crossings.max(0.0);
+            near = far;
+        }
+        let mean = light.element_sum() / 3.0;
+        if mean <= 0.0 {
+            continue;
+        }
+        let a = FiberAngles::from_world(tangent, dir, wo);
+        let (own, back) = cone_response(t, a, crossing, spread / mean, terms, norm);
+        let scale = light * (w / CONE_DEFLECTIONS as f32);
+        own_sum += own * scale;
+        back_sum += back * scale;
+    }
+    (own_sum, back_sum)
+}
+
+/// Dual's F term by term at a fibre at `p` (unit `tangent`, unit view `wo`) lit from unit `wi` through
+/// `path`, in the hair `medium`: [`shade_terms_with`], and with [`Terms::along_cone`] the forward light along
+/// the cone through the medium ([`cone_through_medium`]). What the real-time renderer shades per light, with
+/// the deep opacity maps as the medium (the CPU twin of `shade_lit` in `shaders/hair/cone.wgsl`).
+#[allow(clippy::too_many_arguments)]
+pub fn shade_in_medium(
+    t: &DualTables,
+    (p, tangent, wo): (Vec3, Vec3, Vec3),
+    wi: Vec3,
+    path: ShadowPath,
+    march: ConeMarch,
+    medium: &impl HairMedium,
+    terms: Terms,
+    norm: BackscatterNorm,
+) -> ShadeTerms {
+    let own = shade_terms_with(t, FiberAngles::from_world(tangent, wi, wo), path, terms, norm);
+    if !terms.along_cone() {
+        return own;
+    }
+    let (light, back) = cone_through_medium(t, (p, tangent, wo), wi, march, medium, terms, norm);
+    own.with_cone_light(path.shadowed(), light, back)
 }
 
 #[cfg(test)]
@@ -175,6 +271,59 @@ mod tests {
         );
     }
 
+    /// A medium of `density` fibres per unit length whose fibres all see the light clear.
+    struct Uniform {
+        density: f32,
+    }
+
+    impl HairMedium for Uniform {
+        fn at(&self, _: Vec3, len: f32) -> (ShadowPath, f32) {
+            (ShadowPath::poisson(0.0), self.density * len)
+        }
+    }
+
+    /// The march meets a fibre on a turned ray with the probability the density gives, 1 − e^{−ρ(last − first)}:
+    /// an empty medium sends no cone light, and a lit medium's light grows with its density towards the
+    /// quadrature of a_f w(δ) × the fibre's own response (every turned ray meeting a lit fibre).
+    #[test]
+    fn the_march_meets_fibres_as_the_density_says() {
+        let t = bake_tables(&FiberParams::default(), TableDims::default());
+        let (p, u, wo, wi) = (Vec3::ZERO, Vec3::Y, Vec3::Z, Vec3::new(0.6, 0.3, -0.74).normalize());
+        let march = ConeMarch { first: 1e-4, last: 0.1 };
+        let light = |density| {
+            let (own, back) = cone_through_medium(
+                &t,
+                (p, u, wo),
+                wi,
+                march,
+                &Uniform { density },
+                Terms::DUAL,
+                BackscatterNorm::Derived,
+            );
+            own + back
+        };
+        assert_eq!(light(0.0), Vec3::ZERO, "no hair, no cone light");
+        let theta = wi.dot(u).asin();
+        let crossing = Crossing::of(&t, theta);
+        let full: Vec3 = (0..CONE_DEFLECTIONS)
+            .map(|k| {
+                let delta = ((k as f32 + 0.5) / CONE_DEFLECTIONS as f32 - 0.5) * PI;
+                let a = FiberAngles::from_world(u, turned(wi, u, delta), wo);
+                let (own, back) = cone_response(&t, a, crossing, 0.0, Terms::DUAL, BackscatterNorm::Derived);
+                (own + back) * deflection_weight(&t, theta, delta) / CONE_DEFLECTIONS as f32
+            })
+            .sum();
+        let met = |density: f32| 1.0 - (-density * (march.last - march.first)).exp();
+        for density in [5.0, 30.0, 1e4] {
+            let got = light(density);
+            let want = full * met(density);
+            assert!(
+                (got - want).abs().max_element() < 1e-4 * want.max_element(),
+                "density {density}: {got} vs {want}"
+            );
+        }
+    }
+
     /// w(δ) has unit mean over the forward half circle (it reweights a uniform δ into the fibre's density)
     /// and peaks straight on for a light, low-absorbing fibre, whose forward light is TT.
     #[test]
@@ -187,15 +336,14 @@ mod tests {
             ..FiberParams::default()
         };
         let t = bake_tables(&params, TableDims::default());
-        let w = DeflectionWeights::of(&t);
         let n = 2000;
         for theta in [0.0, 0.5, 1.2] {
             let mean = (0..n)
-                .map(|j| w.weight(&t, theta, ((j as f32 + 0.5) / n as f32 - 0.5) * PI))
+                .map(|j| deflection_weight(&t, theta, ((j as f32 + 0.5) / n as f32 - 0.5) * PI))
                 .sum::<f32>()
                 / n as f32;
             assert!((mean - 1.0).abs() < 0.01, "mean of w at θ = {theta}: {mean}");
         }
-        assert!(w.weight(&t, 0.2, 0.0) > 1.5 * w.weight(&t, 0.2, 1.4));
+        assert!(deflection_weight(&t, 0.2, 0.0) > 1.5 * deflection_weight(&t, 0.2, 1.4));
     }
 }

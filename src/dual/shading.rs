@@ -12,6 +12,9 @@
 //! F_scatter    = s · T_f · (f_s^sc + d_b f_back^sc)
 //! L_o          = (F_direct + F_scatter) cos θ_i L_light
 //! ```
+//! That F_scatter is the paper's ([`Terms::STRAIGHT`]). The default ([`Terms::DUAL`], `cone_forward`) replaces
+//! it, at lit and shadowed fibres alike, by the forward light along the specular cone from the hair around the
+//! fibre ([`crate::dual::neighbours`]), which needs the hair and so is added by the caller.
 //! Normalisation, derived rather than copied: every lobe here has unit area over θ_i (½g in θ_h, as the
 //! fibre's M_p), so that ∫ S cos θ_i dω_i is an energy fraction. f_back's azimuthal shape (1 + cos φ)/(2π)
 //! has unit mean over the circle, so ∫ f_back cos θ_i dω_i ≈ 2π · A_b/(4π) · 2 = A_b: the backscattered energy
@@ -77,21 +80,39 @@ pub struct Terms {
     pub global_forward: bool,
     /// A_b over all orders in a random volume (`series::medium_all_orders`) instead of the paper's A_1 + A_3.
     pub all_orders: bool,
+    /// The global forward light taken along the specular cone from the hair around the fibre, at lit and
+    /// shadowed fibres alike ([`crate::dual::neighbours`]), instead of the paper's T_f along the straight
+    /// shadow ray (shadowed fibres only). [`shade_terms_with`] leaves that light out; the caller, who has the
+    /// hair, adds it ([`ShadeTerms::with_cone_light`]).
+    pub cone_forward: bool,
 }
 
 impl Terms {
-    /// Full dual scattering, with A_b over all orders (the default; `all_orders: false` is the paper's A_1 + A_3).
+    /// Full dual scattering, with A_b over all orders and the forward light along the cone (the default;
+    /// `all_orders: false` is the paper's A_1 + A_3).
     pub const DUAL: Terms = Terms {
         local_backscatter: true,
         global_forward: true,
         all_orders: true,
+        cone_forward: true,
+    };
+    /// [`Terms::DUAL`] with the paper's global term: T_f along the straight shadow ray.
+    pub const STRAIGHT: Terms = Terms {
+        cone_forward: false,
+        ..Terms::DUAL
     };
     /// Single scattering with hard shadows through the hair.
     pub const SINGLE: Terms = Terms {
         local_backscatter: false,
         global_forward: false,
         all_orders: false,
+        cone_forward: false,
     };
+
+    /// Whether the global forward light comes along the cone (and so from the caller).
+    pub fn along_cone(self) -> bool {
+        self.global_forward && self.cone_forward
+    }
 }
 
 impl Default for Terms {
@@ -104,6 +125,18 @@ impl ShadowPath {
     /// n expected crossings of fibres far thinner than a map texel (Poisson crossings).
     pub fn poisson(n: f32) -> Self {
         ShadowPath::Count { n, coverage: 0.0 }
+    }
+
+    /// s, the share of the light that crossed hair ([`resolve`]): 1 − (1 − c)^{n/c} for a count, clamp(n, 0, 1)
+    /// for a traced path.
+    pub fn shadowed(self) -> f32 {
+        match self {
+            ShadowPath::Count { n, coverage } => {
+                let c = coverage.clamp(COVERAGE_RANGE.0, COVERAGE_RANGE.1);
+                -(n.max(0.0) / c * (-c).ln_1p()).exp_m1()
+            }
+            ShadowPath::Accumulated { n, .. } => n.clamp(0.0, 1.0),
+        }
     }
 }
 
@@ -151,6 +184,14 @@ fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32) -> (f32, Vec3, f32) {
             sigma_f2.max(0.0),
         ),
     }
+}
+
+/// The light a fibre receives from the light per unit of the light's own, as dual answers it for the shadow path
+/// `path` at inclination `theta_i`: (1 − s) + s T_f (RGB), and s T̄_f σ_f² (the variance that light carries,
+/// T̄_f the channel mean, radians²), so that a sum of such answers gives a light-weighted mean variance.
+pub fn received(t: &DualTables, path: ShadowPath, theta_i: f32) -> (Vec3, f32) {
+    let (s, tf, sigma_f2) = resolve(t, path, theta_i);
+    ((1.0 - s) + s * tf, s * tf.element_sum() / 3.0 * sigma_f2)
 }
 
 /// The form of the local backscatter f_back.
@@ -222,6 +263,16 @@ impl ShadeTerms {
         self.direct + self.lit_multiple + self.shadowed_forward + self.shadowed_back
     }
 
+    /// These terms with the forward light along the cone added (`own`: the fibre's own response to it, `back`:
+    /// its local backscatter; [`crate::dual::neighbours`]) at a fibre a share `s` of whose direct light
+    /// crossed hair: the lit share's part is local multiple scattering, the rest global.
+    pub fn with_cone_light(mut self, s: f32, own: Vec3, back: Vec3) -> Self {
+        self.lit_multiple += (1.0 - s) * (own + back);
+        self.shadowed_forward += s * own;
+        self.shadowed_back += s * back;
+        self
+    }
+
     /// The terms as an array in the order of the fields.
     pub fn to_array(self) -> [Vec3; 4] {
         [
@@ -263,7 +314,7 @@ pub fn shade_terms_with(
         },
         ..ShadeTerms::default()
     };
-    if terms.global_forward && s > 0.0 {
+    if terms.global_forward && !terms.cone_forward && s > 0.0 {
         out.shadowed_forward = s * tf * widened_lobes(t, &t.azimuthal_global, a, sigma_f2);
         if local {
             let pi = if norm == BackscatterNorm::Printed { PI } else { 1.0 };

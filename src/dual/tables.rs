@@ -107,6 +107,9 @@ pub struct DualTables {
     pub azimuthal: [Vec<Vec3>; N_LOBES],
     /// N^G_p(θ, Δφ) = (1/π)∫_{Δφ−π/2}^{Δφ+π/2} N_p(θ, ψ) dψ: N_p seen through the isotropic forward spread.
     pub azimuthal_global: [Vec<Vec3>; N_LOBES],
+    /// Per θ, the mean over |δ| < π/2 of the forward deflection density Σ_p N_p(θ, π + δ) (channels summed,
+    /// splatted over RGB): the normaliser of the cone's w(δ) ([`super::neighbours::deflection_weight`]).
+    pub forward_density_mean: Vec<Vec3>,
 }
 
 /// One channel's inputs to the backscatter closed forms (a_f, a_b clamped to [`MAX_ATTENUATION`]).
@@ -279,6 +282,7 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
         sigma_b2: Vec::with_capacity(n),
         azimuthal_global: std::array::from_fn(|_| Vec::with_capacity(n * dims.phi)),
         azimuthal: [Vec::new(), Vec::new(), Vec::new(), Vec::new()],
+        forward_density_mean: Vec::new(),
     };
     for k in 0..n {
         let theta = dims.theta_at(k);
@@ -347,5 +351,6 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
         }
     }
     t.azimuthal = azimuthal;
+    t.forward_density_mean = super::neighbours::forward_density_means(&t);
     t
 }

@@ -40,9 +40,6 @@ pub struct OfflineDual {
     grid: Option<ShadowGrid>,
     /// Per light: its deep opacity maps, when they replace the traced shadow rays.
     maps: Option<Vec<LightMaps>>,
-    /// With forward light along the specular cone from the first fibre met ([`crate::dual::neighbours`]): the
-    /// tables' forward deflection weights.
-    cone: Option<neighbours::DeflectionWeights>,
 }
 
 impl OfflineDual {
@@ -58,24 +55,16 @@ impl OfflineDual {
             norm: BackscatterNorm::Derived,
             grid: None,
             maps: None,
-            cone: None,
         }
     }
 
-    /// Forward light along the specular cone ([`crate::dual::neighbours`]; `--method dual-cone`): at every fibre,
-    /// lit or not, the last forward deflection sampled and the light taken from the first fibre met that way,
-    /// instead of T_f along the straight shadow ray; with traced shadow rays only (not the grid or maps).
-    pub fn cone_forward(mut self) -> Self {
-        self.cone = Some(neighbours::DeflectionWeights::of(&self.tables));
-        self
-    }
-
     /// Chooses the f_back form (default [`BackscatterNorm::Derived`]); [`BackscatterNorm::Printed`] also takes
-    /// the paper's A_1 + A_3, so that it is the paper's published local term.
+    /// the paper's A_1 + A_3 and its straight-ray global term, so that it is the paper's published form.
     pub fn backscatter_norm(mut self, norm: BackscatterNorm) -> Self {
         self.norm = norm;
         if norm == BackscatterNorm::Printed {
             self.terms.all_orders = false;
+            self.terms.cone_forward = false;
         }
         self
     }
@@ -104,7 +93,6 @@ impl OfflineDual {
     #[allow(clippy::too_many_arguments)]
     fn cone_sample(
         &self,
-        weights: &neighbours::DeflectionWeights,
         scene: &ReferenceScene,
         (p, tangent, wo): (Vec3, Vec3, Vec3),
         wi: Vec3,
@@ -132,7 +120,7 @@ impl OfflineDual {
         let a = FiberAngles::from_world(tangent, dir, wo);
         let (own, back) =
             neighbours::cone_response(&self.tables, a, crossing, upstream.sigma_f2, self.terms, self.norm);
-        let scale = weights.weight(&self.tables, wi.dot(tangent).clamp(-1.0, 1.0).asin(), delta) * field;
+        let scale = neighbours::deflection_weight(&self.tables, wi.dot(tangent).clamp(-1.0, 1.0).asin(), delta) * field;
         ((own * scale, back * scale), 2)
     }
 
@@ -186,22 +174,28 @@ impl Integrator for OfflineDual {
                 continue;
             }
             let path = self.shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment);
+            let at = (p, tangent, -ray.dir);
             let a = FiberAngles::from_world(tangent, wi, -ray.dir);
-            let mut terms = shade_terms_with(&self.tables, a, path, self.terms, self.norm);
-            if let Some(weights) = self
-                .cone
-                .as_ref()
-                .filter(|_| self.terms.global_forward && self.grid.is_none() && self.maps.is_none())
-            {
-                let ((own, back), traced) =
-                    self.cone_sample(weights, scene, (p, tangent, -ray.dir), wi, dist, hit.segment, rng);
-                if matches!(path, ShadowPath::Accumulated { n, .. } if n == 0.0) {
-                    terms.lit_multiple += own + back;
-                } else {
-                    (terms.shadowed_forward, terms.shadowed_back) = (own, back);
+            let terms = match self.maps.as_ref().map(|m| &m[i]) {
+                Some(maps) => {
+                    let fibre = &bvh.segments[hit.segment as usize];
+                    let march = neighbours::ConeMarch {
+                        first: fibre.r0 + fibre.r1,
+                        last: maps.span(),
+                    };
+                    neighbours::shade_in_medium(&self.tables, at, wi, path, march, maps, self.terms, self.norm)
                 }
-                rays += traced;
-            }
+                None => {
+                    let own = shade_terms_with(&self.tables, a, path, self.terms, self.norm);
+                    if self.terms.along_cone() {
+                        let ((light, back), traced) = self.cone_sample(scene, at, wi, dist, hit.segment, rng);
+                        rays += traced;
+                        own.with_cone_light(path.shadowed(), light, back)
+                    } else {
+                        own
+                    }
+                }
+            };
             for (acc, term) in split.terms.iter_mut().zip(terms.to_array()) {
                 *acc += term * a.theta_i.cos() * irradiance;
             }

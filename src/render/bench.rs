@@ -11,7 +11,7 @@ use bevy::prelude::*;
 
 use super::deep_opacity::{DeepOpacityMaps, DeepOpacityRebuilds, DomAccumulate};
 use super::headless::{RenderError, RenderRequest, settle};
-use super::luts::{HairLook, TableBakes};
+use super::luts::{HairLook, REALTIME_TERMS, TableBakes};
 use super::progressive::Progressive;
 use super::session::timed_app;
 use crate::dual::Terms;
@@ -23,12 +23,16 @@ pub struct FrameCosts {
     pub dual_ms: f32,
     /// Single scattering with the same deep-opacity shadows, nothing moving.
     pub single_ms: f32,
+    /// Dual with the forward light along the cone ([`Terms::DUAL`]) instead of the default straight ray.
+    pub cone_ms: f32,
     /// Every light's depth pass (pass 1) alone, per frame, main view off, minus the empty frame.
     pub depth_pass_ms: f32,
     /// Every light's whole rebuild (pass 1 + all layer passes), per frame, main view off, minus the empty frame.
     pub rebuild_ms: f32,
     /// Median over the rounds of each round's dual / single (measured back to back).
     pub dual_over_single: f32,
+    /// Median over the rounds of each round's cone / dual: what the cone's march costs.
+    pub cone_over_dual: f32,
     /// Median over the rounds of each round's rebuild / depth pass (measured back to back).
     pub rebuild_over_depth_pass: f32,
     /// Bakes started during the idle dual frames (must be 0).
@@ -189,8 +193,11 @@ pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<F
         settle(&mut app)?;
         let single = mean_frame_ms(&mut app, frames);
         app.world_mut().resource_mut::<HairLook>().terms = Terms::DUAL;
+        settle(&mut app)?;
+        let cone = mean_frame_ms(&mut app, frames);
+        app.world_mut().resource_mut::<HairLook>().terms = REALTIME_TERMS;
         let (depth_pass, rebuild) = pass_costs(&mut app, frames)?;
-        rows.push([dual, single, depth_pass, rebuild]);
+        rows.push([dual, single, depth_pass, rebuild, cone]);
     }
     let converged_ms = converged_frame_ms(&mut app, frames);
     drop(app);
@@ -199,9 +206,11 @@ pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<F
     Ok(FrameCosts {
         dual_ms: column(0),
         single_ms: column(1),
+        cone_ms: column(4),
         depth_pass_ms: column(2),
         rebuild_ms: column(3),
         dual_over_single: median(rows.iter().map(|r| r[0] / r[1]).collect()),
+        cone_over_dual: median(rows.iter().map(|r| r[4] / r[0]).collect()),
         rebuild_over_depth_pass: median(rows.iter().map(|r| r[3] / r[2].max(1e-3)).collect()),
         idle_bakes,
         idle_rebuilds,

@@ -13,6 +13,7 @@ fn fixed(x: f32) -> u32 {
     (x * COUNT_SCALE + 0.5) as u32
 }
 use crate::dual::ShadowPath;
+use crate::dual::neighbours::HairMedium;
 use crate::strands::Strands;
 use crate::strands::ribbons::ribbons;
 
@@ -239,30 +240,80 @@ impl LightMaps {
     /// expected crossing there (its texel share, min(1, width in texels)) is taken out of its layer's share.
     /// Nothing outside the map (or behind a point light).
     pub fn shadow_path(&self, world: Vec3, width: f32) -> ShadowPath {
-        let p = self.project(world + self.source.towards(world) * width);
+        let Some(texel) = self.texel_of(world + self.source.towards(world) * width) else {
+            return ShadowPath::poisson(0.0);
+        };
+        let mut n = texel.count(texel.dz);
+        let (k, t) = layer_position(texel.dz, texel.ends);
+        if texel.dz >= 0.0 && texel.counts[k] > 0.0 {
+            let own = (width / self.view.texel_at(texel.depth)).min(1.0);
+            n -= own.min(texel.counts[k]) * layer_share(t, texel.counts[k], texel.moments[k]);
+        }
+        texel.path(n)
+    }
+
+    /// The scene-unit depth of the hair along the light (the maps' view box).
+    pub fn span(&self) -> f32 {
+        self.view.span
+    }
+
+    /// The texel a world point falls in, unfixed, and the point's depth in it; `None` outside the map.
+    fn texel_of(&self, world: Vec3) -> Option<Texel<'_>> {
+        let p = self.project(world);
         let r = self.resolution as f32;
         if p.inv_w <= 0.0 || p.texel.x < 0.0 || p.texel.y < 0.0 || p.texel.x >= r || p.texel.y >= r {
-            return ShadowPath::poisson(0.0);
+            return None;
         }
         let at = (p.texel.y as u32 * self.resolution + p.texel.x as u32) as usize;
         let unfix = |words: &[u32; MAX_LAYERS]| words.map(|c| c as f32 / COUNT_SCALE);
-        let (l, counts) = (self.layers, unfix(&self.counts[at]));
-        let total: f32 = counts[..l].iter().sum();
-        let (dz, moments, ends) = (
-            p.depth - self.first_depth[at],
-            unfix(&self.moments[at]),
-            &self.ends[..l],
-        );
-        let mut n = layered_count(dz, &counts[..l], &moments[..l], ends);
-        let (k, t) = layer_position(dz, ends);
-        if dz >= 0.0 && counts[k] > 0.0 {
-            let own = (width / self.view.texel_at(p.depth)).min(1.0);
-            n -= own.min(counts[k]) * layer_share(t, counts[k], moments[k]);
-        }
+        Some(Texel {
+            counts: unfix(&self.counts[at])[..self.layers].to_vec(),
+            moments: unfix(&self.moments[at])[..self.layers].to_vec(),
+            ends: &self.ends[..self.layers],
+            overlap: self.overlaps[at] as f32 / COUNT_SCALE,
+            depth: p.depth,
+            dz: p.depth - self.first_depth[at],
+        })
+    }
+}
+
+/// One texel of the maps, unfixed, as seen from a point in it.
+struct Texel<'a> {
+    counts: Vec<f32>,
+    moments: Vec<f32>,
+    ends: &'a [f32],
+    overlap: f32,
+    /// The point's map depth.
+    depth: f32,
+    /// The point's depth past the texel's first hair.
+    dz: f32,
+}
+
+impl Texel<'_> {
+    /// The cumulative count at `dz` past the first hair.
+    fn count(&self, dz: f32) -> f32 {
+        layered_count(dz, &self.counts, &self.moments, self.ends)
+    }
+
+    /// The shadow path of `n` crossings of this texel's fibres.
+    fn path(&self, n: f32) -> ShadowPath {
         ShadowPath::Count {
             n: n.max(0.0),
-            coverage: mean_coverage(self.overlaps[at] as f32 / COUNT_SCALE, total),
+            coverage: mean_coverage(self.overlap, self.counts.iter().sum()),
         }
+    }
+}
+
+/// The maps as a density for the forward light along the cone: at a point, its shadow path and the count's
+/// growth over `len` along the light around it. Directional lights only look along one texel column; for a
+/// point light the depth axis stands in for the ray's.
+impl HairMedium for LightMaps {
+    fn at(&self, q: Vec3, len: f32) -> (ShadowPath, f32) {
+        let Some(texel) = self.texel_of(q) else {
+            return (ShadowPath::poisson(0.0), 0.0);
+        };
+        let grown = texel.count(texel.dz + 0.5 * len) - texel.count(texel.dz - 0.5 * len);
+        (texel.path(texel.count(texel.dz)), grown.max(0.0))
     }
 }
 

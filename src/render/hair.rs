@@ -203,7 +203,10 @@ pub fn hair_uniform(
             source: light.source.homogeneous(),
             power: light.power.extend(if view.is_some() { 1.0 } else { 0.0 }),
             depth_axis: view.map_or(Vec4::ZERO, |v| v.depth_axis),
-            texel: view.map_or(Vec2::ONE, |v| v.texel).extend(0.0).extend(0.0),
+            texel: view
+                .map_or(Vec2::ONE, |v| v.texel)
+                .extend(view.map_or(0.0, |v| v.span))
+                .extend(0.0),
         };
     }
     HairUniform {

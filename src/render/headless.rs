@@ -25,7 +25,7 @@ use super::lights::HairLight;
 use super::luts::{CurrentTables, HairLook};
 use super::material::{HairMaterial, HeadMaterial, MaterialOutput};
 use super::progressive::{DEFAULT_SAMPLES, Progressive, progressive_camera};
-use crate::dual::{TableDims, Terms};
+use crate::dual::TableDims;
 use crate::head::HeadSphere;
 use crate::scene::{Scene, SceneError};
 use crate::strands::groom::GroomRecipe;
@@ -197,7 +197,7 @@ impl RenderRequest {
             strands,
             look: HairLook {
                 fiber,
-                terms: Terms::DUAL,
+                terms: crate::render::luts::REALTIME_TERMS,
                 dims,
             },
             lights,

@@ -13,8 +13,9 @@ use crate::dual::{DualTables, TableDims, Terms, bake_tables};
 use crate::fiber::cross_section::N_LOBES;
 use crate::fiber::{Fiber, FiberParams};
 
-/// Rows over θ ahead of the azimuthal tables: a_f, β_f² (channel mean, in x), A_b paper, A_b all orders, Δ_b, σ_b².
-pub const THETA_ROWS: usize = 6;
+/// Rows over θ ahead of the azimuthal tables: a_f, β_f² (channel mean, in x), A_b paper, A_b all orders, Δ_b, σ_b²,
+/// the forward deflection density's mean.
+pub const THETA_ROWS: usize = 7;
 
 /// The packed buffer: `THETA_ROWS × n_θ` rows, then N_p and N^G_p as `[lobe][θ][φ]`, one vec4 (rgb, 0) each.
 pub fn pack_tables(t: &DualTables) -> Vec<[f32; 4]> {
@@ -22,7 +23,13 @@ pub fn pack_tables(t: &DualTables) -> Vec<[f32; 4]> {
     let mut out = Vec::with_capacity(THETA_ROWS * t.dims.theta + 2 * N_LOBES * t.dims.theta * t.dims.phi);
     out.extend(t.a_f.iter().map(|x| v(*x)));
     out.extend(t.beta_f2.iter().map(|x| v(Vec3::splat(x.element_sum() / 3.0))));
-    for row in [&t.a_b_paper, &t.a_b_all_orders, &t.delta_b, &t.sigma_b2] {
+    for row in [
+        &t.a_b_paper,
+        &t.a_b_all_orders,
+        &t.delta_b,
+        &t.sigma_b2,
+        &t.forward_density_mean,
+    ] {
         out.extend(row.iter().map(|x| v(*x)));
     }
     for table in t.azimuthal.iter().chain(&t.azimuthal_global) {
@@ -78,6 +85,11 @@ impl LobeConstants {
     }
 }
 
+/// The real-time renderer's default terms: dual with the paper's straight-ray global term. The forward light
+/// along the cone ([`Terms::DUAL`], the offline default) is closer to the path tracer but its march through the
+/// maps made a frame 7× as expensive on lavapipe (README, frame cost); the panel switches it on.
+pub const REALTIME_TERMS: Terms = Terms::STRAIGHT;
+
 /// What the artist is editing: the fibre, the shading terms and the table resolution.
 #[derive(Resource, Clone, Debug, PartialEq)]
 pub struct HairLook {
@@ -93,7 +105,7 @@ impl Default for HairLook {
     fn default() -> Self {
         Self {
             fiber: FiberParams::default(),
-            terms: Terms::DUAL,
+            terms: REALTIME_TERMS,
             dims: TableDims::default(),
         }
     }

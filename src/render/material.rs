@@ -25,7 +25,8 @@ pub struct GpuLight {
     pub power: Vec4,
     /// [`super::lights::MapView::depth_axis`].
     pub depth_axis: Vec4,
-    /// xy: [`super::lights::MapView::texel`]; zw unused.
+    /// xy: [`super::lights::MapView::texel`]; z: [`super::lights::MapView::span`], where the cone's march ends;
+    /// w unused.
     pub texel: Vec4,
 }
 
@@ -108,7 +109,7 @@ pub enum DebugView {
 impl Default for HairMaterialKey {
     fn default() -> Self {
         Self {
-            terms: Terms::DUAL,
+            terms: super::luts::REALTIME_TERMS,
             output: MaterialOutput::Radiance,
             true_width: false,
         }
@@ -130,6 +131,9 @@ impl HairMaterialKey {
         }
         if self.terms.all_orders {
             defs.push("DUAL_ALL_ORDERS");
+        }
+        if self.terms.along_cone() {
+            defs.push("DUAL_CONE_FORWARD");
         }
         if let MaterialOutput::Debug { view, remainder } = self.output {
             defs.push(match view {

@@ -20,7 +20,7 @@ pub const HEAD_MATERIAL: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-
 pub const PROGRESSIVE: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a06");
 
 /// WGSL libraries: (path for error messages, source). Pure ones (no Bevy imports) are validated by naga in tests.
-pub const LIBRARY: [(&str, &str); 5] = [
+pub const LIBRARY: [(&str, &str); 6] = [
     ("shaders/hair/types.wgsl", include_str!("../../shaders/hair/types.wgsl")),
     ("shaders/hair/fiber.wgsl", include_str!("../../shaders/hair/fiber.wgsl")),
     (
@@ -31,6 +31,7 @@ pub const LIBRARY: [(&str, &str); 5] = [
         "shaders/hair/deep_opacity.wgsl",
         include_str!("../../shaders/hair/deep_opacity.wgsl"),
     ),
+    ("shaders/hair/cone.wgsl", include_str!("../../shaders/hair/cone.wgsl")),
     (
         "shaders/hair/ribbon.wgsl",
         include_str!("../../shaders/hair/ribbon.wgsl"),

@@ -292,6 +292,10 @@ pub fn panel(
             ui.heading("Terms");
             ui.checkbox(&mut terms.local_backscatter, "local backscatter (d_b f_back)");
             ui.checkbox(&mut terms.global_forward, "global forward scattering");
+            ui.add_enabled(
+                terms.global_forward,
+                egui::Checkbox::new(&mut terms.cone_forward, "forward light along the cone"),
+            );
             ui.checkbox(&mut terms.all_orders, "A_b over all orders");
             if ui.button("single scattering only").clicked() {
                 terms = Terms::SINGLE;

@@ -144,8 +144,13 @@ pub fn configuration(terms: Terms, theta: usize, settings: &DeepOpacitySettings,
         k => format!("every {} strand", crate::cli::plan::ordinal(k)),
     };
     format!(
-        "{model}{} · {} layers · {}² · θ {theta} · {strands}",
+        "{model}{}{} · {} layers · {}² · θ {theta} · {strands}",
         if terms.all_orders { "" } else { " (A_1+A_3)" },
+        if terms.along_cone() || !terms.global_forward {
+            ""
+        } else {
+            " (straight T_f)"
+        },
         settings.layers,
         settings.resolution
     )

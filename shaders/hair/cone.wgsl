@@ -1,0 +1,85 @@
+#define_import_path hair::cone
+
+// Forward light along the specular cone through the deep opacity maps: the GPU twin of
+// `dual::neighbours::cone_through_medium` with `LightMaps` as the medium. Light scattered by a fibre keeps its
+// component along the (locally parallel) strands and turns about them by δ, so the forward light reaching a
+// fibre last left a fibre on ω_i turned about its tangent; δ by a midpoint rule weighted by the forward
+// deflection density, the first fibre on each turned ray by a march through the maps' density.
+
+#import hair::types::PI
+#import hair::fiber::{Angles, fiber_angles}
+#import hair::dual_scattering::{hair, ROW_A_F, ROW_BETA_F_SQ, ROW_FORWARD_MEAN, lerp_theta, lerp_theta_phi, azimuthal_base, backscatter, exp_m1, resolve, widened_lobes}
+#import hair::deep_opacity::hair_medium
+
+// neighbours::CONE_DEFLECTIONS, neighbours::CONE_STEPS.
+const CONE_DEFLECTIONS: u32 = 4u;
+const CONE_STEPS: u32 = 6u;
+
+// neighbours::turned: ω_i turned about unit `u` by `delta`.
+fn turned(wi: vec3<f32>, u: vec3<f32>, delta: f32) -> vec3<f32> {
+    let along = u * dot(wi, u);
+    let perp = wi - along;
+    return along + perp * cos(delta) + cross(u, perp) * sin(delta);
+}
+
+// neighbours::deflection_weight: w(δ) = Σ_p N_p(θ, π + δ) (channels summed) over its mean on |δ| < π/2.
+fn deflection_weight(theta: f32, delta: f32) -> f32 {
+    let mean = lerp_theta(ROW_FORWARD_MEAN, theta).x;
+    if mean <= 0.0 {
+        return 0.0;
+    }
+    var density = 0.0;
+    for (var p = 0u; p < 4u; p++) {
+        density += dot(lerp_theta_phi(azimuthal_base(p), theta, PI + delta), vec3<f32>(1.0));
+    }
+    return density / mean;
+}
+
+// neighbours::cone_through_medium, own response plus local backscatter, for light `l` at a fibre at `p`
+// (tangent `tangent`, unit view `wo`, `width` wide) lit from unit `wi`: RGB, 1/sr; multiply by cos θ_i and E.
+// The march runs from one fibre width to the maps' depth span (neighbours::ConeMarch).
+fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, width: f32) -> vec3<f32> {
+    let u = normalize(tangent);
+    let theta_i = asin(clamp(dot(wi, u), -1.0, 1.0));
+    let af = lerp_theta(ROW_A_F, theta_i);
+    let beta_f_sq = lerp_theta(ROW_BETA_F_SQ, theta_i).x;
+    let last = hair.lights[l].texel.z;
+    let ratio = pow(max(last / width, 1.0), 1.0 / f32(CONE_STEPS));
+    var sum = vec3<f32>(0.0);
+    for (var k = 0u; k < CONE_DEFLECTIONS; k++) {
+        let delta = ((f32(k) + 0.5) / f32(CONE_DEFLECTIONS) - 0.5) * PI;
+        let w = deflection_weight(theta_i, delta);
+        if w <= 0.0 {
+            continue;
+        }
+        let dir = normalize(turned(wi, u, delta));
+        var tau = 0.0;
+        var light = vec3<f32>(0.0);
+        var spread = 0.0;
+        var near = width;
+        for (var j = 0u; j < CONE_STEPS; j++) {
+            let far = near * ratio;
+            let medium = hair_medium(l, p + dir * (0.5 * (near + far)), far - near);
+            let meet = exp(-tau) * -exp_m1(vec3<f32>(-medium.z)).x;
+            // neighbours' `received`: (1 − s) + s T_f, and the variance s T̄_f σ_f² that light carries.
+            let r = resolve(theta_i, medium.x, medium.y);
+            light += meet * ((1.0 - r.s) + r.s * r.tf);
+            spread += meet * r.s * dot(r.tf, vec3<f32>(1.0 / 3.0)) * r.sigma_f_sq;
+            tau += medium.z;
+            near = far;
+        }
+        let mean = dot(light, vec3<f32>(1.0 / 3.0));
+        if mean <= 0.0 {
+            continue;
+        }
+        // neighbours::cone_response: a_f × (own lobe, d_b f_back^sc), widened by β_f²(θ_i) and the met light's σ².
+        let a = fiber_angles(u, dir, wo);
+        let sigma = beta_f_sq + spread / mean;
+        var response = widened_lobes(a, sigma, false);
+#ifdef DUAL_LOCAL_BACKSCATTER
+        response += hair.d_b * backscatter(a, sigma);
+#endif
+        sum += af * response * light * (w / f32(CONE_DEFLECTIONS));
+    }
+    return sum;
+}
