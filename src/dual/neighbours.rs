@@ -199,7 +199,7 @@ pub fn cone_through_medium(
 /// Dual's F term by term at a fibre at `p` (unit `tangent`, unit view `wo`) lit from unit `wi` through
 /// `path`, in the hair `medium`: [`shade_terms_with`], and with [`Terms::along_cone`] the forward light along
 /// the cone through the medium ([`cone_through_medium`]). What the real-time renderer shades per light, with
-/// the deep opacity maps as the medium (the CPU twin of `shade_lit` in `shaders/hair/cone.wgsl`).
+/// the deep opacity maps as the medium (the CPU twin of `shade` plus `cone_light` in `shaders/hair/`).
 #[allow(clippy::too_many_arguments)]
 pub fn shade_in_medium(
     t: &DualTables,
