@@ -47,18 +47,27 @@ pub enum SuiteMethod {
     RealtimeCone,
 }
 
+/// What renders a suite method.
+enum Renderer {
+    /// `reference` with this method, and whether with the printed f_back.
+    Cpu(Method, bool),
+    /// The real-time renderer with these terms.
+    Realtime(Terms),
+}
+
 impl SuiteMethod {
-    /// The `reference` method it renders with, and whether with the printed f_back (`None`: the real-time one).
-    fn reference_method(self) -> Option<(Method, bool)> {
-        Some(match self {
-            Self::Single => (Method::Single, false),
-            Self::Dual => (Method::Dual, false),
-            Self::DualPrinted => (Method::Dual, true),
-            Self::DualGrid => (Method::DualGrid, false),
-            Self::DualMaps => (Method::DualMaps, false),
-            Self::DualStraight => (Method::DualStraight, false),
-            Self::Realtime | Self::RealtimeCone => return None,
-        })
+    /// What renders it.
+    fn renderer(self) -> Renderer {
+        match self {
+            Self::Single => Renderer::Cpu(Method::Single, false),
+            Self::Dual => Renderer::Cpu(Method::Dual, false),
+            Self::DualPrinted => Renderer::Cpu(Method::Dual, true),
+            Self::DualGrid => Renderer::Cpu(Method::DualGrid, false),
+            Self::DualMaps => Renderer::Cpu(Method::DualMaps, false),
+            Self::DualStraight => Renderer::Cpu(Method::DualStraight, false),
+            Self::Realtime => Renderer::Realtime(crate::render::luts::REALTIME_TERMS),
+            Self::RealtimeCone => Renderer::Realtime(Terms::DUAL),
+        }
     }
 
     /// The method's name in the tables.
@@ -342,8 +351,8 @@ fn run_scene(
     for &method in &args.methods {
         let file = dir.join(format!("{}.exr", method.name()));
         let start = Instant::now();
-        let (image, test_terms) = match method.reference_method() {
-            Some((m, printed)) => {
+        let (image, test_terms) = match method.renderer() {
+            Renderer::Cpu(m, printed) => {
                 let a = ReferenceArgs {
                     layers: args.layers,
                     map_resolution: args.map_resolution,
@@ -352,14 +361,7 @@ fn run_scene(
                 let test = render(&scene, integrator(&a, &scene)?.as_ref(), args.spp, 1, 1, |_| {});
                 (test.image, test.aovs.sums(hair))
             }
-            None => {
-                let terms = if method == SuiteMethod::RealtimeCone {
-                    Terms::DUAL
-                } else {
-                    crate::render::luts::REALTIME_TERMS
-                };
-                (realtime(path, &desc, &scene, args, terms)?, Default::default())
-            }
+            Renderer::Realtime(terms) => (realtime(path, &desc, &scene, args, terms)?, Default::default()),
         };
         let seconds = start.elapsed().as_secs_f64();
         image.write(&file)?;
@@ -382,7 +384,7 @@ fn run_scene(
         };
         let against_dual = match model {
             Some(dual) => {
-                if matches!(method, SuiteMethod::Realtime | SuiteMethod::RealtimeCone) {
+                if matches!(method.renderer(), Renderer::Realtime(_)) {
                     let file = match method {
                         SuiteMethod::RealtimeCone => "side_by_side_cone.png",
                         _ => "side_by_side.png",

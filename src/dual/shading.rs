@@ -131,10 +131,7 @@ impl ShadowPath {
     /// for a traced path.
     pub fn shadowed(self) -> f32 {
         match self {
-            ShadowPath::Count { n, coverage } => {
-                let c = coverage.clamp(COVERAGE_RANGE.0, COVERAGE_RANGE.1);
-                -(n.max(0.0) / c * (-c).ln_1p()).exp_m1()
-            }
+            ShadowPath::Count { n, coverage } => -Binomial::of(n, coverage).ln_clear.exp_m1(),
             ShadowPath::Accumulated { n, .. } => n.clamp(0.0, 1.0),
         }
     }
@@ -143,6 +140,28 @@ impl ShadowPath {
 /// Coverage range [`resolve`] evaluates: above 0 (the Poisson limit, to f32 precision) and below 1 (where
 /// the crossings stop being random).
 const COVERAGE_RANGE: (f32, f32) = (1e-6, 0.999);
+
+/// A count's crossings as [`resolve`] reads them: m = n/c fibres, each met with probability c.
+struct Binomial {
+    /// c, clamped to [`COVERAGE_RANGE`].
+    c: f32,
+    /// m = n/c (n ≥ 0).
+    m: f32,
+    /// ln P(N = 0) = m ln(1 − c).
+    ln_clear: f32,
+}
+
+impl Binomial {
+    fn of(n: f32, coverage: f32) -> Self {
+        let c = coverage.clamp(COVERAGE_RANGE.0, COVERAGE_RANGE.1);
+        let m = n.max(0.0) / c;
+        Self {
+            c,
+            m,
+            ln_clear: m * (-c).ln_1p(),
+        }
+    }
+}
 
 /// The shadow state resolved at the shaded point: s, T_f (RGB), σ_f².
 ///
@@ -160,9 +179,7 @@ fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32) -> (f32, Vec3, f32) {
     match path {
         ShadowPath::Count { n, coverage } => {
             let n = n.max(0.0);
-            let c = coverage.clamp(COVERAGE_RANGE.0, COVERAGE_RANGE.1);
-            let m = n / c;
-            let ln_clear = m * (-c).ln_1p();
+            let Binomial { c, m, ln_clear } = Binomial::of(n, coverage);
             let s = -ln_clear.exp_m1();
             if s <= 0.0 {
                 return (0.0, Vec3::splat(t.d_f), 0.0);
@@ -314,7 +331,7 @@ pub fn shade_terms_with(
         },
         ..ShadeTerms::default()
     };
-    if terms.global_forward && !terms.cone_forward && s > 0.0 {
+    if terms.global_forward && !terms.along_cone() && s > 0.0 {
         out.shadowed_forward = s * tf * widened_lobes(t, &t.azimuthal_global, a, sigma_f2);
         if local {
             let pi = if norm == BackscatterNorm::Printed { PI } else { 1.0 };

@@ -20,7 +20,7 @@ use super::shadow_grid::{GridError, RAYS_PER_NODE, ShadowGrid};
 use super::shadow_path::{PathSums, trace_sums};
 use super::{Estimate, Integrator, ReferenceScene, Surface, light_sample};
 pub use crate::dual::shading::BackscatterNorm;
-use crate::dual::shading::shade_terms_with;
+use crate::dual::shading::{received, shade_terms_with};
 use crate::dual::{DualTables, TableDims, Terms, bake_tables};
 use crate::dual::{ShadowPath, neighbours};
 use crate::fiber::frame::FiberAngles;
@@ -111,11 +111,7 @@ impl OfflineDual {
             .clamp(-1.0, 1.0)
             .asin();
         let upstream = trace_sums(&scene.bvh, &self.tables, &Ray { origin: q, dir: wi }, dist, hit.segment);
-        let field = if upstream.n == 0.0 {
-            Vec3::ONE
-        } else {
-            self.tables.d_f * (-upstream.neg_ln_af).exp()
-        };
+        let (field, _) = received(&self.tables, upstream.into(), theta_k);
         let crossing = neighbours::Crossing::of(&self.tables, theta_k);
         let a = FiberAngles::from_world(tangent, dir, wo);
         let (own, back) =

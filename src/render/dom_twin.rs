@@ -267,8 +267,8 @@ impl LightMaps {
         let at = (p.texel.y as u32 * self.resolution + p.texel.x as u32) as usize;
         let unfix = |words: &[u32; MAX_LAYERS]| words.map(|c| c as f32 / COUNT_SCALE);
         Some(Texel {
-            counts: unfix(&self.counts[at])[..self.layers].to_vec(),
-            moments: unfix(&self.moments[at])[..self.layers].to_vec(),
+            counts: unfix(&self.counts[at]),
+            moments: unfix(&self.moments[at]),
             ends: &self.ends[..self.layers],
             overlap: self.overlaps[at] as f32 / COUNT_SCALE,
             depth: p.depth,
@@ -277,10 +277,12 @@ impl LightMaps {
     }
 }
 
-/// One texel of the maps, unfixed, as seen from a point in it.
+/// One texel of the maps, unfixed, as seen from a point in it (on the stack: the cone's march reads 24 a sample).
 struct Texel<'a> {
-    counts: Vec<f32>,
-    moments: Vec<f32>,
+    /// Every layer's count and moment; those past the layers in use (`ends.len()`) are not read.
+    counts: [f32; MAX_LAYERS],
+    moments: [f32; MAX_LAYERS],
+    /// Cumulative ends of the layers in use.
     ends: &'a [f32],
     overlap: f32,
     /// The point's map depth.
@@ -292,14 +294,15 @@ struct Texel<'a> {
 impl Texel<'_> {
     /// The cumulative count at `dz` past the first hair.
     fn count(&self, dz: f32) -> f32 {
-        layered_count(dz, &self.counts, &self.moments, self.ends)
+        let l = self.ends.len();
+        layered_count(dz, &self.counts[..l], &self.moments[..l], self.ends)
     }
 
     /// The shadow path of `n` crossings of this texel's fibres.
     fn path(&self, n: f32) -> ShadowPath {
         ShadowPath::Count {
             n: n.max(0.0),
-            coverage: mean_coverage(self.overlap, self.counts.iter().sum()),
+            coverage: mean_coverage(self.overlap, self.counts[..self.ends.len()].iter().sum()),
         }
     }
 }
