@@ -47,7 +47,7 @@ fn fragment(in: RibbonOut) -> @location(0) vec4<f32> {
         var f = shade(a, count.x, count.y);
 #ifdef DUAL_CONE_FORWARD
         if light.power.w > 0.5 {
-            f += cone_light(l, in.world_position, in.tangent, wo, wi, in.width);
+            f += cone_light(l, in.world_position, in.tangent, wo, wi, in.width, count.y);
         }
 #endif
         radiance += f * cos(a.theta_i) * irradiance;

@@ -33,7 +33,7 @@ fn main(@location(0) p: vec3<f32>, @location(1) t: vec3<f32>, @location(2) w: f3
     let lit = select(light_falloff(source, p), 0.0, head_blocks(vec4<f32>(0.0, 0.0, 0.0, 0.1), p, wi, source));
     var f = shade(a, count.x, count.y);
 #ifdef DUAL_CONE_FORWARD
-    f += cone_light(0u, p, t, normalize(p), wi, w);
+    f += cone_light(0u, p, t, normalize(p), wi, w, count.y);
 #endif
     return vec4<f32>(f * lit, 1.0);
 }

@@ -8,18 +8,24 @@
 
 #import hair::types::PI
 #import hair::fiber::{Angles, fiber_angles}
-#import hair::dual_scattering::{hair, ROW_A_F, ROW_BETA_F_SQ, ROW_FORWARD_MEAN, lerp_theta, lerp_theta_phi, azimuthal_base, backscatter, exp_m1, resolve, widened_lobes}
+#import hair::dual_scattering::{hair, ROW_A_F, ROW_BETA_F_SQ, ROW_FORWARD_MEAN, lerp_theta, lerp_theta_phi, azimuthal_base, backscatter, exp_m1, resolve_with, widened_lobes}
 #import hair::deep_opacity::hair_medium
 
-// neighbours::CONE_DEFLECTIONS, neighbours::CONE_STEPS.
+// neighbours::CONE_DEFLECTIONS, neighbours::CONE_STEPS, neighbours::CONE_OPAQUE_DEPTH.
 const CONE_DEFLECTIONS: u32 = 4u;
 const CONE_STEPS: u32 = 6u;
+const CONE_OPAQUE_DEPTH: f32 = 9.0;
 
 // neighbours::turned: ω_i turned about unit `u` by `delta`.
 fn turned(wi: vec3<f32>, u: vec3<f32>, delta: f32) -> vec3<f32> {
     let along = u * dot(wi, u);
     let perp = wi - along;
     return along + perp * cos(delta) + cross(u, perp) * sin(delta);
+}
+
+// neighbours::deflection: the midpoint rule's k-th point on |δ| < π/2.
+fn deflection(k: u32) -> f32 {
+    return ((f32(k) + 0.5) / f32(CONE_DEFLECTIONS) - 0.5) * PI;
 }
 
 // neighbours::deflection_weight: w(δ) = Σ_p N_p(θ, π + δ) (channels summed) over its mean on |δ| < π/2.
@@ -36,19 +42,25 @@ fn deflection_weight(theta: f32, delta: f32) -> f32 {
 }
 
 // neighbours::cone_through_medium, own response plus local backscatter, for light `l` at a fibre at `p`
-// (tangent `tangent`, unit view `wo`, `width` wide) lit from unit `wi`: RGB, 1/sr; multiply by cos θ_i and E.
-// The march runs from one fibre width to the maps' depth span (neighbours::ConeMarch).
-fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, width: f32) -> vec3<f32> {
+// (tangent `tangent`, unit view `wo`, `width` wide) lit from unit `wi`, whose own shadow look-up gave the texel
+// `coverage`: RGB, 1/sr; multiply by cos θ_i and E. The march runs from one fibre width to the maps' depth span
+// (neighbours::ConeMarch).
+fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, width: f32, coverage: f32) -> vec3<f32> {
     let u = normalize(tangent);
     let theta_i = asin(clamp(dot(wi, u), -1.0, 1.0));
     let af = lerp_theta(ROW_A_F, theta_i);
     let beta_f_sq = lerp_theta(ROW_BETA_F_SQ, theta_i).x;
     let last = hair.lights[l].texel.z;
     let ratio = pow(max(last / width, 1.0), 1.0 / f32(CONE_STEPS));
+    // w(δ) = w(−δ) (N_p is even in φ): the first half's weights serve the second's.
+    var weights: array<f32, CONE_DEFLECTIONS / 2u>;
+    for (var k = 0u; k < CONE_DEFLECTIONS / 2u; k++) {
+        weights[k] = deflection_weight(theta_i, deflection(k));
+    }
     var sum = vec3<f32>(0.0);
     for (var k = 0u; k < CONE_DEFLECTIONS; k++) {
-        let delta = ((f32(k) + 0.5) / f32(CONE_DEFLECTIONS) - 0.5) * PI;
-        let w = deflection_weight(theta_i, delta);
+        let delta = deflection(k);
+        let w = weights[min(k, CONE_DEFLECTIONS - 1u - k)];
         if w <= 0.0 {
             continue;
         }
@@ -57,15 +69,17 @@ fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<
         var light = vec3<f32>(0.0);
         var spread = 0.0;
         var near = width;
-        for (var j = 0u; j < CONE_STEPS; j++) {
+        for (var j = 0u; j < CONE_STEPS && tau < CONE_OPAQUE_DEPTH; j++) {
             let far = near * ratio;
             let medium = hair_medium(l, p + dir * (0.5 * (near + far)), far - near);
-            let meet = exp(-tau) * -exp_m1(vec3<f32>(-medium.z)).x;
-            // neighbours' `received`: (1 − s) + s T_f, and the variance s T̄_f σ_f² that light carries.
-            let r = resolve(theta_i, medium.x, medium.y);
-            light += meet * ((1.0 - r.s) + r.s * r.tf);
-            spread += meet * r.s * dot(r.tf, vec3<f32>(1.0 / 3.0)) * r.sigma_f_sq;
-            tau += medium.z;
+            if medium.y > 0.0 {
+                let meet = exp(-tau) * -exp_m1(vec3<f32>(-medium.y)).x;
+                // neighbours' `received`: (1 − s) + s T_f, and the variance s T̄_f σ_f² that light carries.
+                let r = resolve_with(af, beta_f_sq, medium.x, coverage);
+                light += meet * ((1.0 - r.s) + r.s * r.tf);
+                spread += meet * r.s * dot(r.tf, vec3<f32>(1.0 / 3.0)) * r.sigma_f_sq;
+                tau += medium.y;
+            }
             near = far;
         }
         let mean = dot(light, vec3<f32>(1.0 / 3.0));

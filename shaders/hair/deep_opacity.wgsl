@@ -50,25 +50,66 @@ fn layer_end(k: u32) -> f32 {
     return hair.layer_ends_hi[k - 4u];
 }
 
-// The share of a layer's `count` in front of position `t` in it (0 at its start, 1 at its end): the count spread
-// uniformly over the widest interval inside the layer centred on its mean position `moment / count`.
-fn layer_share(t: f32, count: f32, moment: f32) -> f32 {
+// The share of a layer's `count` in front of each position `t` in it (0 at its start, 1 at its end): the count
+// spread uniformly over the widest interval inside the layer centred on its mean position `moment / count`.
+fn layer_share(t: vec3<f32>, count: f32, moment: f32) -> vec3<f32> {
     let mean = clamp(moment / count, 0.0, 1.0);
     let half = min(mean, 1.0 - mean);
-    return clamp((t - mean + half) / max(2.0 * half, 1e-6), 0.0, 1.0);
+    return clamp((t - mean + half) / max(2.0 * half, 1e-6), vec3<f32>(0.0), vec3<f32>(1.0));
 }
 
-// Cumulative count at `dz` past the first hair: each layer's count spread around its mean position.
-fn layered_count(dz: f32, c: array<f32, 8>, m: array<f32, 8>) -> f32 {
-    var n = 0.0;
+// Light l's texel under a world point and the point's depth in it (`LightMaps::texel_of`), before any count is
+// read: the reads follow as far as a look-up needs (the cone's march makes 24 a fragment and light).
+struct MapPoint {
+    valid: bool,
+    // The texel's first word.
+    base: u32,
+    // The point's map depth, and its depth past the texel's first hair.
+    depth: f32,
+    dz: f32,
+};
+
+fn map_point(l: u32, world: vec3<f32>) -> MapPoint {
+    var at: MapPoint;
+    at.valid = false;
+    let light = hair.lights[l];
+    let clip = light.clip_from_world * vec4<f32>(world, 1.0);
+    if clip.w <= 0.0 {
+        return at;
+    }
+    let ndc = clip.xy / clip.w;
+    let uv = vec2<f32>(0.5 * ndc.x + 0.5, 0.5 - 0.5 * ndc.y);
+    if any(uv < vec2<f32>(0.0)) || any(uv >= vec2<f32>(1.0)) {
+        return at;
+    }
+    let size = map_size(l);
+    let texel = vec2<u32>(uv * vec2<f32>(size));
+    at.base = (texel.y * size.x + texel.x) * 17u;
+    at.depth = map_depth(light.depth_axis, world);
+    at.dz = at.depth - map_first_depth(l, texel);
+    at.valid = true;
+    return at;
+}
+
+// Layer k's (count, moment) at the texel whose first word is `base`, unfixed.
+fn layer_words(l: u32, base: u32, k: u32) -> vec2<f32> {
+    return vec2<f32>(map_word(l, base + k), map_word(l, base + 8u + k));
+}
+
+// Cumulative counts at three ascending depths `dz` past the texel's first hair, in one walk of its layers, read
+// only as far as the farthest depth: each layer's count spread around its mean position. A layer adds nothing
+// in front of its start.
+fn layered_count(l: u32, base: u32, dz: vec3<f32>) -> vec3<f32> {
+    var n = vec3<f32>(0.0);
     var start = 0.0;
     for (var k = 0u; k < hair.dom_layers; k++) {
-        if dz < start {
+        if dz.z < start {
             break;
         }
         let end = layer_end(k);
-        if c[k] > 0.0 {
-            n += c[k] * layer_share((dz - start) / max(end - start, 1e-9), c[k], m[k]);
+        let cm = layer_words(l, base, k);
+        if cm.x > 0.0 {
+            n += cm.x * layer_share((dz - start) / max(end - start, 1e-9), cm.x, cm.y);
         }
         start = end;
     }
@@ -77,79 +118,50 @@ fn layered_count(dz: f32, c: array<f32, 8>, m: array<f32, 8>) -> f32 {
 
 // The shaded fibre's own expected crossing in front of `dz` (its texel share `own`, counted in the layer `dz` lies
 // in): pass 2 counted it, the traced shadow ray skips it. Twin: `render::dom_twin::LightMaps::shadow_path`.
-fn own_crossing(dz: f32, own: f32, c: array<f32, 8>, m: array<f32, 8>) -> f32 {
+fn own_crossing(l: u32, base: u32, dz: f32, own: f32) -> f32 {
     var k = 0u;
     while k + 1u < hair.dom_layers && dz >= layer_end(k) {
         k++;
     }
     let start = select(0.0, layer_end(max(k, 1u) - 1u), k > 0u);
-    if dz < 0.0 || c[k] <= 0.0 {
+    let cm = layer_words(l, base, k);
+    if dz < 0.0 || cm.x <= 0.0 {
         return 0.0;
     }
     let t = clamp((dz - start) / max(layer_end(k) - start, 1e-9), 0.0, 1.0);
-    return min(own, c[k]) * layer_share(t, c[k], m[k]);
+    return min(own, cm.x) * layer_share(vec3<f32>(t), cm.x, cm.y).x;
 }
 
-// Light l's texel under a world point, unfixed, and the point's depth in it (`LightMaps::texel_of`).
-struct MapTexel {
-    valid: bool,
-    c: array<f32, 8>,
-    m: array<f32, 8>,
-    coverage: f32,
-    // The point's map depth, and its depth past the texel's first hair.
-    depth: f32,
-    dz: f32,
-};
-
-fn map_texel(l: u32, world: vec3<f32>) -> MapTexel {
-    var t: MapTexel;
-    t.valid = false;
-    let light = hair.lights[l];
-    let clip = light.clip_from_world * vec4<f32>(world, 1.0);
-    if clip.w <= 0.0 {
-        return t;
-    }
-    let ndc = clip.xy / clip.w;
-    let uv = vec2<f32>(0.5 * ndc.x + 0.5, 0.5 - 0.5 * ndc.y);
-    if any(uv < vec2<f32>(0.0)) || any(uv >= vec2<f32>(1.0)) {
-        return t;
-    }
-    let size = map_size(l);
-    let texel = vec2<u32>(uv * vec2<f32>(size));
-    let base = (texel.y * size.x + texel.x) * 17u;
+// The crossing-weighted mean share of the texel its fibres cover: overlap over the layers' total count.
+fn map_coverage(l: u32, base: u32) -> f32 {
     var total = 0.0;
     for (var k = 0u; k < hair.dom_layers; k++) {
-        t.c[k] = map_word(l, base + k);
-        t.m[k] = map_word(l, base + 8u + k);
-        total += t.c[k];
+        total += map_word(l, base + k);
     }
     let overlap = map_word(l, base + 16u);
-    t.coverage = select(0.0, clamp(overlap / total, 0.0, 1.0), total > 0.0);
-    t.depth = map_depth(light.depth_axis, world);
-    t.dz = t.depth - map_first_depth(l, texel);
-    t.valid = true;
-    return t;
+    return select(0.0, clamp(overlap / total, 0.0, 1.0), total > 0.0);
 }
 
 // (n, coverage) towards light `l` (unit direction `towards`, `towards_light`) of a point on a fibre `width` wide,
 // read one fibre width towards the light and without the fibre's own crossing (pass 2 counted it at its centre
 // line); (0, 0) outside the map.
 fn hair_count(l: u32, world: vec3<f32>, towards: vec3<f32>, width: f32) -> vec2<f32> {
-    let t = map_texel(l, world + towards * width);
-    if !t.valid {
+    let at = map_point(l, world + towards * width);
+    if !at.valid {
         return vec2<f32>(0.0);
     }
-    let own = min(width / texel_side(hair.lights[l].texel, t.depth), 1.0);
-    return vec2<f32>(max(layered_count(t.dz, t.c, t.m) - own_crossing(t.dz, own, t.c, t.m), 0.0), t.coverage);
+    let own = min(width / texel_side(hair.lights[l].texel, at.depth), 1.0);
+    let n = layered_count(l, at.base, vec3<f32>(at.dz)).x - own_crossing(l, at.base, at.dz, own);
+    return vec2<f32>(max(n, 0.0), map_coverage(l, at.base));
 }
 
-// The maps as a density (`HairMedium for LightMaps`): at `q`, (n, coverage) towards light `l` and the count's
-// growth over `len` along the light around it, the fibres a turned ray crosses over `len` there; 0 outside.
-fn hair_medium(l: u32, q: vec3<f32>, len: f32) -> vec3<f32> {
-    let t = map_texel(l, q);
-    if !t.valid {
-        return vec3<f32>(0.0);
+// The maps as a density (`HairMedium for LightMaps`): at `q`, the count n towards light `l` and its growth over
+// `len` along the light around it, the fibres a turned ray crosses over `len` there; 0 outside.
+fn hair_medium(l: u32, q: vec3<f32>, len: f32) -> vec2<f32> {
+    let at = map_point(l, q);
+    if !at.valid {
+        return vec2<f32>(0.0);
     }
-    let grown = layered_count(t.dz + 0.5 * len, t.c, t.m) - layered_count(t.dz - 0.5 * len, t.c, t.m);
-    return vec3<f32>(max(layered_count(t.dz, t.c, t.m), 0.0), t.coverage, max(grown, 0.0));
+    let n = layered_count(l, at.base, at.dz + vec3<f32>(-0.5, 0.0, 0.5) * len);
+    return vec2<f32>(max(n.y, 0.0), max(n.z - n.x, 0.0));
 }

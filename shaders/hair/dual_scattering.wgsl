@@ -113,6 +113,11 @@ struct Resolved {
 // m = n/c fibres each met with probability c: s = 1 − (1 − c)^m, T_f = d_f ((1 − c + c a_f)^m − (1 − c)^m)/s,
 // σ_f² = n β_f²/s.
 fn resolve(theta_i: f32, n: f32, coverage: f32) -> Resolved {
+    return resolve_with(lerp_theta(ROW_A_F, theta_i), lerp_theta(ROW_BETA_F_SQ, theta_i).x, n, coverage);
+}
+
+// `resolve` with a_f(θ_i) and β_f²(θ_i) (channel mean) already looked up, for loops at one θ_i.
+fn resolve_with(af: vec3<f32>, beta_f_sq: f32, n: f32, coverage: f32) -> Resolved {
     let nn = max(n, 0.0);
     let c = clamp(coverage, MIN_COVERAGE, MAX_COVERAGE);
     let m = nn / c;
@@ -125,11 +130,10 @@ fn resolve(theta_i: f32, n: f32, coverage: f32) -> Resolved {
         r.sigma_f_sq = 0.0;
         return r;
     }
-    let af = lerp_theta(ROW_A_F, theta_i);
     // e^{B + d}(1 − e^{−d}) with B = ln_clear, d = m ln(1 + c a_f/(1 − c)): no 0 × ∞ when wide fibres stack.
     let d = m * ln_1p(c * af / (1.0 - c));
     r.tf = hair.d_f * exp(ln_clear + d) * -exp_m1(-d) / r.s;
-    r.sigma_f_sq = nn * lerp_theta(ROW_BETA_F_SQ, theta_i).x / r.s;
+    r.sigma_f_sq = nn * beta_f_sq / r.s;
     return r;
 }
 

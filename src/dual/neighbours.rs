@@ -123,15 +123,25 @@ pub fn cone_response(
 /// Deflections of the quadrature over δ in [`cone_through_medium`]: the midpoint rule on |δ| < π/2, each
 /// point weighted by w(δ).
 pub const CONE_DEFLECTIONS: usize = 4;
+/// The `k`-th deflection of the quadrature in [`cone_through_medium`], radians: midpoints on |δ| < π/2,
+/// symmetric about 0, so the `k`-th and the `(CONE_DEFLECTIONS − 1 − k)`-th share their w(δ) (N_p is even in φ).
+pub fn deflection(k: usize) -> f32 {
+    ((k as f32 + 0.5) / CONE_DEFLECTIONS as f32 - 0.5) * PI
+}
+
 /// Steps of the march along each turned ray in [`cone_through_medium`], geometric in distance.
 pub const CONE_STEPS: usize = 6;
 
+/// Optical depth along a turned ray past which [`cone_through_medium`] stops marching: the ray has met its
+/// fibre (e^{−9} ≈ 1.2·10⁻⁴ of its light is left for the steps beyond).
+pub const CONE_OPAQUE_DEPTH: f32 = 9.0;
+
 /// The hair around a point as a density, not as fibres (the deep opacity maps): what a turned ray meets there.
 pub trait HairMedium {
-    /// At `q`: the shadow path from `q` to the light, and the fibres a ray crosses over a length `len` of it
+    /// At `q`: the fibres between `q` and the light, and the fibres a ray crosses over a length `len` of it
     /// there. With locally parallel strands a turned ray crosses as many per length as the light's own ray
     /// (turning keeps its angle to the strands), so this is the count's growth over `len` along the light.
-    fn at(&self, q: Vec3, len: f32) -> (ShadowPath, f32);
+    fn at(&self, q: Vec3, len: f32) -> (f32, f32);
 }
 
 /// The distances a march along a turned ray covers, scene units: from `first` (past the shaded fibre) to
@@ -147,15 +157,19 @@ pub struct ConeMarch {
 /// The forward light along the specular cone at a fibre at `p` (unit `tangent`, unit view `wo`) lit from unit
 /// `wi`, with the hair as a density (`medium`): the module's estimator with δ by quadrature and the first fibre
 /// met by a march instead of a ray. Along each turned ray the fibre is met between t_j and t_{j+1} with
-/// probability e^{−τ_j}(1 − e^{−Δτ_j}) (τ_j the crossings before t_j), and the light it received is dual's own
-/// answer for its shadow path there ([`received`], every fibre at θ_i as the maps' count model takes them); the
-/// fibre's response is taken once per δ, at the met light's mean variance. The fibre's own response and its
-/// local backscatter apart (1/sr, RGB); multiply by cos θ_i and E.
+/// probability e^{−τ_j}(1 − e^{−Δτ_j}) (τ_j the crossings before t_j; the march ends once τ_j reaches
+/// [`CONE_OPAQUE_DEPTH`]), and the light it received is dual's own answer for a count of the fibres between it
+/// and the light ([`received`], every fibre at θ_i as the maps' count model takes them), at the texel
+/// `coverage` of the shaded fibre's own shadow path (the hair around a point covers its texels alike, and the
+/// march then reads no more of the maps than the counts it needs). The fibre's response is taken once per δ, at
+/// the met light's mean variance. The fibre's own response and its local backscatter apart (1/sr, RGB);
+/// multiply by cos θ_i and E.
 #[allow(clippy::too_many_arguments)]
 pub fn cone_through_medium(
     t: &DualTables,
     (p, tangent, wo): (Vec3, Vec3, Vec3),
     wi: Vec3,
+    coverage: f32,
     march: ConeMarch,
     medium: &impl HairMedium,
     terms: Terms,
@@ -165,22 +179,28 @@ pub fn cone_through_medium(
     let theta_i = wi.dot(tangent).clamp(-1.0, 1.0).asin();
     let crossing = Crossing::of(t, theta_i);
     let ratio = (march.last / march.first).max(1.0).powf(1.0 / CONE_STEPS as f32);
+    let weights: [f32; CONE_DEFLECTIONS / 2] = std::array::from_fn(|k| deflection_weight(t, theta_i, deflection(k)));
     let (mut own_sum, mut back_sum) = (Vec3::ZERO, Vec3::ZERO);
     for k in 0..CONE_DEFLECTIONS {
-        let delta = ((k as f32 + 0.5) / CONE_DEFLECTIONS as f32 - 0.5) * PI;
-        let w = deflection_weight(t, theta_i, delta);
+        let delta = deflection(k);
+        let w = weights[k.min(CONE_DEFLECTIONS - 1 - k)];
         if w <= 0.0 {
             continue;
         }
         let dir = turned(wi, tangent, delta).normalize();
         let (mut tau, mut light, mut spread, mut near) = (0.0f32, Vec3::ZERO, 0.0, march.first);
         for _ in 0..CONE_STEPS {
+            if tau >= CONE_OPAQUE_DEPTH {
+                break;
+            }
             let far = near * ratio;
-            let (path, crossings) = medium.at(p + dir * (0.5 * (near + far)), far - near);
-            let meet = (-tau).exp() * -(-crossings.max(0.0)).exp_m1();
-            let (e, e_spread) = received(t, path, theta_i);
-            (light, spread) = (light + meet * e, spread + meet * e_spread);
-            tau += crossings.max(0.0);
+            let (n, crossings) = medium.at(p + dir * (0.5 * (near + far)), far - near);
+            if crossings > 0.0 {
+                let meet = (-tau).exp() * -(-crossings).exp_m1();
+                let (e, e_spread) = received(t, ShadowPath::Count { n, coverage }, theta_i);
+                (light, spread) = (light + meet * e, spread + meet * e_spread);
+                tau += crossings;
+            }
             near = far;
         }
         let mean = light.element_sum() / 3.0;
@@ -215,7 +235,7 @@ pub fn shade_in_medium(
     if !terms.along_cone() {
         return own;
     }
-    let (light, back) = cone_through_medium(t, (p, tangent, wo), wi, march, medium, terms, norm);
+    let (light, back) = cone_through_medium(t, (p, tangent, wo), wi, path.coverage(), march, medium, terms, norm);
     own.with_cone_light(path.shadowed(), light, back)
 }
 
@@ -277,8 +297,8 @@ mod tests {
     }
 
     impl HairMedium for Uniform {
-        fn at(&self, _: Vec3, len: f32) -> (ShadowPath, f32) {
-            (ShadowPath::poisson(0.0), self.density * len)
+        fn at(&self, _: Vec3, len: f32) -> (f32, f32) {
+            (0.0, self.density * len)
         }
     }
 
@@ -295,6 +315,7 @@ mod tests {
                 &t,
                 (p, u, wo),
                 wi,
+                0.0,
                 march,
                 &Uniform { density },
                 Terms::DUAL,
@@ -307,7 +328,7 @@ mod tests {
         let crossing = Crossing::of(&t, theta);
         let full: Vec3 = (0..CONE_DEFLECTIONS)
             .map(|k| {
-                let delta = ((k as f32 + 0.5) / CONE_DEFLECTIONS as f32 - 0.5) * PI;
+                let delta = deflection(k);
                 let a = FiberAngles::from_world(u, turned(wi, u, delta), wo);
                 let (own, back) = cone_response(&t, a, crossing, 0.0, Terms::DUAL, BackscatterNorm::Derived);
                 (own + back) * deflection_weight(&t, theta, delta) / CONE_DEFLECTIONS as f32
@@ -345,5 +366,13 @@ mod tests {
             assert!((mean - 1.0).abs() < 0.01, "mean of w at θ = {theta}: {mean}");
         }
         assert!(deflection_weight(&t, 0.2, 0.0) > 1.5 * deflection_weight(&t, 0.2, 1.4));
+        for k in 0..CONE_DEFLECTIONS / 2 {
+            let (a, b) = (deflection(k), deflection(CONE_DEFLECTIONS - 1 - k));
+            assert_eq!(a, -b, "the quadrature is symmetric");
+            assert!(
+                (deflection_weight(&t, 0.2, a) - deflection_weight(&t, 0.2, b)).abs() < 1e-5,
+                "w(δ) = w(−δ) at δ = {a}"
+            );
+        }
     }
 }

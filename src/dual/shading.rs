@@ -127,6 +127,14 @@ impl ShadowPath {
         ShadowPath::Count { n, coverage: 0.0 }
     }
 
+    /// The share of a map texel each crossed fibre covers (0 for a traced path: its fibres are counted one by one).
+    pub fn coverage(self) -> f32 {
+        match self {
+            ShadowPath::Count { coverage, .. } => coverage,
+            ShadowPath::Accumulated { .. } => 0.0,
+        }
+    }
+
     /// s, the share of the light that crossed hair ([`resolve`]): 1 − (1 − c)^{n/c} for a count, clamp(n, 0, 1)
     /// for a traced path.
     pub fn shadowed(self) -> f32 {

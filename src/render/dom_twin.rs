@@ -307,16 +307,16 @@ impl Texel<'_> {
     }
 }
 
-/// The maps as a density for the forward light along the cone: at a point, its shadow path and the count's
-/// growth over `len` along the light around it. Directional lights only look along one texel column; for a
+/// The maps as a density for the forward light along the cone: at a point, the hair count towards the light and the
+/// count's growth over `len` along the light around it. Directional lights only look along one texel column; for a
 /// point light the depth axis stands in for the ray's.
 impl HairMedium for LightMaps {
-    fn at(&self, q: Vec3, len: f32) -> (ShadowPath, f32) {
+    fn at(&self, q: Vec3, len: f32) -> (f32, f32) {
         let Some(texel) = self.texel_of(q) else {
-            return (ShadowPath::poisson(0.0), 0.0);
+            return (0.0, 0.0);
         };
         let grown = texel.count(texel.dz + 0.5 * len) - texel.count(texel.dz - 0.5 * len);
-        (texel.path(texel.count(texel.dz)), grown.max(0.0))
+        (texel.count(texel.dz).max(0.0), grown.max(0.0))
     }
 }
 
