@@ -5,12 +5,12 @@
 // target holds half floats, so a debug value is written rounded to half, or with HAIR_DEBUG_REMAINDER as what
 // that rounding dropped; the test adds the two renders back into the f32.
 
-#import bevy_pbr::mesh_view_bindings::view
+#import bevy_pbr::mesh_view_bindings::{view, globals}
 #import hair::ribbon::{Vertex, RibbonOut, ribbon_vertex}
 #import hair::fiber::fiber_angles
 #import hair::dual_scattering::{hair, shade}
 #import hair::deep_opacity::hair_count
-#import hair::cone::cone_light
+#import hair::cone::{cone_light, cone_deflections}
 #import hair::types::{towards_light, light_falloff, head_blocks}
 
 @vertex
@@ -32,6 +32,7 @@ fn fragment(in: RibbonOut) -> @location(0) vec4<f32> {
     let wo = normalize(view.world_position - in.world_position);
     var radiance = vec3<f32>(0.0);
     var debug = vec4<f32>(0.0);
+    let deflections = cone_deflections(vec2<u32>(in.clip_position.xy), globals.frame_count);
     for (var l = 0u; l < hair.light_count; l++) {
         let light = hair.lights[l];
         let wi = towards_light(light.source, in.world_position);
@@ -47,7 +48,7 @@ fn fragment(in: RibbonOut) -> @location(0) vec4<f32> {
         var f = shade(a, count.x, count.y);
 #ifdef DUAL_CONE_FORWARD
         if light.power.w > 0.5 {
-            f += cone_light(l, in.world_position, in.tangent, wo, wi, in.width, count.y);
+            f += cone_light(l, in.world_position, in.tangent, wo, wi, in.width, count.y, deflections.x, deflections.y);
         }
 #endif
         radiance += f * cos(a.theta_i) * irradiance;

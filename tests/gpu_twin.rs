@@ -353,6 +353,50 @@ fn three_lights_shade_with_their_own_maps() {
     assert!(alone > 0.02, "the third light must add light: {alone}");
 }
 
+/// Σ |a − b| / Σ b over every pixel and channel, and (Σ a − Σ b) / Σ b: per-pixel and mean difference.
+fn image_difference(a: &Capture, b: &Capture) -> (f32, f32) {
+    let (mut diff, mut sum_a, mut sum_b) = (0.0f64, 0.0f64, 0.0f64);
+    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+        for c in 0..3 {
+            diff += f64::from((p[c] - q[c]).abs());
+            sum_a += f64::from(p[c]);
+            sum_b += f64::from(q[c]);
+        }
+    }
+    ((diff / sum_b) as f32, ((sum_a - sum_b) / sum_b) as f32)
+}
+
+/// One cone deflection a sample (a camera averaging 64 samples, `Progressive::interleaves_cone`) converges to
+/// every deflection in every sample: against 63 such samples (the same sub-pixel offsets but the last) its mean
+/// differs by under 0.5 %, and its pixels less than 16 such samples' do, which march as much as it does.
+#[test]
+fn interleaved_cone_converges_to_every_deflection_a_sample() {
+    if !have_adapter("interleaved_cone_converges_to_every_deflection_a_sample") {
+        return;
+    }
+    let go = |terms, samples| {
+        let req = RenderRequest {
+            samples,
+            ..request(chiang(), terms, MaterialOutput::Radiance)
+        };
+        render(req).expect("radiance render")
+    };
+    let (interleaved, every) = (go(Terms::DUAL, 64), go(Terms::DUAL, 63));
+    let (pixels, mean) = image_difference(&interleaved, &every);
+    let (same_march, _) = image_difference(&go(Terms::DUAL, 15), &every);
+    let (cone, _) = image_difference(&every, &go(Terms::STRAIGHT, 63));
+    eprintln!(
+        "interleaved vs every deflection: pixels {pixels:.4}, mean {mean:+.4}; 15 samples of every deflection: \
+         {same_march:.4}; the cone's share: {cone:.4}"
+    );
+    assert!(mean.abs() < 0.005, "mean {mean}");
+    assert!(pixels < same_march, "pixels {pixels} against 15 samples' {same_march}");
+    assert!(
+        cone > 3.0 * pixels,
+        "the cone's light is what is compared: {cone} vs {pixels}"
+    );
+}
+
 /// Tangent-view alpha above which a pixel is the head's: its skin material writes 1, and a fibre's width (which
 /// the hair writes there, in metres) is far below.
 const HEAD_ALPHA: f32 = 0.5;

@@ -21,7 +21,7 @@ const ENTRY: &str = r#"
 #import hair::fiber::fiber_angles
 #import hair::dual_scattering::shade
 #import hair::deep_opacity::hair_count
-#import hair::cone::cone_light
+#import hair::cone::{cone_light, cone_deflections}
 #import hair::types::{towards_light, light_falloff, head_blocks}
 
 @fragment
@@ -33,7 +33,8 @@ fn main(@location(0) p: vec3<f32>, @location(1) t: vec3<f32>, @location(2) w: f3
     let lit = select(light_falloff(source, p), 0.0, head_blocks(vec4<f32>(0.0, 0.0, 0.0, 0.1), p, wi, source));
     var f = shade(a, count.x, count.y);
 #ifdef DUAL_CONE_FORWARD
-    f += cone_light(0u, p, t, normalize(p), wi, w, count.y);
+    let d = cone_deflections(vec2<u32>(p.xy), 7u);
+    f += cone_light(0u, p, t, normalize(p), wi, w, count.y, d.x, d.y);
 #endif
     return vec4<f32>(f * lit, 1.0);
 }
@@ -46,6 +47,7 @@ fn every_library_and_def_combination_validates() {
         "DUAL_GLOBAL_FORWARD",
         "DUAL_ALL_ORDERS",
         "DUAL_CONE_FORWARD",
+        "DUAL_CONE_INTERLEAVED",
         "HAIR_DEBUG_INPUTS",
     ];
     for mask in 0..(1u32 << defs.len()) {

@@ -23,6 +23,19 @@ fn turned(wi: vec3<f32>, u: vec3<f32>, delta: f32) -> vec3<f32> {
     return along + perp * cos(delta) + cross(u, perp) * sin(delta);
 }
 
+// The deflections (first, count) a fragment at `pixel` takes in frame `frame`: with DUAL_CONE_INTERLEAVED (the
+// camera averages a multiple of CONE_DEFLECTIONS² samples, `Progressive::interleaves_cone`) one, held for
+// CONE_DEFLECTIONS frames (so that its samples' sub-pixel offsets spread over the whole pixel) and cycling
+// through all of them over any CONE_DEFLECTIONS² consecutive frames, a different one in each pixel of a 2×2
+// block (interleaved sampling; twin `progressive::interleaved_deflection`); otherwise all of them.
+fn cone_deflections(pixel: vec2<u32>, frame: u32) -> vec2<u32> {
+#ifdef DUAL_CONE_INTERLEAVED
+    return vec2<u32>((frame / CONE_DEFLECTIONS + (pixel.x & 1u) + 2u * (pixel.y & 1u)) % CONE_DEFLECTIONS, 1u);
+#else
+    return vec2<u32>(0u, CONE_DEFLECTIONS);
+#endif
+}
+
 // neighbours::deflection: the midpoint rule's k-th point on |δ| < π/2.
 fn deflection(k: u32) -> f32 {
     return ((f32(k) + 0.5) / f32(CONE_DEFLECTIONS) - 0.5) * PI;
@@ -44,23 +57,19 @@ fn deflection_weight(theta: f32, delta: f32) -> f32 {
 // neighbours::cone_through_medium, own response plus local backscatter, for light `l` at a fibre at `p`
 // (tangent `tangent`, unit view `wo`, `width` wide) lit from unit `wi`, whose own shadow look-up gave the texel
 // `coverage`: RGB, 1/sr; multiply by cos θ_i and E. The march runs from one fibre width to the maps' depth span
-// (neighbours::ConeMarch).
-fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, width: f32, coverage: f32) -> vec3<f32> {
+// (neighbours::ConeMarch). The quadrature's deflections `first` … `first + count − 1` (mod CONE_DEFLECTIONS),
+// each weighted 1/count: all of them, or one a sample when samples interleave them (`cone_deflections`).
+fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, width: f32, coverage: f32, first: u32, count: u32) -> vec3<f32> {
     let u = normalize(tangent);
     let theta_i = asin(clamp(dot(wi, u), -1.0, 1.0));
     let af = lerp_theta(ROW_A_F, theta_i);
     let beta_f_sq = lerp_theta(ROW_BETA_F_SQ, theta_i).x;
     let last = hair.lights[l].texel.z;
     let ratio = pow(max(last / width, 1.0), 1.0 / f32(CONE_STEPS));
-    // w(δ) = w(−δ) (N_p is even in φ): the first half's weights serve the second's.
-    var weights: array<f32, CONE_DEFLECTIONS / 2u>;
-    for (var k = 0u; k < CONE_DEFLECTIONS / 2u; k++) {
-        weights[k] = deflection_weight(theta_i, deflection(k));
-    }
     var sum = vec3<f32>(0.0);
-    for (var k = 0u; k < CONE_DEFLECTIONS; k++) {
-        let delta = deflection(k);
-        let w = weights[min(k, CONE_DEFLECTIONS - 1u - k)];
+    for (var i = 0u; i < count; i++) {
+        let delta = deflection((first + i) % CONE_DEFLECTIONS);
+        let w = deflection_weight(theta_i, delta);
         if w <= 0.0 {
             continue;
         }
@@ -93,7 +102,7 @@ fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<
 #ifdef DUAL_LOCAL_BACKSCATTER
         response += hair.d_b * backscatter(a, sigma);
 #endif
-        sum += af * response * light * (w / f32(CONE_DEFLECTIONS));
+        sum += af * response * light * (w / f32(count));
     }
     return sum;
 }

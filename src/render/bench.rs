@@ -15,6 +15,7 @@ use super::luts::{HairLook, REALTIME_TERMS, TableBakes};
 use super::progressive::Progressive;
 use super::session::timed_app;
 use crate::dual::Terms;
+use crate::dual::neighbours::CONE_DEFLECTIONS;
 
 /// Median frame times over the rounds, milliseconds, and what happened during the idle frames.
 #[derive(Clone, Debug, PartialEq)]
@@ -23,8 +24,11 @@ pub struct FrameCosts {
     pub dual_ms: f32,
     /// Single scattering with the same deep-opacity shadows, nothing moving.
     pub single_ms: f32,
-    /// Dual with the forward light along the cone ([`Terms::DUAL`]) instead of the default straight ray.
+    /// Dual with the forward light along the cone ([`Terms::DUAL`]) instead of the straight ray, one deflection
+    /// a sample ([`Progressive::interleaves_cone`]: what an accumulating camera does).
     pub cone_ms: f32,
+    /// The same with every deflection in every sample (a camera whose target is not a multiple of them).
+    pub cone_full_ms: f32,
     /// Every light's depth pass (pass 1) alone, per frame, main view off, minus the empty frame.
     pub depth_pass_ms: f32,
     /// Every light's whole rebuild (pass 1 + all layer passes), per frame, main view off, minus the empty frame.
@@ -33,6 +37,8 @@ pub struct FrameCosts {
     pub dual_over_single: f32,
     /// Median over the rounds of each round's cone / dual: what the cone's march costs.
     pub cone_over_dual: f32,
+    /// Median over the rounds of each round's full cone / dual.
+    pub cone_full_over_dual: f32,
     /// Median over the rounds of each round's rebuild / depth pass (measured back to back).
     pub rebuild_over_depth_pass: f32,
     /// Bakes started during the idle dual frames (must be 0).
@@ -66,6 +72,14 @@ fn converged_frame_ms(app: &mut App, frames: usize) -> f32 {
 fn median(mut values: Vec<f32>) -> f32 {
     values.sort_by(f32::total_cmp);
     values[values.len() / 2]
+}
+
+/// Sets every progressive camera's target (the app is to be settled after).
+fn set_targets(app: &mut App, target: u32) {
+    let mut cameras = app.world_mut().query::<&mut Progressive>();
+    for mut p in cameras.iter_mut(app.world_mut()) {
+        p.target = target;
+    }
 }
 
 fn mean_frame_ms(app: &mut App, frames: usize) -> f32 {
@@ -161,12 +175,15 @@ pub fn measure_rebuilds(
         .collect()
 }
 
-/// Measures the frame costs of a request: `rounds` rounds of the four configurations back to back, `frames`
+/// Measures the frame costs of a request: `rounds` rounds of the five configurations back to back, `frames`
 /// frames each, so that drift in the machine's speed affects every configuration of a round alike.
 pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<FrameCosts, RenderError> {
-    // Never converging: every frame draws the hair and adds a sample (the cost of one accumulated sample).
+    // Never converging: every frame draws the hair and adds a sample (the cost of one accumulated sample),
+    // with the cone's deflections interleaved over the samples, or (one short of that) not.
+    let period = (CONE_DEFLECTIONS * CONE_DEFLECTIONS) as u32;
+    let never = u32::MAX / period * period;
     let request = RenderRequest {
-        samples: u32::MAX,
+        samples: never,
         ..request
     };
     let k = request.strands.segment_count().div_ceil(SMALL_GROOM_SEGMENTS).max(1);
@@ -195,9 +212,15 @@ pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<F
         app.world_mut().resource_mut::<HairLook>().terms = Terms::DUAL;
         settle(&mut app)?;
         let cone = mean_frame_ms(&mut app, frames);
+        set_targets(&mut app, never - 1);
+        settle(&mut app)?;
+        let cone_full = mean_frame_ms(&mut app, frames);
+        set_targets(&mut app, never);
         app.world_mut().resource_mut::<HairLook>().terms = REALTIME_TERMS;
+        // Settled first: the empty frames must not hold the pipelines' compiles and the tables' bake.
+        settle(&mut app)?;
         let (depth_pass, rebuild) = pass_costs(&mut app, frames)?;
-        rows.push([dual, single, depth_pass, rebuild, cone]);
+        rows.push([dual, single, depth_pass, rebuild, cone, cone_full]);
     }
     let converged_ms = converged_frame_ms(&mut app, frames);
     drop(app);
@@ -207,10 +230,12 @@ pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<F
         dual_ms: column(0),
         single_ms: column(1),
         cone_ms: column(4),
+        cone_full_ms: column(5),
         depth_pass_ms: column(2),
         rebuild_ms: column(3),
         dual_over_single: median(rows.iter().map(|r| r[0] / r[1]).collect()),
         cone_over_dual: median(rows.iter().map(|r| r[4] / r[0]).collect()),
+        cone_full_over_dual: median(rows.iter().map(|r| r[5] / r[0]).collect()),
         rebuild_over_depth_pass: median(rows.iter().map(|r| r[3] / r[2].max(1e-3)).collect()),
         idle_bakes,
         idle_rebuilds,

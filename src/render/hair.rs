@@ -269,6 +269,7 @@ pub fn update_material(
     let key = HairMaterialKey {
         terms: look.terms,
         true_width: cameras.iter().any(|p| p.target > 1),
+        interleaved_cone: !cameras.is_empty() && cameras.iter().all(super::progressive::Progressive::interleaves_cone),
         ..current.key
     };
     let new_tables = tables.is_changed() || current.tables == Handle::default();

@@ -77,6 +77,9 @@ pub struct HairMaterialKey {
     /// Ribbons at the fibres' true width (`HAIR_TRUE_WIDTH`), for cameras that average jittered samples
     /// ([`super::progressive`]); otherwise at least a pixel wide, so one sample never loses thin hair.
     pub true_width: bool,
+    /// The cone's deflections spread over the samples, one a sample (`DUAL_CONE_INTERLEAVED`), for cameras
+    /// whose averages hold each of them equally often ([`super::progressive::Progressive::interleaves_cone`]).
+    pub interleaved_cone: bool,
 }
 
 /// What the hair material writes per pixel. The debug views let the twin test recompute each stage on the CPU.
@@ -112,6 +115,7 @@ impl Default for HairMaterialKey {
             terms: super::luts::REALTIME_TERMS,
             output: MaterialOutput::Radiance,
             true_width: false,
+            interleaved_cone: false,
         }
     }
 }
@@ -134,6 +138,9 @@ impl HairMaterialKey {
         }
         if self.terms.along_cone() {
             defs.push("DUAL_CONE_FORWARD");
+            if self.interleaved_cone {
+                defs.push("DUAL_CONE_INTERLEAVED");
+            }
         }
         if let MaterialOutput::Debug { view, remainder } = self.output {
             defs.push(match view {

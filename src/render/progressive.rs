@@ -35,6 +35,7 @@ use super::deep_opacity::{DeepOpacityMaps, PipelinesSettled};
 use super::hair::HairGroom;
 use super::material::HairMaterial;
 use super::shaders;
+use crate::dual::neighbours::CONE_DEFLECTIONS;
 
 /// Samples a converged image averages in the window and in `hair-lookdev render` unless told otherwise.
 pub const DEFAULT_SAMPLES: u32 = 64;
@@ -65,6 +66,15 @@ impl Progressive {
         self.samples >= self.target
     }
 
+    /// Whether the image's samples take the cone's deflections one a sample (`DUAL_CONE_INTERLEAVED`): when a
+    /// converged image holds each of the [`CONE_DEFLECTIONS`] equally often, each over sub-pixel offsets that
+    /// cover the pixel (a deflection is held for [`CONE_DEFLECTIONS`] consecutive frames and all have come round
+    /// after their square: the target a multiple of that), so it equals the full quadrature's at a quarter of the
+    /// march per sample. A frame in between gives the four pixels of each 2×2 block a different deflection.
+    pub fn interleaves_cone(&self) -> bool {
+        self.target.is_multiple_of((CONE_DEFLECTIONS * CONE_DEFLECTIONS) as u32)
+    }
+
     /// Sub-pixel offset of sample `k` (1-based) in [−0.5, 0.5)²: the Halton (2, 3) point, none for a
     /// single-sample camera.
     pub fn jitter(&self, k: u32) -> Vec2 {
@@ -73,6 +83,14 @@ impl Progressive {
         }
         Vec2::new(radical_inverse(k, 2), radical_inverse(k, 3)) - 0.5
     }
+}
+
+/// The cone deflection a fragment at `pixel` takes in frame `frame` when samples interleave them
+/// ([`Progressive::interleaves_cone`]; twin of `cone_deflections` in `shaders/hair/cone.wgsl`): held for
+/// [`CONE_DEFLECTIONS`] frames, cycling through all over their square, and different in each pixel of a 2×2 block.
+pub fn interleaved_deflection(pixel: UVec2, frame: u32) -> usize {
+    let n = CONE_DEFLECTIONS as u32;
+    ((frame / n + (pixel.x & 1) + 2 * (pixel.y & 1)) % n) as usize
 }
 
 /// A progressive camera's running sum of its samples: RGBA f32 per pixel of its target, row-major from the top
@@ -286,6 +304,37 @@ fn accumulate_samples(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Over a converged image's samples, from any first frame, each pixel takes every deflection equally often
+    /// and each over offsets in all four quarters of the pixel's width; within a frame a 2×2 block takes all.
+    #[test]
+    fn interleaved_deflections_share_the_samples_evenly() {
+        let p = Progressive::new(64);
+        assert!(
+            p.interleaves_cone() && !Progressive::new(63).interleaves_cone() && !Progressive::new(8).interleaves_cone()
+        );
+        for first in [0u32, 1, 5, 14, u32::MAX - 20] {
+            for pixel in [UVec2::new(0, 0), UVec2::new(7, 2), UVec2::new(3, 9)] {
+                let mut quarters = [[0u32; 4]; CONE_DEFLECTIONS];
+                for k in 1..=p.target {
+                    let d = interleaved_deflection(pixel, first.wrapping_add(k - 1));
+                    let quarter = ((p.jitter(k).x + 0.5) * 4.0) as usize;
+                    quarters[d][quarter] += 1;
+                }
+                for (d, q) in quarters.iter().enumerate() {
+                    assert_eq!(q.iter().sum::<u32>(), p.target / 4, "deflection {d} from frame {first}");
+                    assert!(q.iter().all(|&n| n > 0), "deflection {d} from frame {first}: {q:?}");
+                }
+            }
+            let block: Vec<usize> = [(0, 0), (1, 0), (0, 1), (1, 1)]
+                .map(|(x, y)| interleaved_deflection(UVec2::new(x, y), first))
+                .into();
+            assert!(
+                (0..CONE_DEFLECTIONS).all(|d| block.contains(&d)),
+                "a 2×2 block takes every deflection"
+            );
+        }
+    }
 
     #[test]
     fn halton_offsets_cover_the_pixel_evenly() {
