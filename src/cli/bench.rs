@@ -37,13 +37,13 @@ pub fn run(args: &BenchArgs) -> Result<(), RenderError> {
     );
     println!("frame_dual_ms: {:.2}", c.dual_ms);
     println!("frame_single_ms: {:.2}", c.single_ms);
-    println!("frame_cone_ms: {:.2}", c.cone_ms);
-    println!("frame_cone_full_ms: {:.2}", c.cone_full_ms);
+    println!("frame_straight_ms: {:.2}", c.straight_ms);
+    println!("frame_every_deflection_ms: {:.2}", c.every_deflection_ms);
     println!("depth_pass_ms: {:.2}", c.depth_pass_ms);
     println!("rebuild_ms: {:.2}", c.rebuild_ms);
     println!("dual_over_single: {:.3}", c.dual_over_single);
-    println!("cone_over_dual: {:.3}", c.cone_over_dual);
-    println!("cone_full_over_dual: {:.3}", c.cone_full_over_dual);
+    println!("dual_over_straight: {:.3}", c.dual_over_straight);
+    println!("every_deflection_over_dual: {:.3}", c.every_deflection_over_dual);
     println!("rebuild_over_depth_pass: {:.3}", c.rebuild_over_depth_pass);
     println!("idle_frames_bakes: {}", c.idle_bakes);
     println!("idle_frames_rebuilds: {}", c.idle_rebuilds);

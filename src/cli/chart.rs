@@ -105,7 +105,7 @@ pub fn realtime_configs() -> Vec<RealtimeConfig> {
         config("realtime-single", Terms::SINGLE, None, 512),
         config("realtime-local", paper(true, false), None, 512),
         config("realtime-paper-terms", paper(true, true), None, 512),
-        config("realtime-cone", Terms::DUAL, None, 512),
+        config("realtime-straight", Terms::STRAIGHT, None, 512),
         config("realtime-layers-1", REALTIME_TERMS, Some(1), 512),
         config("realtime-layers-2", REALTIME_TERMS, Some(2), 512),
         config("realtime-layers-4", REALTIME_TERMS, Some(4), 512),

@@ -242,11 +242,19 @@ type Candidate = (&'static str, fn(&Quality) -> Vec<(String, Quality)>);
 fn candidates() -> Vec<Candidate> {
     vec![
         ("global forward scattering", |q| {
-            let terms = Terms {
+            let off = Terms {
                 global_forward: false,
                 ..q.terms
             };
-            vec![("off".into(), Quality { terms, ..*q })]
+            let mut options = vec![("off".into(), Quality { terms: off, ..*q })];
+            if q.terms.along_cone() {
+                let straight = Terms {
+                    cone_forward: false,
+                    ..q.terms
+                };
+                options.push(("the straight ray".into(), Quality { terms: straight, ..*q }));
+            }
+            options
         }),
         ("local backscatter", |q| {
             let terms = Terms {

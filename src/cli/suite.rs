@@ -41,10 +41,11 @@ pub enum SuiteMethod {
     /// Offline dual scattering with the real-time renderer's deep opacity maps (`--layers`, `--map-resolution`).
     DualMaps,
     /// The real-time renderer (GPU, headless), converged over `--realtime-samples` jittered samples, with its
-    /// default terms (the straight ray, [`crate::render::luts::REALTIME_TERMS`]) and the scene's head.
+    /// default terms (the forward light along the cone, [`crate::render::luts::REALTIME_TERMS`]) and the
+    /// scene's head.
     Realtime,
-    /// The real-time renderer with the forward light along the cone (the offline default's model).
-    RealtimeCone,
+    /// The real-time renderer with the paper's straight-ray global term (`dual-straight`'s model).
+    RealtimeStraight,
 }
 
 /// What renders a suite method.
@@ -66,7 +67,7 @@ impl SuiteMethod {
             Self::DualMaps => Renderer::Cpu(Method::DualMaps, false),
             Self::DualStraight => Renderer::Cpu(Method::DualStraight, false),
             Self::Realtime => Renderer::Realtime(crate::render::luts::REALTIME_TERMS),
-            Self::RealtimeCone => Renderer::Realtime(Terms::DUAL),
+            Self::RealtimeStraight => Renderer::Realtime(Terms::STRAIGHT),
         }
     }
 
@@ -80,7 +81,7 @@ impl SuiteMethod {
             Self::DualMaps => "dual-maps",
             Self::DualStraight => "dual-straight",
             Self::Realtime => "realtime",
-            Self::RealtimeCone => "realtime-cone",
+            Self::RealtimeStraight => "realtime-straight",
         }
     }
 }
@@ -378,15 +379,15 @@ fn run_scene(
         };
         let (m, block) = against(&r.image)?;
         let model = match method {
-            SuiteMethod::Realtime => straight_image.as_ref().or(dual_image.as_ref()),
-            SuiteMethod::RealtimeCone | SuiteMethod::DualMaps => dual_image.as_ref(),
+            SuiteMethod::RealtimeStraight => straight_image.as_ref().or(dual_image.as_ref()),
+            SuiteMethod::Realtime | SuiteMethod::DualMaps => dual_image.as_ref(),
             _ => None,
         };
         let against_dual = match model {
             Some(dual) => {
                 if matches!(method.renderer(), Renderer::Realtime(_)) {
                     let file = match method {
-                        SuiteMethod::RealtimeCone => "side_by_side_cone.png",
+                        SuiteMethod::RealtimeStraight => "side_by_side_straight.png",
                         _ => "side_by_side.png",
                     };
                     write_side_by_side(&dir.join(file), [&image, dual, &r.image], &r.coverage)?;

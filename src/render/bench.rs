@@ -20,25 +20,25 @@ use crate::dual::neighbours::CONE_DEFLECTIONS;
 /// Median frame times over the rounds, milliseconds, and what happened during the idle frames.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FrameCosts {
-    /// Dual scattering, nothing moving (maps idle).
+    /// Dual scattering with the default terms ([`REALTIME_TERMS`]: the forward light along the cone, one deflection
+    /// a sample, [`Progressive::interleaves_cone`]), nothing moving (maps idle).
     pub dual_ms: f32,
     /// Single scattering with the same deep-opacity shadows, nothing moving.
     pub single_ms: f32,
-    /// Dual with the forward light along the cone ([`Terms::DUAL`]) instead of the straight ray, one deflection
-    /// a sample ([`Progressive::interleaves_cone`]: what an accumulating camera does).
-    pub cone_ms: f32,
-    /// The same with every deflection in every sample (a camera whose target is not a multiple of them).
-    pub cone_full_ms: f32,
+    /// Dual with the paper's straight-ray global term ([`Terms::STRAIGHT`]), the panel's cheaper alternative.
+    pub straight_ms: f32,
+    /// The default with every cone deflection in every sample (a camera whose target is not a multiple of 16).
+    pub every_deflection_ms: f32,
     /// Every light's depth pass (pass 1) alone, per frame, main view off, minus the empty frame.
     pub depth_pass_ms: f32,
     /// Every light's whole rebuild (pass 1 + all layer passes), per frame, main view off, minus the empty frame.
     pub rebuild_ms: f32,
     /// Median over the rounds of each round's dual / single (measured back to back).
     pub dual_over_single: f32,
-    /// Median over the rounds of each round's cone / dual: what the cone's march costs.
-    pub cone_over_dual: f32,
-    /// Median over the rounds of each round's full cone / dual.
-    pub cone_full_over_dual: f32,
+    /// Median over the rounds of each round's dual / straight: what the cone's march costs.
+    pub dual_over_straight: f32,
+    /// Median over the rounds of each round's every-deflection / dual: what interleaving saves.
+    pub every_deflection_over_dual: f32,
     /// Median over the rounds of each round's rebuild / depth pass (measured back to back).
     pub rebuild_over_depth_pass: f32,
     /// Bakes started during the idle dual frames (must be 0).
@@ -209,18 +209,18 @@ pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<F
         app.world_mut().resource_mut::<HairLook>().terms = Terms::SINGLE;
         settle(&mut app)?;
         let single = mean_frame_ms(&mut app, frames);
-        app.world_mut().resource_mut::<HairLook>().terms = Terms::DUAL;
+        app.world_mut().resource_mut::<HairLook>().terms = Terms::STRAIGHT;
         settle(&mut app)?;
-        let cone = mean_frame_ms(&mut app, frames);
+        let straight = mean_frame_ms(&mut app, frames);
+        app.world_mut().resource_mut::<HairLook>().terms = REALTIME_TERMS;
         set_targets(&mut app, never - 1);
         settle(&mut app)?;
-        let cone_full = mean_frame_ms(&mut app, frames);
+        let every_deflection = mean_frame_ms(&mut app, frames);
         set_targets(&mut app, never);
-        app.world_mut().resource_mut::<HairLook>().terms = REALTIME_TERMS;
         // Settled first: the empty frames must not hold the pipelines' compiles and the tables' bake.
         settle(&mut app)?;
         let (depth_pass, rebuild) = pass_costs(&mut app, frames)?;
-        rows.push([dual, single, depth_pass, rebuild, cone, cone_full]);
+        rows.push([dual, single, depth_pass, rebuild, straight, every_deflection]);
     }
     let converged_ms = converged_frame_ms(&mut app, frames);
     drop(app);
@@ -229,13 +229,13 @@ pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<F
     Ok(FrameCosts {
         dual_ms: column(0),
         single_ms: column(1),
-        cone_ms: column(4),
-        cone_full_ms: column(5),
+        straight_ms: column(4),
+        every_deflection_ms: column(5),
         depth_pass_ms: column(2),
         rebuild_ms: column(3),
         dual_over_single: median(rows.iter().map(|r| r[0] / r[1]).collect()),
-        cone_over_dual: median(rows.iter().map(|r| r[4] / r[0]).collect()),
-        cone_full_over_dual: median(rows.iter().map(|r| r[5] / r[0]).collect()),
+        dual_over_straight: median(rows.iter().map(|r| r[0] / r[4]).collect()),
+        every_deflection_over_dual: median(rows.iter().map(|r| r[5] / r[0]).collect()),
         rebuild_over_depth_pass: median(rows.iter().map(|r| r[3] / r[2].max(1e-3)).collect()),
         idle_bakes,
         idle_rebuilds,

@@ -85,10 +85,10 @@ impl LobeConstants {
     }
 }
 
-/// The real-time renderer's default terms: dual with the paper's straight-ray global term. The forward light
-/// along the cone ([`Terms::DUAL`], the offline default) is closer to the path tracer but its march through the
-/// maps made a frame 7× as expensive on lavapipe (README, frame cost); the panel switches it on.
-pub const REALTIME_TERMS: Terms = Terms::STRAIGHT;
+/// The real-time renderer's default terms: the offline default's, with the forward light along the cone through
+/// the deep opacity maps ([`Terms::DUAL`]; its deflections interleaved over an accumulating camera's samples).
+/// The paper's straight-ray global term ([`Terms::STRAIGHT`]) is the panel's cheaper alternative.
+pub const REALTIME_TERMS: Terms = Terms::DUAL;
 
 /// What the artist is editing: the fibre, the shading terms and the table resolution.
 #[derive(Resource, Clone, Debug, PartialEq)]
