@@ -60,8 +60,8 @@ pub(super) fn forward_density_means(t: &DualTables) -> Vec<Vec3> {
     (0..t.dims.theta)
         .map(|k| {
             let theta = t.dims.theta_at(k);
-            let nodes = (0..DEFLECTION_NODES).map(|j| (j as f32 + 0.5) / DEFLECTION_NODES as f32 - 0.5);
-            Vec3::splat(nodes.map(|u| forward_density(t, theta, u * PI)).sum::<f32>() / DEFLECTION_NODES as f32)
+            let nodes = (0..DEFLECTION_NODES).map(|j| midpoint_deflection(j, DEFLECTION_NODES));
+            Vec3::splat(nodes.map(|d| forward_density(t, theta, d)).sum::<f32>() / DEFLECTION_NODES as f32)
         })
         .collect()
 }
@@ -123,10 +123,14 @@ pub fn cone_response(
 /// Deflections of the quadrature over δ in [`cone_through_medium`]: the midpoint rule on |δ| < π/2, each
 /// point weighted by w(δ).
 pub const CONE_DEFLECTIONS: usize = 4;
-/// The `k`-th deflection of the quadrature in [`cone_through_medium`], radians: midpoints on |δ| < π/2,
-/// symmetric about 0, so the `k`-th and the `(CONE_DEFLECTIONS − 1 − k)`-th share their w(δ) (N_p is even in φ).
+/// The `k`-th of `n` midpoints on |δ| < π/2, radians (symmetric about 0): the quadrature over deflections.
+pub fn midpoint_deflection(k: usize, n: usize) -> f32 {
+    ((k as f32 + 0.5) / n as f32 - 0.5) * PI
+}
+
+/// The `k`-th deflection of the quadrature in [`cone_through_medium`] (`deflection` in `shaders/hair/cone.wgsl`).
 pub fn deflection(k: usize) -> f32 {
-    ((k as f32 + 0.5) / CONE_DEFLECTIONS as f32 - 0.5) * PI
+    midpoint_deflection(k, CONE_DEFLECTIONS)
 }
 
 /// Steps of the march along each turned ray in [`cone_through_medium`], geometric in distance.
@@ -179,11 +183,10 @@ pub fn cone_through_medium(
     let theta_i = wi.dot(tangent).clamp(-1.0, 1.0).asin();
     let crossing = Crossing::of(t, theta_i);
     let ratio = (march.last / march.first).max(1.0).powf(1.0 / CONE_STEPS as f32);
-    let weights: [f32; CONE_DEFLECTIONS / 2] = std::array::from_fn(|k| deflection_weight(t, theta_i, deflection(k)));
     let (mut own_sum, mut back_sum) = (Vec3::ZERO, Vec3::ZERO);
     for k in 0..CONE_DEFLECTIONS {
         let delta = deflection(k);
-        let w = weights[k.min(CONE_DEFLECTIONS - 1 - k)];
+        let w = deflection_weight(t, theta_i, delta);
         if w <= 0.0 {
             continue;
         }
@@ -360,7 +363,7 @@ mod tests {
         let n = 2000;
         for theta in [0.0, 0.5, 1.2] {
             let mean = (0..n)
-                .map(|j| deflection_weight(&t, theta, ((j as f32 + 0.5) / n as f32 - 0.5) * PI))
+                .map(|j| deflection_weight(&t, theta, midpoint_deflection(j, n)))
                 .sum::<f32>()
                 / n as f32;
             assert!((mean - 1.0).abs() < 0.01, "mean of w at θ = {theta}: {mean}");
