@@ -1,5 +1,5 @@
-// The head: diffuse skin under the hair's lights (Lambert; the sphere shadows itself through the cosine, nothing
-// else shadows it, and it does not light the hair). Twin: `head::HeadSphere::skin_radiance`.
+// The head: diffuse skin under the hair's lights (Lambert at the mesh's interpolated normal; it shadows itself
+// through the cosine only, nothing else shadows it, and it does not light the hair). Twin: `head::skin_radiance`.
 
 #import bevy_pbr::forward_io::VertexOutput
 #import hair::types::{HairUniform, PI, towards_light, light_falloff}
@@ -9,7 +9,7 @@
 @fragment
 fn fragment(in: VertexOutput) -> @location(0) vec4<f32> {
     let p = in.world_position.xyz;
-    let normal = normalize(p - hair.head.xyz);
+    let normal = normalize(in.world_normal);
     var irradiance = vec3<f32>(0.0);
     for (var l = 0u; l < hair.light_count; l++) {
         let light = hair.lights[l];

@@ -143,8 +143,8 @@ fn setup(
 ) {
     let r = &start.0;
     spawn_hair(&mut commands, &mut assets, &r.strands, &r.lights, &settings);
-    if let Some(head) = r.head {
-        spawn_head(&mut commands, &mut assets.meshes, &mut heads, head);
+    if let Some(head) = &r.head {
+        spawn_head(&mut commands, &mut assets, &mut heads, head);
     }
     commands.spawn((
         Camera3d::default(),
@@ -178,7 +178,11 @@ fn setup(
 /// The Reference view's source: the groom `spawn_hair` keeps (shared, not copied), the head and background.
 fn reference_source(mut commands: Commands, start: Res<StartupRequest>, geometry: Res<HairGeometry>) {
     let r = &start.0;
-    commands.insert_resource(ReferenceSource::new(geometry.strands.clone(), r.head, r.background));
+    commands.insert_resource(ReferenceSource::new(
+        geometry.strands.clone(),
+        r.head.clone(),
+        r.background,
+    ));
 }
 
 /// Left drag orbits the camera, right drag orbits the first light, the wheel zooms (not over the panel).
@@ -242,7 +246,7 @@ fn apply_lights(rig: Res<LightRig>, mut lights: Query<&mut HairLight>) {
 }
 
 /// For the self-test: where the hair camera draws in the window and where the head's outline falls, window pixels
-/// (`view: x y w h`, `head: x y r`).
+/// (`view: x y w h`, `head: x y r` for a sphere head).
 fn print_view_geometry(camera: &Query<(&Camera, &GlobalTransform), With<Progressive>>, head: Option<&HeadDrawn>) {
     let Some((camera, at)) = camera.iter().next() else {
         return;
@@ -250,7 +254,7 @@ fn print_view_geometry(camera: &Query<(&Camera, &GlobalTransform), With<Progress
     if let Some(r) = camera.logical_viewport_rect() {
         println!("view: {} {} {} {}", r.min.x, r.min.y, r.width(), r.height());
     }
-    let Some(sphere) = head.map(|h| h.sphere) else {
+    let Some(crate::head::HeadShape::Sphere(sphere)) = head.map(|h| &h.head) else {
         return;
     };
     let rim = sphere.centre + sphere.radius * at.right().as_vec3();

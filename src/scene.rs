@@ -18,7 +18,7 @@
 //!     ],
 //!     background: (0.02, 0.02, 0.025),                    // W/(m²·sr)
 //!     render: (deep_opacity_layers: 8, theta_samples: 64, reference_samples: 256),
-//!     head: Some(Scalp),                                  // or Some(Sphere(center: (0, 0, 0), radius: 0.1))
+//!     head: Some(Scalp),          // or Some(Sphere(center: (0, 0, 0), radius: 0.1)), or Some(Mesh(file: "head.glb"))
 //! )
 //! ```
 
@@ -29,9 +29,9 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::fiber::FiberParams;
-use crate::head::HeadSphere;
+use crate::head::{HeadMesh, HeadMeshError, HeadShape, HeadSphere};
 use crate::strands::groom::{GroomError, GroomRecipe};
-use crate::strands::{GroomFileError, Strands, read_file};
+use crate::strands::{GroomFileError, Strands, read_file, read_meshes};
 
 /// A complete scene: what to draw, how it looks, from where, under which lights.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -68,6 +68,12 @@ pub enum Head {
         center: Vec3,
         /// Radius (> 0).
         radius: f32,
+    },
+    /// The triangle meshes of a glTF file (`.gltf` or `.glb`, relative to the scene file), scene units, node
+    /// transforms applied; it may be the groom's own glTF file.
+    Mesh {
+        /// The file.
+        file: PathBuf,
     },
 }
 
@@ -194,6 +200,14 @@ pub enum SceneError {
     /// The groom file failed to load.
     #[error(transparent)]
     Groom(#[from] GroomFileError),
+    /// The head file's triangles cannot be a head.
+    #[error("{path}: {source}")]
+    Head {
+        /// The head file.
+        path: PathBuf,
+        /// What is wrong.
+        source: HeadMeshError,
+    },
 }
 
 fn field(field: impl Into<String>, value: impl ToString, expected: impl Into<String>) -> FieldError {
@@ -337,8 +351,8 @@ impl Scene {
     }
 
     /// The scene's head as the renderers use it; `head: Scalp` needs a procedural groom (inline or a
-    /// `*.groom.ron` file) and fails on any other, naming the field.
-    pub fn head_sphere(&self, scene_path: &Path) -> Result<Option<HeadSphere>, SceneError> {
+    /// `*.groom.ron` file) and fails on any other, naming the field; `Mesh` reads its file.
+    pub fn head_shape(&self, scene_path: &Path) -> Result<Option<HeadShape>, SceneError> {
         let scalp = || match &self.groom {
             GroomSource::Procedural(r) => Ok(r.scalp.clone()),
             GroomSource::File(f) if f.to_string_lossy().ends_with(".groom.ron") => {
@@ -366,12 +380,17 @@ impl Scene {
             None => None,
             Some(Head::Scalp) => {
                 let s = scalp()?;
-                Some(HeadSphere::in_scalp(s.center, s.radius))
+                Some(HeadShape::Sphere(HeadSphere::in_scalp(s.center, s.radius)))
             }
-            Some(Head::Sphere { center, radius }) => Some(HeadSphere {
+            Some(Head::Sphere { center, radius }) => Some(HeadShape::Sphere(HeadSphere {
                 centre: *center,
                 radius: *radius,
-            }),
+            })),
+            Some(Head::Mesh { file }) => {
+                let path = Self::resolve(scene_path, file);
+                let mesh = HeadMesh::new(&read_meshes(&path)?).map_err(|source| SceneError::Head { path, source })?;
+                Some(HeadShape::Mesh(std::sync::Arc::new(mesh)))
+            }
         })
     }
 

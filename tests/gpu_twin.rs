@@ -14,7 +14,7 @@ use hair_lookdev::dual::shading::BackscatterNorm;
 use hair_lookdev::dual::{ShadowPath, TableDims, Terms, bake_tables};
 use hair_lookdev::fiber::frame::FiberAngles;
 use hair_lookdev::fiber::{ChiangLobes, FiberModel, FiberParams};
-use hair_lookdev::head::HeadSphere;
+use hair_lookdev::head::{HeadMesh, HeadShape, HeadSphere, skin_radiance};
 use hair_lookdev::reference::{Camera as ReferenceCamera, light_sample};
 use hair_lookdev::render::deep_opacity::{DeepOpacityMaps, DeepOpacitySettings};
 use hair_lookdev::render::dom_twin::LightMaps;
@@ -110,7 +110,13 @@ struct TwinPixel {
 fn light_maps(req: &RenderRequest) -> Vec<LightMaps> {
     req.lights
         .iter()
-        .map(|l| LightMaps::build(&req.strands, l.source, &req.deep_opacity))
+        .map(|l| {
+            let maps = LightMaps::build(&req.strands, l.source, &req.deep_opacity);
+            match &req.head {
+                Some(HeadShape::Mesh(m)) => maps.with_head(m),
+                _ => maps,
+            }
+        })
         .collect()
 }
 
@@ -228,7 +234,7 @@ fn radiance_error(
             .zip(maps)
             .filter_map(|(light, maps)| {
                 let (wi, dist, irradiance) = light_sample(&light.to_scene(), world);
-                if req.head.is_some_and(|h| h.blocks(world, wi, dist)) {
+                if head_shadows(req, maps, world, wi, dist) {
                     return None;
                 }
                 let wo = (req.camera.position - world).normalize();
@@ -402,14 +408,17 @@ fn interleaved_cone_converges_to_every_deflection_a_sample() {
 const HEAD_ALPHA: f32 = 0.5;
 
 /// The head, seen from the front-right and lit from the left and behind (and from the front): hair in its shadow
-/// gets none of the first light, the rest matches the CPU twin, and the skin is the Lambert twin (`HeadSphere::skin_radiance`).
+/// gets none of the first light, the rest matches the CPU twin, and the skin is the Lambert twin
+/// (`head::skin_radiance`). Once as the sphere (tested analytically) and once as that sphere tessellated into a
+/// mesh (drawn into the maps' pass 1, and shadowing through them: the twin is `LightMaps::with_head`).
 #[test]
 fn the_head_shadows_the_hair_and_is_lit_as_its_twin() {
     if !have_adapter("the_head_shadows_the_hair_and_is_lit_as_its_twin") {
         return;
     }
     let fiber = chiang();
-    let head = HeadSphere::in_scalp(Vec3::ZERO, 0.1);
+    let sphere = HeadSphere::in_scalp(Vec3::ZERO, 0.1);
+    let mesh = HeadMesh::new(&[sphere.tessellated(24, 48)]).unwrap();
     let base = request(fiber.clone(), Terms::DUAL, MaterialOutput::Radiance);
     // A cap of 50° around the crown leaves the face and the sides of the head bare.
     let recipe = GroomRecipe {
@@ -423,79 +432,118 @@ fn the_head_shadows_the_hair_and_is_lit_as_its_twin() {
         },
         ..GroomRecipe::default()
     };
-    let req = RenderRequest {
-        strands: recipe.generate().unwrap(),
-        head: Some(head),
-        lights: vec![
-            HairLight {
-                source: LightSource::Directional(Vec3::new(-0.9, 0.2, -0.4).normalize()),
-                ..directional_light()
+    let mut shadowed_pixels = Vec::new();
+    for head in [HeadShape::Sphere(sphere), HeadShape::Mesh(Arc::new(mesh))] {
+        let req = RenderRequest {
+            strands: recipe.generate().unwrap(),
+            head: Some(head.clone()),
+            lights: vec![
+                HairLight {
+                    source: LightSource::Directional(Vec3::new(-0.9, 0.2, -0.4).normalize()),
+                    ..directional_light()
+                },
+                HairLight {
+                    source: LightSource::Directional(Vec3::new(0.5, 0.3, 0.8).normalize()),
+                    ..directional_light()
+                },
+            ],
+            camera: CameraDesc {
+                position: Vec3::new(0.25, 0.0, 0.65),
+                target: Vec3::new(0.0, -0.05, 0.0),
+                ..base.camera.clone()
             },
-            HairLight {
-                source: LightSource::Directional(Vec3::new(0.5, 0.3, 0.8).normalize()),
-                ..directional_light()
-            },
-        ],
-        camera: CameraDesc {
-            position: Vec3::new(0.25, 0.0, 0.65),
-            target: Vec3::new(0.0, -0.05, 0.0),
-            ..base.camera.clone()
-        },
-        ..base
-    };
-    let maps = light_maps(&req);
-    let pixels = twin_pixels(&req, &maps);
-    let light = &req.lights[0];
-    let shadowed = pixels
-        .iter()
-        .filter(|p| head.blocks(p.fibre.0, light.source.towards(p.fibre.0), f32::INFINITY))
-        .count();
-    let radiance = render(req.clone()).expect("radiance render");
-    let err = radiance_error(&fiber, Terms::DUAL, &req, &maps, &pixels, &radiance);
-    // Skin: the pixels the head drew, against the Lambert twin where the pixel centre's ray meets the head.
-    let tangents = render(RenderRequest {
-        output: MaterialOutput::Debug {
-            view: DebugView::Tangent,
-            remainder: false,
-        },
-        ..req.clone()
-    })
-    .expect("tangent render");
-    let camera = ReferenceCamera::new(&req.camera);
-    let lights: Vec<_> = req.lights.iter().map(HairLight::to_scene).collect();
-    let width = req.camera.resolution.0 as usize;
-    let (mut skin, mut num, mut den) = (0, 0.0f64, 0.0f64);
-    for (i, t) in tangents.pixels.iter().enumerate() {
-        let ray = camera.ray((i % width) as f32 + 0.5, (i / width) as f32 + 0.5);
-        let Some(at) = head.hit(ray.origin, ray.dir).filter(|_| t[3] > HEAD_ALPHA) else {
-            continue;
+            ..base.clone()
         };
-        let cpu = head.skin_radiance(ray.origin + at * ray.dir, &lights);
-        let r = radiance.pixels[i];
-        num += (Vec3::new(r[0], r[1], r[2]) - cpu).abs().element_sum() as f64;
-        den += cpu.element_sum() as f64;
-        skin += 1;
+        let maps = light_maps(&req);
+        let pixels = twin_pixels(&req, &maps);
+        let light = &req.lights[0];
+        let shadowed: Vec<usize> = (pixels.iter())
+            .filter(|p| {
+                head_shadows(
+                    &req,
+                    &maps[0],
+                    p.fibre.0,
+                    light.source.towards(p.fibre.0),
+                    f32::INFINITY,
+                )
+            })
+            .map(|p| p.index)
+            .collect();
+        let radiance = render(req.clone()).expect("radiance render");
+        let err = radiance_error(&fiber, Terms::DUAL, &req, &maps, &pixels, &radiance);
+        // Skin: the pixels the head drew, against the Lambert twin where the pixel centre's ray meets the head.
+        let tangents = render(RenderRequest {
+            output: MaterialOutput::Debug {
+                view: DebugView::Tangent,
+                remainder: false,
+            },
+            ..req.clone()
+        })
+        .expect("tangent render");
+        let camera = ReferenceCamera::new(&req.camera);
+        let lights: Vec<_> = req.lights.iter().map(HairLight::to_scene).collect();
+        let width = req.camera.resolution.0 as usize;
+        let (mut skin, mut num, mut den) = (0, 0.0f64, 0.0f64);
+        for (i, t) in tangents.pixels.iter().enumerate() {
+            let ray = camera.ray((i % width) as f32 + 0.5, (i / width) as f32 + 0.5);
+            let Some(at) = head.hit(ray.origin, ray.dir).filter(|_| t[3] > HEAD_ALPHA) else {
+                continue;
+            };
+            let cpu = skin_radiance(ray.origin + at.t * ray.dir, at.normal, &lights);
+            let r = radiance.pixels[i];
+            num += (Vec3::new(r[0], r[1], r[2]) - cpu).abs().element_sum() as f64;
+            den += cpu.element_sum() as f64;
+            skin += 1;
+        }
+        let skin_err = num / den.max(1e-30);
+        let kind = if matches!(head, HeadShape::Sphere(_)) {
+            "sphere"
+        } else {
+            "mesh"
+        };
+        eprintln!(
+            "{kind} head: {} hair pixels ({} in its shadow), mean relative error {err:.5}; {skin} skin pixels, {skin_err:.5}",
+            pixels.len(),
+            shadowed.len()
+        );
+        assert!(
+            shadowed.len() > 100 && shadowed.len() + 100 < pixels.len(),
+            "{kind}: {} of {} shadowed",
+            shadowed.len(),
+            pixels.len()
+        );
+        assert!(
+            err < 0.0025,
+            "{kind}: hair beside the head: GPU vs CPU mean relative error {err}"
+        );
+        // Measured 0.8 % over 86 pixels (the fringe hides most of the face) for the sphere: it is drawn as 32 × 64
+        // facets, whose points lie inside the true sphere, which the cosine feels most at the silhouette.
+        assert!(
+            skin > 50 && skin_err < 0.02,
+            "{kind}: skin: {skin} pixels, mean relative error {skin_err}"
+        );
+        shadowed_pixels.push(shadowed);
     }
-    let skin_err = num / den.max(1e-30);
-    eprintln!(
-        "head: {} hair pixels ({shadowed} in its shadow), mean relative error {err:.5}; {skin} skin pixels, {skin_err:.5}",
-        pixels.len()
-    );
+    // The mesh's shadow in the maps is the sphere's, up to its facets and the maps' texels.
+    let (exact, mapped) = (&shadowed_pixels[0], &shadowed_pixels[1]);
+    let both = exact.iter().filter(|i| mapped.contains(i)).count();
+    eprintln!("shadowed: sphere {}, mesh {}, both {both}", exact.len(), mapped.len());
     assert!(
-        shadowed > 100 && shadowed + 100 < pixels.len(),
-        "{shadowed} of {} shadowed",
-        pixels.len()
+        both as f32 > 0.95 * exact.len().max(mapped.len()) as f32,
+        "the mesh shadows {} pixels and the sphere {}, {both} in common",
+        mapped.len(),
+        exact.len()
     );
-    assert!(
-        err < 0.0025,
-        "hair beside the head: GPU vs CPU mean relative error {err}"
-    );
-    // Measured 1.0 % over 86 pixels (the fringe hides most of the face): the sphere is drawn as 64 × 32 facets,
-    // whose points lie inside the true sphere, which the cosine feels most at the silhouette.
-    assert!(
-        skin > 50 && skin_err < 0.02,
-        "skin: {skin} pixels, mean relative error {skin_err}"
-    );
+}
+
+/// Whether the request's head shadows `world` from a light (unit direction `wi` towards it, `dist` away), as the
+/// material decides: a sphere exactly, a mesh through the light's maps.
+fn head_shadows(req: &RenderRequest, maps: &LightMaps, world: Vec3, wi: Vec3, dist: f32) -> bool {
+    match &req.head {
+        None => false,
+        Some(HeadShape::Sphere(s)) => s.blocks(world, wi, dist),
+        Some(HeadShape::Mesh(_)) => maps.head_blocks(world),
+    }
 }
 
 /// Light 0's deep-opacity counts buffer as the GPU holds it now (read back over the next frames).

@@ -555,7 +555,9 @@ fn the_head_shadows_the_hair_and_is_seen_as_skin() {
     let path = scratch("head.scene.ron");
     std::fs::write(&path, &with_head).unwrap();
     let (bare, headed) = (load(&lit_from_front), ReferenceScene::load(&path).unwrap());
-    let head = headed.head.expect("the scene has a head");
+    let Some(hair_lookdev::head::HeadShape::Sphere(head)) = headed.head.clone() else {
+        panic!("the scene has a sphere head");
+    };
     // Mitsuba would render another head (lit by the hair, shadowed by it): the export refuses, naming the field,
     // and writes nothing.
     let xml = scratch("head.xml");
@@ -605,9 +607,15 @@ fn the_head_shadows_the_hair_and_is_seen_as_skin() {
                 ),
                 dir: Vec3::NEG_Z,
             };
-            if let Some(hair_lookdev::reference::Surface::Head(at)) = headed.intersect(&ray, f32::INFINITY, u32::MAX) {
+            if let Some(hair_lookdev::reference::Surface::Head { at, normal }) =
+                headed.intersect(&ray, f32::INFINITY, u32::MAX)
+            {
+                assert!(
+                    normal.dot((at - head.centre) / head.radius) > 0.9999,
+                    "the sphere's normal"
+                );
                 let got = m.estimate(&headed, &ray, &mut hair_lookdev::strands::groom::SplitMix64::new(1));
-                let want = head.skin_radiance(at, &headed.lights);
+                let want = hair_lookdev::head::skin_radiance(at, normal, &headed.lights);
                 assert!(
                     (got.radiance - want).abs().max_element() < 1e-6,
                     "{name}: {} vs {want}",
@@ -618,6 +626,71 @@ fn the_head_shadows_the_hair_and_is_seen_as_skin() {
         }
         assert!(seen > 10, "{name}: {seen} rays saw lit skin");
     }
+}
+
+/// A head mesh (the scalp's sphere head tessellated finely, written as glTF) renders as the sphere does under
+/// both the path tracer and offline dual, hair and skin alike; a missing or strand-only head file fails naming it.
+#[test]
+fn a_head_mesh_renders_as_the_sphere_it_tessellates() {
+    let ron = scene_ron(
+        "(0.13, 0.21, 0.41)",
+        "Directional(direction: (0.3, -0.2, -1.0), irradiance: (3, 3, 3))",
+        "(0, 0, 0)",
+        32,
+    );
+    let open = ron
+        .trim_end()
+        .strip_suffix(')')
+        .expect("a scene is a parenthesised struct");
+    let with_head = |head: &str, name: &str| {
+        let path = scratch(name);
+        std::fs::write(&path, format!("{open}, head: Some({head}))")).unwrap();
+        path
+    };
+    let sphere = ReferenceScene::load(&with_head("Scalp", "sphere_head.scene.ron")).unwrap();
+    let Some(hair_lookdev::head::HeadShape::Sphere(s)) = &sphere.head else {
+        panic!("the scalp head is a sphere");
+    };
+    let gltf = hair_lookdev::strands::gltf::write_meshes(&[s.tessellated(96, 192)]).unwrap();
+    std::fs::write(scratch("head.gltf"), gltf).unwrap();
+    let mesh = ReferenceScene::load(&with_head("Mesh(file: \"head.gltf\")", "mesh_head.scene.ron")).unwrap();
+    assert!(matches!(mesh.head, Some(hair_lookdev::head::HeadShape::Mesh(_))));
+    for (name, m) in [
+        ("path", Box::new(PathTracer::new(&sphere.fiber)) as Box<dyn Integrator>),
+        ("dual", Box::new(OfflineDual::new(&sphere, Terms::DUAL))),
+    ] {
+        let (a, b) = (go(&sphere, m.as_ref(), 8, 5).image, go(&mesh, m.as_ref(), 8, 5).image);
+        let total: f32 = a.pixels.iter().map(|p| p.element_sum()).sum();
+        let differ: f32 = a
+            .pixels
+            .iter()
+            .zip(&b.pixels)
+            .map(|(p, q)| (*p - *q).abs().element_sum())
+            .sum();
+        let bare = go(&load(&ron), m.as_ref(), 8, 5).image;
+        let headless: f32 = a
+            .pixels
+            .iter()
+            .zip(&bare.pixels)
+            .map(|(p, q)| (*p - *q).abs().element_sum())
+            .sum();
+        eprintln!(
+            "{name}: mesh vs sphere, summed |difference| {:.3} % of the image (the head itself: {:.1} %)",
+            100.0 * differ / total,
+            100.0 * headless / total
+        );
+        assert!(headless > 0.3 * total, "{name}: the head matters in this view");
+        assert!(differ < 0.03 * total, "{name}: {differ} of {total}");
+    }
+    let missing = ReferenceScene::load(&with_head("Mesh(file: \"nope.glb\")", "missing_head.scene.ron"));
+    assert!(missing.is_err_and(|e| e.to_string().contains("nope.glb")));
+    let strands = hair_lookdev::strands::gltf::write(
+        &sphere.strands,
+        hair_lookdev::strands::gltf::StripLayout::PrimitivePerStrand,
+    );
+    std::fs::write(scratch("strands.gltf"), strands.unwrap()).unwrap();
+    let no_mesh = ReferenceScene::load(&with_head("Mesh(file: \"strands.gltf\")", "strand_head.scene.ron"));
+    assert!(no_mesh.is_err_and(|e| e.to_string().contains("strands.gltf") && e.to_string().contains("TRIANGLES")));
 }
 
 /// The default model's forward light along the specular cone (from the first fibre a turned ray meets) against

@@ -4,7 +4,7 @@
 // and the point, each layer's hair spread around its mean position in the layer, and the share of a texel its
 // fibres cover. Twins: `render::dom_twin::layered_count`, `render::dom_twin::LightMaps::shadow_path`.
 
-#import hair::types::{HairUniform, COUNT_SCALE, map_depth, texel_side}
+#import hair::types::{HairUniform, COUNT_SCALE, HEAD_BIAS_TEXELS, map_depth, texel_side}
 #import hair::dual_scattering::hair
 
 // Per light: the nearest hair depth (pass 1) and the fixed-point layer counts, moments and overlap, 17 words per
@@ -25,12 +25,12 @@ fn map_size(l: u32) -> vec2<u32> {
     }
 }
 
-// Light l's nearest hair depth at a texel.
-fn map_first_depth(l: u32, texel: vec2<u32>) -> f32 {
+// Light l's nearest hair and head-mesh depths at a texel (pass 1's R and G).
+fn map_first_depths(l: u32, texel: vec2<u32>) -> vec2<f32> {
     switch l {
-        case 0u: { return textureLoad(dom_depth_0, texel, 0).r; }
-        case 1u: { return textureLoad(dom_depth_1, texel, 0).r; }
-        default: { return textureLoad(dom_depth_2, texel, 0).r; }
+        case 0u: { return textureLoad(dom_depth_0, texel, 0).rg; }
+        case 1u: { return textureLoad(dom_depth_1, texel, 0).rg; }
+        default: { return textureLoad(dom_depth_2, texel, 0).rg; }
     }
 }
 
@@ -67,6 +67,8 @@ struct MapPoint {
     // The point's map depth, and its depth past the texel's first hair.
     depth: f32,
     dz: f32,
+    // Whether a head mesh lies in front of the point, more than HEAD_BIAS_TEXELS texels.
+    behind_head: bool,
 };
 
 fn map_point(l: u32, world: vec3<f32>) -> MapPoint {
@@ -86,7 +88,9 @@ fn map_point(l: u32, world: vec3<f32>) -> MapPoint {
     let texel = vec2<u32>(uv * vec2<f32>(size));
     at.base = (texel.y * size.x + texel.x) * 17u;
     at.depth = map_depth(light.depth_axis, world);
-    at.dz = at.depth - map_first_depth(l, texel);
+    let first = map_first_depths(l, texel);
+    at.dz = at.depth - first.x;
+    at.behind_head = first.y < at.depth - HEAD_BIAS_TEXELS * texel_side(light.texel, at.depth);
     at.valid = true;
     return at;
 }
@@ -153,6 +157,12 @@ fn hair_count(l: u32, world: vec3<f32>, towards: vec3<f32>, width: f32) -> vec2<
     let own = min(width / texel_side(hair.lights[l].texel, at.depth), 1.0);
     let n = layered_count(l, at.base, vec3<f32>(at.dz)).x - own_crossing(l, at.base, at.dz, own);
     return vec2<f32>(max(n, 0.0), map_coverage(l, at.base));
+}
+
+// Whether the head mesh in light l's maps shadows `world`. Twin: `render::dom_twin::LightMaps::head_blocks`.
+fn head_in_maps(l: u32, world: vec3<f32>) -> bool {
+    let at = map_point(l, world);
+    return at.valid && at.behind_head;
 }
 
 // The maps as a density (`HairMedium for LightMaps`): at `q`, the count n towards light `l` and its growth over

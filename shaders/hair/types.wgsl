@@ -42,7 +42,8 @@ struct HairUniform {
     n_phi: u32,
     light_count: u32,
     dom_layers: u32,
-    // The head sphere: centre, radius (0: no head). It hides and shadows the hair.
+    // The head sphere: centre, radius; w 0: no head; w −1: a head mesh, drawn into the deep opacity maps (pass 1's
+    // G), which shadows the hair through them. Either hides and shadows the hair.
     head: vec4<f32>,
     // The head's skin albedo, rgb.
     skin_albedo: vec4<f32>,
@@ -120,3 +121,7 @@ fn light_falloff(source: vec4<f32>, p: vec3<f32>) -> f32 {
 
 // render::deep_opacity::COUNT_SCALE: fixed-point scale of the accumulated counts.
 const COUNT_SCALE: f32 = 4096.0;
+// render::deep_opacity::NO_HAIR_DEPTH: pass 1's depth where nothing was drawn (hair in R, a head mesh in G).
+const NO_DEPTH: f32 = 1.0e4;
+// render::deep_opacity::HEAD_BIAS_TEXELS: how far, in texels, a head mesh must lie in front of a point to shadow it.
+const HEAD_BIAS_TEXELS: f32 = 2.0;

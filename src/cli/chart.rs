@@ -254,7 +254,7 @@ fn scene_points(
     for config in realtime_configs() {
         let strands = scene.strands.level_of_detail(config.strand_step);
         let mut request = RenderRequest::new(&desc, strands, scene.fiber.clone());
-        (request.look.terms, request.head) = (config.terms, scene.head);
+        (request.look.terms, request.head) = (config.terms, scene.head.clone());
         request.deep_opacity.resolution = config.resolution;
         if let Some(layers) = config.layers {
             request.deep_opacity.layers = layers;

@@ -309,7 +309,7 @@ pub fn most_renders(spp: u32) -> usize {
 pub fn plan(path: &Path, tolerance: f32, width: u32, spp: u32) -> Result<Plan, ReferenceCliError> {
     let desc = scene_at_width(path, Some(width))?;
     let base =
-        ReferenceScene::new(&desc, &desc.strands(path)?, desc.fiber_params(path)?).with_head(desc.head_sphere(path)?);
+        ReferenceScene::new(&desc, &desc.strands(path)?, desc.fiber_params(path)?).with_head(desc.head_shape(path)?);
     Ok(plan_view(&base, tolerance, spp, &mut |_| true).expect("never cancelled"))
 }
 
@@ -421,14 +421,14 @@ pub struct Verified {
 /// over `samples` at `width`, each timed from a light move (maps rebuilt) to its converged image.
 pub fn verify(path: &Path, planned: &Quality, width: u32, samples: u32) -> Result<Verified, ReferenceCliError> {
     let desc = scene_at_width(path, Some(width))?;
-    let (strands, fiber, head) = (desc.strands(path)?, desc.fiber_params(path)?, desc.head_sphere(path)?);
+    let (strands, fiber, head) = (desc.strands(path)?, desc.fiber_params(path)?, desc.head_shape(path)?);
     let failed = |source| ReferenceCliError::Realtime {
         path: path.to_owned(),
         source: Box::new(source),
     };
     let converged = |q: &Quality| {
         let mut request = q.request(&desc, &strands, fiber.clone());
-        (request.samples, request.head) = (samples, head);
+        (request.samples, request.head) = (samples, head.clone());
         let mut session = Session::new(request).map_err(failed)?;
         session.rebuild_maps();
         session.converge().map_err(failed)

@@ -237,7 +237,7 @@ pub fn load(
     for c in strands.points.iter().flat_map(|p| p.to_array()) {
         key = fnv1a(&c.to_le_bytes(), key);
     }
-    let traced = ReferenceScene::new(&scene, &strands, fiber).with_head(scene.head_sphere(path)?);
+    let traced = ReferenceScene::new(&scene, &strands, fiber).with_head(scene.head_shape(path)?);
     Ok((scene, traced, key))
 }
 
@@ -459,7 +459,7 @@ fn realtime(
 ) -> Result<Image, ReferenceCliError> {
     let mut request = RenderRequest::new(desc, (*scene.strands).clone(), scene.fiber.clone());
     request.look.terms = terms;
-    request.head = scene.head;
+    request.head = scene.head.clone();
     request.samples = args.realtime_samples;
     request.deep_opacity.resolution = args.map_resolution;
     if let Some(layers) = args.layers {

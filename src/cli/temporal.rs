@@ -128,8 +128,8 @@ pub fn orbit_frames(
     let mut desc = scene_at_width(path, Some(width))?;
     let strands = desc.strands(path)?;
     let fiber = desc.fiber_params(path)?;
-    let head = desc.head_sphere(path)?;
-    let mut traced = ReferenceScene::new(&desc, &strands, fiber.clone()).with_head(head);
+    let head = desc.head_shape(path)?;
+    let mut traced = ReferenceScene::new(&desc, &strands, fiber.clone()).with_head(head.clone());
     let failed = |source| ReferenceCliError::Realtime {
         path: path.to_owned(),
         source: Box::new(source),

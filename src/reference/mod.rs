@@ -26,7 +26,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::fiber::FiberParams;
-use crate::head::HeadSphere;
+use crate::head::{HeadShape, skin_radiance};
 use crate::linear_image::Image;
 use crate::scene::{CameraDesc, Light, Scene, SceneError};
 use crate::strands::Strands;
@@ -132,7 +132,7 @@ pub struct ReferenceScene {
     /// The strands the BVH was built from (the deep-opacity twin rasterises them).
     pub strands: Arc<Strands>,
     /// The head, if any (`crate::head`): it hides and shadows the hair and is seen as skin.
-    pub head: Option<HeadSphere>,
+    pub head: Option<HeadShape>,
 }
 
 impl ReferenceScene {
@@ -141,7 +141,7 @@ impl ReferenceScene {
         let scene = Scene::load(path)?;
         let strands = scene.strands(path)?;
         let fiber = scene.fiber_params(path)?;
-        Ok(Self::new(&scene, &strands, fiber).with_head(scene.head_sphere(path)?))
+        Ok(Self::new(&scene, &strands, fiber).with_head(scene.head_shape(path)?))
     }
 
     /// From an already loaded scene, its strands and fibre parameters.
@@ -159,23 +159,28 @@ impl ReferenceScene {
     }
 
     /// The scene with `head` under the hair.
-    pub fn with_head(self, head: Option<HeadSphere>) -> Self {
+    pub fn with_head(self, head: Option<HeadShape>) -> Self {
         Self { head, ..self }
     }
 
     /// What a ray meets first, up to `max` along it (skipping segment `skip`): a fibre, the head, or nothing.
     pub fn intersect(&self, ray: &Ray, max: f32, skip: u32) -> Option<Surface> {
-        let head = self.head.and_then(|h| h.hit(ray.origin, ray.dir)).filter(|&t| t < max);
-        match (self.bvh.intersect(ray, head.unwrap_or(max), skip), head) {
+        let head = (self.head.as_ref())
+            .and_then(|h| h.hit(ray.origin, ray.dir))
+            .filter(|h| h.t < max);
+        match (self.bvh.intersect(ray, head.map_or(max, |h| h.t), skip), head) {
             (Some(hit), _) => Some(Surface::Fibre(hit)),
-            (None, Some(t)) => Some(Surface::Head(ray.origin + t * ray.dir)),
+            (None, Some(h)) => Some(Surface::Head {
+                at: ray.origin + h.t * ray.dir,
+                normal: h.normal,
+            }),
             (None, None) => None,
         }
     }
 
     /// Whether a fibre (other than `skip`) or the head lies on the ray within `max`.
     pub fn occluded(&self, ray: &Ray, max: f32, skip: u32) -> bool {
-        self.head.is_some_and(|h| h.blocks(ray.origin, ray.dir, max)) || self.bvh.occluded(ray, max, skip)
+        self.head.as_ref().is_some_and(|h| h.blocks(ray.origin, ray.dir, max)) || self.bvh.occluded(ray, max, skip)
     }
 }
 
@@ -184,16 +189,21 @@ impl ReferenceScene {
 pub enum Surface {
     /// A fibre.
     Fibre(bvh::Hit),
-    /// The head, at this point.
-    Head(Vec3),
+    /// The head: the point met and the skin's unit normal there.
+    Head {
+        /// Where.
+        at: Vec3,
+        /// The shading normal.
+        normal: Vec3,
+    },
 }
 
 impl ReferenceScene {
     /// Radiance a camera ray sees where it meets no fibre: the head's skin at the point it met, or the
     /// background.
     pub fn seen_without_hair(&self, met: Option<Surface>) -> Vec3 {
-        match (met, self.head) {
-            (Some(Surface::Head(at)), Some(head)) => head.skin_radiance(at, &self.lights),
+        match met {
+            Some(Surface::Head { at, normal }) => skin_radiance(at, normal, &self.lights),
             _ => self.background,
         }
     }

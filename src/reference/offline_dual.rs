@@ -166,7 +166,7 @@ impl Integrator for OfflineDual {
         };
         for (i, light) in scene.lights.iter().enumerate() {
             let (wi, dist, irradiance) = light_sample(light, p);
-            if scene.head.is_some_and(|h| h.blocks(p, wi, dist)) {
+            if scene.head.as_ref().is_some_and(|h| h.blocks(p, wi, dist)) {
                 continue;
             }
             let path = self.shadow_path(scene, i, &Ray { origin: p, dir: wi }, dist, hit.segment);

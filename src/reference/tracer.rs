@@ -76,7 +76,7 @@ impl Integrator for PathTracer {
             let hit = match scene.intersect(&ray, f32::INFINITY, skip) {
                 Some(Surface::Fibre(hit)) => hit,
                 // The head absorbs what reaches it; seen from the camera it is lit skin.
-                met @ Some(Surface::Head(_)) => {
+                met @ Some(Surface::Head { .. }) => {
                     if depth == 0 {
                         radiance += scene.seen_without_hair(met);
                     }

@@ -1,5 +1,6 @@
 //! Deep opacity maps (Yuksel & Keyser 2008) per shadow-casting light (how each sees the hair: `render::lights`):
-//! pass 1, a Bevy camera, draws the hair's nearest depth from the light (opaque, depth-tested); pass 2, a
+//! pass 1, a Bevy camera, draws the hair's nearest depth from the light (depth-tested) and, when the head is a
+//! mesh, the head's nearest depth beside it (R and G of one target, both blended by minimum); pass 2, a
 //! compute pass run right after it in the same view (`render::dom_accumulate`), walks every strand segment
 //! over the map and adds its expected
 //! fibre crossings, and their position in the layer, into the layer its depth falls in (fixed-point atomic
@@ -19,7 +20,8 @@ use bevy::pbr::{MaterialPipeline, MaterialPipelineKey};
 use bevy::prelude::*;
 use bevy::render::extract_component::ExtractComponent;
 use bevy::render::render_resource::{
-    AsBindGroup, RenderPipelineDescriptor, ShaderType, SpecializedMeshPipelineError, TextureFormat, TextureUsages,
+    AsBindGroup, BlendComponent, BlendFactor, BlendOperation, BlendState, CompareFunction, RenderPipelineDescriptor,
+    ShaderType, SpecializedMeshPipelineError, TextureFormat, TextureUsages,
 };
 use bevy::render::storage::ShaderBuffer;
 use bevy::shader::ShaderRef;
@@ -41,8 +43,12 @@ pub const MAX_GPU_RESOLUTION: u32 = 1400;
 /// Fixed-point scale of the accumulated counts (`COUNT_SCALE` in `shaders/hair/types.wgsl`): 1/4096 of a
 /// fibre resolution, up to a million fibres a layer.
 pub const COUNT_SCALE: f32 = 4096.0;
-/// Depth written where no hair is: past every layer (fits Rgba16Float).
+/// Depth written where no hair (or no head mesh) is: past every layer (fits Rgba16Float).
 pub const NO_HAIR_DEPTH: f32 = 1.0e4;
+/// A head mesh shadows a point when its nearest depth in the point's texel is this many texels in front of it
+/// (`HEAD_BIAS_TEXELS` in `shaders/hair/types.wgsl`): roots on the scalp, within a texel's depth of the surface
+/// where it slopes, stay lit.
+pub const HEAD_BIAS_TEXELS: f32 = 2.0;
 /// Frames the cameras stay on once the render world has reported, after a frame's draw, that no pipeline was
 /// waiting (lavapipe compiles pipelines asynchronously; a pass drawn before its pipeline exists draws
 /// nothing). One: with warm pipelines the maps after one frame equal those after two (`tests/gpu_twin.rs`).
@@ -263,8 +269,63 @@ impl Material for DomDepthMaterial {
         _key: MaterialPipelineKey<Self>,
     ) -> Result<(), SpecializedMeshPipelineError> {
         ribbon_pipeline(descriptor, layout)?;
+        blend_by_minimum(descriptor);
         Ok(())
     }
+}
+
+/// Pass 1 material of a head mesh: writes its depth along the light direction into G
+/// (`shaders/head_depth.wgsl`), with no depth test or write.
+#[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
+pub struct HeadDepthMaterial {
+    /// Pass uniform.
+    #[uniform(0)]
+    pub pass: DomPass,
+}
+
+impl Material for HeadDepthMaterial {
+    fn vertex_shader() -> ShaderRef {
+        shaders::HEAD_DEPTH.into()
+    }
+    fn fragment_shader() -> ShaderRef {
+        shaders::HEAD_DEPTH.into()
+    }
+    fn enable_prepass() -> bool {
+        false
+    }
+    fn enable_shadows() -> bool {
+        false
+    }
+    fn specialize(
+        _pipeline: &MaterialPipeline,
+        descriptor: &mut RenderPipelineDescriptor,
+        layout: &MeshVertexBufferLayoutRef,
+        _key: MaterialPipelineKey<Self>,
+    ) -> Result<(), SpecializedMeshPipelineError> {
+        descriptor.vertex.buffers = vec![layout.0.get_layout(&[Mesh::ATTRIBUTE_POSITION.at_shader_location(0)])?];
+        descriptor.primitive.cull_mode = None;
+        if let Some(depth) = descriptor.depth_stencil.as_mut() {
+            depth.depth_write_enabled = Some(false);
+            depth.depth_compare = Some(CompareFunction::Always);
+        }
+        blend_by_minimum(descriptor);
+        Ok(())
+    }
+}
+
+/// Pass 1 keeps the per-channel minimum of what is drawn, so the hair (R) and a head mesh (G) each keep their
+/// nearest depth whatever the order (each writes [`NO_HAIR_DEPTH`] into the other's channel).
+fn blend_by_minimum(descriptor: &mut RenderPipelineDescriptor) {
+    let min = BlendComponent {
+        src_factor: BlendFactor::One,
+        dst_factor: BlendFactor::One,
+        operation: BlendOperation::Min,
+    };
+    let targets = descriptor
+        .fragment
+        .iter_mut()
+        .flat_map(|f| f.targets.iter_mut().flatten());
+    targets.for_each(|t| t.blend = Some(BlendState { color: min, alpha: min }));
 }
 
 /// Bytes of one segment in [`segments_buffer`].
@@ -329,7 +390,7 @@ pub fn spawn_maps(
             Camera {
                 order: -10 + slot as isize,
                 is_active: false,
-                clear_color: ClearColorConfig::Custom(Color::linear_rgba(NO_HAIR_DEPTH, 0.0, 0.0, 1.0)),
+                clear_color: ClearColorConfig::Custom(Color::linear_rgba(NO_HAIR_DEPTH, NO_HAIR_DEPTH, 0.0, 1.0)),
                 ..default()
             },
             RenderTarget::Image(depth.clone().into()),
@@ -374,6 +435,8 @@ pub fn request_rebuilds(
     mut cameras: Query<(&mut Camera, &mut Transform, &mut Projection, &mut DomAccumulate)>,
     mut depth_materials: ResMut<Assets<DomDepthMaterial>>,
     proxies: Query<(&MeshMaterial3d<DomDepthMaterial>, &RenderLayers)>,
+    head_proxies: Query<(&MeshMaterial3d<HeadDepthMaterial>, &RenderLayers)>,
+    mut head_materials: ResMut<Assets<HeadDepthMaterial>>,
     mut rebuilds: ResMut<DeepOpacityRebuilds>,
 ) {
     let global = settings.is_changed() || bounds.is_changed();
@@ -416,12 +479,24 @@ pub fn request_rebuilds(
             };
             accumulate.pass = pass;
         }
-        for (material, layer) in &proxies {
-            if *layer == pass_layer(maps.slot)
-                && let Some(mut m) = depth_materials.get_mut(&material.0)
-            {
-                m.pass = pass;
-            }
+        let layer = pass_layer(maps.slot);
+        set_pass(&proxies, &mut depth_materials, &layer, |m| m.pass = pass);
+        set_pass(&head_proxies, &mut head_materials, &layer, |m| m.pass = pass);
+    }
+}
+
+/// Sets the pass uniform of the pass-1 materials drawn in `layer`.
+fn set_pass<M: Material>(
+    proxies: &Query<(&MeshMaterial3d<M>, &RenderLayers)>,
+    materials: &mut Assets<M>,
+    layer: &RenderLayers,
+    set: impl Fn(&mut M),
+) {
+    for (material, drawn_in) in proxies {
+        if drawn_in == layer
+            && let Some(mut m) = materials.get_mut(&material.0)
+        {
+            set(&mut m);
         }
     }
 }

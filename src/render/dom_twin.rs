@@ -5,8 +5,9 @@
 
 use glam::{UVec2, Vec2, Vec3};
 
-use super::deep_opacity::{COUNT_SCALE, DeepOpacitySettings, HairBounds, MAX_LAYERS, NO_HAIR_DEPTH};
+use super::deep_opacity::{COUNT_SCALE, DeepOpacitySettings, HEAD_BIAS_TEXELS, HairBounds, MAX_LAYERS, NO_HAIR_DEPTH};
 use super::lights::{LightSource, MapView, light_view};
+use crate::head::HeadMesh;
 
 /// Fixed point of a sum of crossings (or of crossings × layer position), as pass 2 adds it atomically.
 fn fixed(x: f32) -> u32 {
@@ -93,6 +94,8 @@ pub struct LightMaps {
     pub view: MapView,
     /// Pass 1: nearest hair map depth per texel, scene units ([`NO_HAIR_DEPTH`] where none).
     pub first_depth: Vec<f32>,
+    /// Pass 1: nearest head-mesh map depth per texel ([`NO_HAIR_DEPTH`] where none, and without a mesh head).
+    pub head_depth: Vec<f32>,
     /// Pass 2: fixed-point crossings per texel and layer (× [`COUNT_SCALE`]).
     pub counts: Vec<[u32; MAX_LAYERS]>,
     /// Pass 2: fixed-point Σ crossings × position in the layer per texel and layer (× [`COUNT_SCALE`]).
@@ -125,6 +128,7 @@ impl LightMaps {
             source,
             view,
             first_depth: vec![NO_HAIR_DEPTH; (r * r) as usize],
+            head_depth: vec![NO_HAIR_DEPTH; (r * r) as usize],
             counts: vec![[0; MAX_LAYERS]; (r * r) as usize],
             moments: vec![[0; MAX_LAYERS]; (r * r) as usize],
             overlaps: vec![0; (r * r) as usize],
@@ -165,17 +169,36 @@ impl LightMaps {
             self.project(c + side * (0.5 * rib.sides[v] * drawn))
         };
         let corners: Vec<Projected> = (0..rib.centers.len()).map(corner).collect();
+        let mut depth = std::mem::take(&mut self.first_depth);
         for tri in rib.indices.chunks_exact(3) {
-            self.draw_triangle([0, 1, 2].map(|k| corners[tri[k] as usize]));
+            self.draw_triangle(&mut depth, [0, 1, 2].map(|k| corners[tri[k] as usize]));
         }
-        for d in &mut self.first_depth {
-            *d = half_toward_zero(*d);
-        }
+        self.first_depth = depth.into_iter().map(half_toward_zero).collect();
     }
 
-    /// Nearest-depth raster of one triangle at texel centres, the depth interpolated perspective-correctly
-    /// (affine in the world, as the GPU interpolates it); triangles reaching behind a point light are skipped.
-    fn draw_triangle(&mut self, p: [Projected; 3]) {
+    /// The maps with a head mesh drawn into pass 1 (`shaders/head_depth.wgsl`): its nearest depth per texel,
+    /// stored at half precision as the hair's is.
+    pub fn with_head(mut self, head: &HeadMesh) -> Self {
+        let corners: Vec<Projected> = head.positions().iter().map(|&p| self.project(p)).collect();
+        let mut depth = std::mem::take(&mut self.head_depth);
+        for tri in head.triangles() {
+            self.draw_triangle(&mut depth, tri.map(|k| corners[k as usize]));
+        }
+        self.head_depth = depth.into_iter().map(half_toward_zero).collect();
+        self
+    }
+
+    /// Whether the head mesh in the maps shadows `world`: its nearest depth in the point's texel lies more than
+    /// [`HEAD_BIAS_TEXELS`] texels in front of the point. The shaders' `head_in_maps`.
+    pub fn head_blocks(&self, world: Vec3) -> bool {
+        self.texel_of(world)
+            .is_some_and(|t| t.head_dz > HEAD_BIAS_TEXELS * self.view.texel_at(t.depth))
+    }
+
+    /// Nearest-depth raster of one triangle into `target` at texel centres, the depth interpolated
+    /// perspective-correctly (affine in the world, as the GPU interpolates it); triangles reaching behind a point
+    /// light are skipped.
+    fn draw_triangle(&self, target: &mut [f32], p: [Projected; 3]) {
         if p.iter().any(|q| q.inv_w <= 0.0) {
             return;
         }
@@ -199,7 +222,7 @@ impl LightMaps {
                 }
                 let world = w * inv_w;
                 let z = world.dot(depth) / world.element_sum();
-                let d = &mut self.first_depth[(y * self.resolution + x) as usize];
+                let d = &mut target[(y * self.resolution + x) as usize];
                 *d = d.min(z);
             }
         }
@@ -273,6 +296,7 @@ impl LightMaps {
             overlap: self.overlaps[at] as f32 / COUNT_SCALE,
             depth: p.depth,
             dz: p.depth - self.first_depth[at],
+            head_dz: p.depth - self.head_depth[at],
         })
     }
 }
@@ -289,6 +313,8 @@ struct Texel<'a> {
     depth: f32,
     /// The point's depth past the texel's first hair.
     dz: f32,
+    /// The point's depth past the texel's nearest head-mesh surface.
+    head_dz: f32,
 }
 
 impl Texel<'_> {

@@ -3,17 +3,18 @@
 
 use bevy::asset::RenderAssetUsages;
 use bevy::ecs::system::SystemParam;
+use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
 use bevy::render::storage::ShaderBuffer;
 
 use super::deep_opacity::{
-    DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, HairBounds, counts_buffer, float_target, segments_buffer,
-    spawn_maps,
+    DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, HairBounds, HeadDepthMaterial, counts_buffer, float_target,
+    pass_layer, segments_buffer, spawn_maps,
 };
 use super::lights::{HairLight, MapView, map_depth};
 use super::luts::{CurrentTables, HairLook, LobeConstants, tables_buffer};
 use super::material::{GpuLight, HairMaterial, HairMaterialKey, HairUniform, HeadMaterial, MAX_LIGHTS};
-use crate::head::{HeadSphere, SKIN_ALBEDO};
+use crate::head::{HeadShape, SKIN_ALBEDO};
 use crate::strands::Strands;
 use crate::strands::ribbons::{ribbon_mesh, ribbons};
 
@@ -90,6 +91,8 @@ pub struct HairAssets<'w> {
     pub hair: ResMut<'w, Assets<HairMaterial>>,
     /// Pass-1 materials.
     pub depth: ResMut<'w, Assets<DomDepthMaterial>>,
+    /// Pass-1 materials of a head mesh.
+    pub head_depth: ResMut<'w, Assets<HeadDepthMaterial>>,
     /// Storage buffers (the segments and the deep-opacity counts).
     pub buffers: ResMut<'w, Assets<ShaderBuffer>>,
 }
@@ -160,29 +163,44 @@ pub fn spawn_hair(
 /// The head under the hair and its material (spawned with it, when the scene has one).
 #[derive(Resource, Clone)]
 pub struct HeadDrawn {
-    /// The sphere.
-    pub sphere: HeadSphere,
+    /// The head.
+    pub head: HeadShape,
     /// Its skin material (the hair's uniform, kept in step by [`update_material`]).
     pub material: Handle<HeadMaterial>,
 }
 
-/// Spawns the head: a sphere of skin ([`HeadMaterial`]) in the main view only; the hair material's uniform
-/// carries it, so the hair behind it (or in its shadow) is hidden (or unlit).
+/// Spawns the head: its triangles as skin ([`HeadMaterial`]) in the main view, which hides the hair behind it.
+/// A sphere shadows the hair through the hair material's uniform (tested analytically); a mesh is also drawn
+/// into every light slot's pass 1 ([`HeadDepthMaterial`]), and the hair tests its shadow in the maps.
 pub fn spawn_head(
     commands: &mut Commands,
-    meshes: &mut Assets<Mesh>,
-    materials: &mut Assets<HeadMaterial>,
-    sphere: HeadSphere,
+    assets: &mut HairAssets,
+    skins: &mut Assets<HeadMaterial>,
+    head: &HeadShape,
 ) {
-    let material = materials.add(HeadMaterial {
+    let surface = head.surface();
+    let mesh = assets.meshes.add(
+        Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::RENDER_WORLD)
+            .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, surface.positions.clone())
+            .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, surface.normals_or_smooth())
+            .with_inserted_indices(Indices::U32(surface.indices.unwrap_or_default())),
+    );
+    let material = skins.add(HeadMaterial {
         uniform: HairUniform::default(),
     });
-    commands.spawn((
-        Mesh3d(meshes.add(Sphere::new(sphere.radius).mesh().uv(64, 32))),
-        MeshMaterial3d(material.clone()),
-        Transform::from_translation(sphere.centre),
-    ));
-    commands.insert_resource(HeadDrawn { sphere, material });
+    commands.spawn((Mesh3d(mesh.clone()), MeshMaterial3d(material.clone())));
+    if let HeadShape::Mesh(_) = head {
+        for slot in 0..MAX_LIGHTS {
+            let depth = assets.head_depth.add(HeadDepthMaterial {
+                pass: Default::default(),
+            });
+            commands.spawn((Mesh3d(mesh.clone()), MeshMaterial3d(depth), pass_layer(slot)));
+        }
+    }
+    commands.insert_resource(HeadDrawn {
+        head: head.clone(),
+        material,
+    });
 }
 
 /// The material's uniform for the current tables, lights and their maps' views (`depth`: the maps' depth,
@@ -192,7 +210,7 @@ pub fn hair_uniform(
     lights: &[(HairLight, Option<MapView>)],
     settings: &DeepOpacitySettings,
     depth: f32,
-    head: Option<HeadSphere>,
+    head: Option<&HeadShape>,
 ) -> HairUniform {
     let lobes = LobeConstants::of(&tables.fiber);
     let (lo, hi) = settings.ends(depth);
@@ -223,7 +241,11 @@ pub fn hair_uniform(
         n_phi: tables.dims.phi as u32,
         light_count: lights.len().min(MAX_LIGHTS) as u32,
         dom_layers: settings.layers,
-        head: head.map_or(Vec4::ZERO, |h| h.centre.extend(h.radius)),
+        head: match head {
+            None => Vec4::ZERO,
+            Some(HeadShape::Sphere(s)) => s.centre.extend(s.radius),
+            Some(HeadShape::Mesh(_)) => Vec4::new(0.0, 0.0, 0.0, -1.0),
+        },
         skin_albedo: SKIN_ALBEDO.extend(1.0),
         lights: gpu,
     }
@@ -256,7 +278,7 @@ pub fn update_material(
     slots.sort_by_key(|s| s.0);
     let list: Vec<(HairLight, Option<MapView>)> = slots.into_iter().map(|(_, l, v)| (l, v)).collect();
     let depth = bounds.map_or(1.0, |b| map_depth(*b));
-    let uniform = hair_uniform(&tables.0, &list, &settings, depth, head.as_ref().map(|h| h.sphere));
+    let uniform = hair_uniform(&tables.0, &list, &settings, depth, head.as_ref().map(|h| &h.head));
     if let Some(h) = &head
         && head_materials.get(&h.material).is_some_and(|m| m.uniform != uniform)
         && let Some(mut m) = head_materials.get_mut(&h.material)

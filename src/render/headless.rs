@@ -26,7 +26,7 @@ use super::luts::{CurrentTables, HairLook};
 use super::material::{HairMaterial, HeadMaterial, MaterialOutput};
 use super::progressive::{DEFAULT_SAMPLES, Progressive, progressive_camera};
 use crate::dual::TableDims;
-use crate::head::HeadSphere;
+use crate::head::{HeadShape, HeadSphere};
 use crate::scene::{Scene, SceneError};
 use crate::strands::groom::GroomRecipe;
 use crate::strands::{GroomFormat, Strands};
@@ -143,7 +143,7 @@ pub struct RenderRequest {
     /// What the hair material outputs (radiance unless a test asks for a debug view).
     pub output: MaterialOutput,
     /// The scene's head (`crate::head`): drawn as skin, hiding and shadowing the hair.
-    pub head: Option<HeadSphere>,
+    pub head: Option<HeadShape>,
     /// Jittered samples the image averages ([`Progressive`]); 1 is one sample at the pixel centres.
     pub samples: u32,
 }
@@ -152,7 +152,7 @@ impl RenderRequest {
     /// The request a scene file describes (its directional lights, its look, its table resolution).
     pub fn from_scene(path: &Path) -> Result<Self, SceneError> {
         let scene = Scene::load(path)?;
-        let head = scene.head_sphere(path)?;
+        let head = scene.head_shape(path)?;
         Ok(Self {
             head,
             ..Self::new(&scene, scene.strands(path)?, scene.fiber_params(path)?)
@@ -177,7 +177,7 @@ impl RenderRequest {
             head: scene
                 .head
                 .as_ref()
-                .map(|_| HeadSphere::in_scalp(scalp.center, scalp.radius)),
+                .map(|_| HeadShape::Sphere(HeadSphere::in_scalp(scalp.center, scalp.radius))),
             ..Self::new(&scene, strands, fiber)
         }
     }
@@ -308,8 +308,8 @@ fn setup(
 ) {
     let r = &pending.request;
     spawn_hair(&mut commands, &mut assets, &r.strands, &r.lights, &settings);
-    if let Some(head) = r.head {
-        spawn_head(&mut commands, &mut assets.meshes, &mut heads, head);
+    if let Some(head) = &r.head {
+        spawn_head(&mut commands, &mut assets, &mut heads, head);
     }
     if r.output != MaterialOutput::Radiance {
         let output = r.output;

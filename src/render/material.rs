@@ -273,6 +273,17 @@ impl Material for HeadMaterial {
         shaders::HEAD_MATERIAL.into()
     }
 
+    /// Both sides drawn: a file's winding need not be consistent (the depth test still keeps the nearest face).
+    fn specialize(
+        _pipeline: &MaterialPipeline,
+        descriptor: &mut RenderPipelineDescriptor,
+        _layout: &MeshVertexBufferLayoutRef,
+        _key: MaterialPipelineKey<Self>,
+    ) -> Result<(), SpecializedMeshPipelineError> {
+        descriptor.primitive.cull_mode = None;
+        Ok(())
+    }
+
     fn enable_shadows() -> bool {
         false
     }

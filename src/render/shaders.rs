@@ -13,6 +13,8 @@ pub const DOM_DEPTH: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b
 /// Deep opacity pass 2 (per-layer hair counts), a compute shader.
 pub const DOM_ACCUMULATE: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a05");
 
+/// Deep opacity pass 1 of a head mesh ([`super::deep_opacity::HeadDepthMaterial`]).
+pub const HEAD_DEPTH: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a08");
 /// The head's skin ([`super::material::HeadMaterial`]).
 pub const HEAD_MATERIAL: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a07");
 
@@ -39,7 +41,7 @@ pub const LIBRARY: [(&str, &str); 6] = [
 ];
 
 /// Entry shaders: (handle, path, source).
-pub const ENTRIES: [(Handle<Shader>, &str, &str); 6] = [
+pub const ENTRIES: [(Handle<Shader>, &str, &str); 7] = [
     (
         HAIR_MATERIAL,
         "shaders/hair_material.wgsl",
@@ -59,6 +61,11 @@ pub const ENTRIES: [(Handle<Shader>, &str, &str); 6] = [
         DOM_ACCUMULATE,
         "shaders/deep_opacity_accumulate.wgsl",
         include_str!("../../shaders/deep_opacity_accumulate.wgsl"),
+    ),
+    (
+        HEAD_DEPTH,
+        "shaders/head_depth.wgsl",
+        include_str!("../../shaders/head_depth.wgsl"),
     ),
     (
         HEAD_MATERIAL,

@@ -310,6 +310,12 @@ pub enum GroomFileError {
         /// The file.
         path: PathBuf,
     },
+    /// A head mesh file that is not glTF.
+    #[error("{path}: a head mesh must be a .gltf or .glb file")]
+    NotGltf {
+        /// The file.
+        path: PathBuf,
+    },
     /// A `.hair` file is malformed.
     #[error("{path}: {source}")]
     Hair {
@@ -348,17 +354,38 @@ pub fn read_file(path: &Path) -> Result<Strands, GroomFileError> {
     let format = GroomFormat::from_path(path).ok_or_else(|| GroomFileError::UnknownFormat {
         path: path.to_path_buf(),
     })?;
-    let bytes = std::fs::read(path).map_err(|source| GroomFileError::Io {
+    let bytes = read_bytes(path)?;
+    parse_with_buffers(format, path, &bytes, |uri| external_buffer(path, uri).map(Some))
+}
+
+/// The triangle meshes of a glTF file (`.gltf` with its external buffers read beside it, or `.glb`): a head.
+pub fn read_meshes(path: &Path) -> Result<Vec<gltf::TriMesh>, GroomFileError> {
+    if GroomFormat::from_path(path) != Some(GroomFormat::Gltf) {
+        return Err(GroomFileError::NotGltf {
+            path: path.to_path_buf(),
+        });
+    }
+    let gltf_err = |source| GroomFileError::Gltf {
         path: path.to_path_buf(),
         source,
-    })?;
-    let dir = path.parent().unwrap_or(Path::new("."));
-    parse_with_buffers(format, path, &bytes, |uri| {
-        let file = dir.join(gltf::decode_uri(uri));
-        std::fs::read(&file)
-            .map(Some)
-            .map_err(|source| GroomFileError::Io { path: file, source })
+    };
+    let doc = gltf::GltfDocument::parse(&read_bytes(path)?).map_err(gltf_err)?;
+    let buffers = (doc.external_uris().iter())
+        .map(|uri| external_buffer(path, uri))
+        .collect::<Result<Vec<_>, _>>()?;
+    doc.read_meshes(buffers).map_err(gltf_err)
+}
+
+fn read_bytes(path: &Path) -> Result<Vec<u8>, GroomFileError> {
+    std::fs::read(path).map_err(|source| GroomFileError::Io {
+        path: path.to_path_buf(),
+        source,
     })
+}
+
+/// A glTF file's external buffer, named by its URI relative to the file.
+fn external_buffer(gltf_path: &Path, uri: &str) -> Result<Vec<u8>, GroomFileError> {
+    read_bytes(&gltf_path.parent().unwrap_or(Path::new(".")).join(gltf::decode_uri(uri)))
 }
 
 /// [`parse`], with `fetch` supplying a glTF file's external buffers by URI (`None`: not available).

@@ -16,7 +16,7 @@ use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use bevy_egui::egui;
 
 use crate::fiber::FiberParams;
-use crate::head::HeadSphere;
+use crate::head::HeadShape;
 use crate::linear_image::Image as LinearImage;
 use crate::reference::background::BackgroundRender;
 use crate::reference::bvh::SegmentBvh;
@@ -30,13 +30,13 @@ use crate::render::progressive::{Progressive, SampleSums};
 use crate::scene::{CameraDesc, Light, RenderSettings};
 use crate::strands::Strands;
 
-/// The groom the Reference view traces, its head sphere and background (set once by the app).
+/// The groom the Reference view traces, its head and background (set once by the app).
 #[derive(Resource, Clone)]
 pub struct ReferenceSource {
     /// The strands; their BVH is built on the first render's thread and kept.
     pub strands: Arc<Strands>,
     /// The head the window draws, if any.
-    pub head: Option<HeadSphere>,
+    pub head: Option<HeadShape>,
     /// Background radiance, linear RGB.
     pub background: Vec3,
     bvh: Arc<std::sync::OnceLock<Arc<SegmentBvh>>>,
@@ -57,12 +57,12 @@ impl ReferenceSource {
             fiber,
             settings: RenderSettings::default(),
             strands: self.strands.clone(),
-            head: self.head,
+            head: self.head.clone(),
         }
     }
 
     /// The source for a groom (shared with whoever else holds it).
-    pub fn new(strands: Arc<Strands>, head: Option<HeadSphere>, background: Vec3) -> Self {
+    pub fn new(strands: Arc<Strands>, head: Option<HeadShape>, background: Vec3) -> Self {
         Self {
             strands,
             head,

@@ -24,7 +24,7 @@ use thiserror::Error;
 use super::{Strands, StrandsError};
 
 mod write;
-pub use write::{StripLayout, write};
+pub use write::{StripLayout, write, write_meshes};
 
 /// Radius given to strands without a `_WIDTH` attribute, scene units (40 µm, a human hair).
 pub const DEFAULT_RADIUS: f32 = 4e-5;
@@ -57,6 +57,9 @@ pub enum GltfError {
     /// The file has no LINE_STRIP primitive.
     #[error("glTF has no LINE_STRIP primitives: no strands")]
     NoStrands,
+    /// A head file has no TRIANGLES primitive.
+    #[error("glTF has no TRIANGLES primitives: no head mesh")]
+    NoTriangles,
     /// The strands read do not form a valid groom.
     #[error("glTF strands: {0}")]
     Invalid(#[from] StrandsError),
@@ -187,6 +190,26 @@ impl GltfDocument {
 
     /// Reads strands and triangle meshes, given the external buffers' bytes in [`GltfDocument::external_uris`] order.
     pub fn read(self, external: Vec<Vec<u8>>) -> Result<GltfScene, GltfError> {
+        let (mut strands, meshes) = self.contents(external)?;
+        if strands.strand_count() == 0 {
+            return Err(GltfError::NoStrands);
+        }
+        strands.validate()?;
+        strands.shrink_to_fit();
+        Ok(GltfScene { strands, meshes })
+    }
+
+    /// Reads the triangle meshes alone (a head file; its strands, if any, are not read into a groom).
+    pub fn read_meshes(self, external: Vec<Vec<u8>>) -> Result<Vec<TriMesh>, GltfError> {
+        let (_, meshes) = self.contents(external)?;
+        if meshes.is_empty() {
+            return Err(GltfError::NoTriangles);
+        }
+        Ok(meshes)
+    }
+
+    /// Every primitive: the strands (not yet validated) and the triangle meshes.
+    fn contents(self, external: Vec<Vec<u8>>) -> Result<(Strands, Vec<TriMesh>), GltfError> {
         let mut external = external.into_iter();
         let mut bin = self.bin;
         let buffers = (self.root.buffers.iter().enumerate())
@@ -222,7 +245,7 @@ impl GltfDocument {
             root: &self.root,
             buffers,
         }
-        .scene()
+        .contents()
     }
 }
 
@@ -408,7 +431,7 @@ impl Reader<'_> {
         Ok(out)
     }
 
-    fn scene(&self) -> Result<GltfScene, GltfError> {
+    fn contents(&self) -> Result<(Strands, Vec<TriMesh>), GltfError> {
         let mut strands = Strands {
             offsets: vec![0],
             ..Strands::default()
@@ -492,6 +515,19 @@ impl Reader<'_> {
                             ),
                             None => None,
                         };
+                        if normals.as_ref().is_some_and(|n: &Vec<Vec3>| n.len() != positions.len()) {
+                            return Err(field_err(
+                                format!("{f}.attributes"),
+                                "NORMAL must have POSITION's count",
+                            ));
+                        }
+                        let corners = indices.as_ref().map_or(positions.len(), |(i, _)| i.len());
+                        if corners % 3 != 0 {
+                            return Err(field_err(
+                                format!("{f}.indices"),
+                                format!("{corners} triangle corners: must be a multiple of 3"),
+                            ));
+                        }
                         meshes.push(TriMesh {
                             positions,
                             normals,
@@ -511,16 +547,11 @@ impl Reader<'_> {
                 }
             }
         }
-        if strands.strand_count() == 0 {
-            return Err(GltfError::NoStrands);
-        }
         if !colors.is_empty() {
             colors.resize(strands.points.len(), Vec3::ONE);
             strands.color = Some(colors);
         }
-        strands.validate()?;
-        strands.shrink_to_fit();
-        Ok(GltfScene { strands, meshes })
+        Ok((strands, meshes))
     }
 }
 

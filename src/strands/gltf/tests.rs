@@ -35,6 +35,58 @@ fn round_trip_is_exact_in_both_layouts() {
 }
 
 /// A tiny buffer: 4 positions (f32×3), then u16 indices.
+#[test]
+fn meshes_round_trip_and_a_head_file_needs_triangles() {
+    let quad = TriMesh {
+        positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y],
+        normals: Some(vec![Vec3::Z; 4]),
+        indices: Some(vec![0, 1, 2, 0, 2, 3]),
+    };
+    let unindexed = TriMesh {
+        positions: vec![Vec3::ZERO, Vec3::Z, Vec3::X],
+        normals: None,
+        indices: None,
+    };
+    let meshes = vec![quad.clone(), unindexed];
+    let json = write_meshes(&meshes).unwrap();
+    assert_eq!(
+        GltfDocument::parse(json.as_bytes())
+            .unwrap()
+            .read_meshes(Vec::new())
+            .unwrap(),
+        meshes
+    );
+    // A groom reader wants strands; a head reader wants triangles.
+    assert!(matches!(read_str(&json), Err(GltfError::NoStrands)));
+    let strands_only = write(&sample(), StripLayout::PrimitivePerStrand).unwrap();
+    let doc = GltfDocument::parse(strands_only.as_bytes()).unwrap();
+    assert!(matches!(doc.read_meshes(Vec::new()), Err(GltfError::NoTriangles)));
+    // Corners that do not make whole triangles, and normals that do not match the positions, name the field.
+    for (mesh, field) in [
+        (
+            TriMesh {
+                indices: Some(vec![0, 1, 2, 3]),
+                ..quad.clone()
+            },
+            "meshes[0].primitives[0].indices",
+        ),
+        (
+            TriMesh {
+                normals: Some(vec![Vec3::Z; 3]),
+                ..quad
+            },
+            "meshes[0].primitives[0].attributes",
+        ),
+    ] {
+        let json = write_meshes(&[mesh]).unwrap();
+        let err = GltfDocument::parse(json.as_bytes())
+            .unwrap()
+            .read_meshes(Vec::new())
+            .unwrap_err();
+        assert!(err.to_string().contains(field), "{err}");
+    }
+}
+
 fn buffer_uri(floats: &[f32], u16s: &[u16]) -> (String, usize) {
     let mut b: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
     b.extend(u16s.iter().flat_map(|i| i.to_le_bytes()));
@@ -124,7 +176,8 @@ fn bad_files_name_the_field() {
     assert!(case("5", "3").contains("accessors[0].count"), "{}", case("5", "3"));
     assert!(case("4000000000", "3").contains("accessors[0].count"));
     assert!(case("4", "1").contains("meshes[0].primitives[0].mode"));
-    assert!(case("4", "4").contains("no LINE_STRIP"));
+    assert!(case("3", "4").contains("no LINE_STRIP"));
+    assert!(case("4", "4").contains("multiple of 3"), "{}", case("4", "4"));
     assert!(case("1", "3").contains("at least 2"));
     let cyclic = GLB_JSON.replace(
         r#""meshes""#,

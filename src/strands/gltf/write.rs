@@ -10,7 +10,7 @@ use gltf::json::mesh::{Mode, Primitive, Semantic};
 use gltf::json::validation::{Checked, USize64};
 use gltf::json::{Accessor, Asset, Buffer, Index, Mesh, Node, Root, Scene, buffer::View};
 
-use super::GltfError;
+use super::{GltfError, TriMesh};
 use crate::strands::Strands;
 
 /// How the writer lays out strands.
@@ -65,20 +65,7 @@ fn push_accessor(
 /// (POSITION with its bounds, `_WIDTH` = 2 × radius, COLOR_0 when present, indices for the restart layout).
 pub fn write(strands: &Strands, layout: StripLayout) -> Result<String, GltfError> {
     strands.validate()?;
-    let mut bin: Vec<u8> = Vec::new();
-    let mut root = Root {
-        asset: Asset {
-            generator: Some("hair-lookdev".into()),
-            ..Asset::default()
-        },
-        ..Root::default()
-    };
-    let floats = |v: &[Vec3]| {
-        v.iter()
-            .flat_map(|p| p.to_array())
-            .map(f32::to_le_bytes)
-            .collect::<Vec<_>>()
-    };
+    let (mut root, mut bin) = (new_root(), Vec::new());
     let pos_view = push_view(&mut root, &mut bin, floats(&strands.points).into_iter());
     let width_view = push_view(
         &mut root,
@@ -139,6 +126,63 @@ pub fn write(strands: &Strands, layout: StripLayout) -> Result<String, GltfError
             vec![primitive(&mut root, 0, strands.point_count(), Some(ia))]
         }
     };
+    finish(root, bin, primitives)
+}
+
+/// Writes triangle meshes (a head) as a `.gltf` JSON document with one embedded base64 buffer: POSITION with
+/// its bounds, NORMAL when the mesh has normals, u32 indices when it has them; one TRIANGLES primitive each.
+pub fn write_meshes(meshes: &[TriMesh]) -> Result<String, GltfError> {
+    let (mut root, mut bin) = (new_root(), Vec::new());
+    let mut primitives = Vec::new();
+    for mesh in meshes {
+        let n = mesh.positions.len();
+        let bounds = (mesh.positions.iter()).fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(*p), hi.max(*p))
+        });
+        let float = |kind| (kind, ComponentType::F32);
+        let mut attributes = BTreeMap::new();
+        let pos_view = push_view(&mut root, &mut bin, floats(&mesh.positions).into_iter());
+        let positions = push_accessor(&mut root, pos_view, (0, n), float(Type::Vec3), Some(bounds));
+        attributes.insert(Checked::Valid(Semantic::Positions), positions);
+        if let Some(normals) = &mesh.normals {
+            let view = push_view(&mut root, &mut bin, floats(normals).into_iter());
+            let accessor = push_accessor(&mut root, view, (0, normals.len()), float(Type::Vec3), None);
+            attributes.insert(Checked::Valid(Semantic::Normals), accessor);
+        }
+        let indices = (mesh.indices.as_ref()).map(|i| {
+            let view = push_view(&mut root, &mut bin, i.iter().map(|i| i.to_le_bytes()));
+            push_accessor(&mut root, view, (0, i.len()), (Type::Scalar, ComponentType::U32), None)
+        });
+        primitives.push(Primitive {
+            attributes,
+            indices,
+            mode: Checked::Valid(Mode::Triangles),
+            material: None,
+            targets: None,
+            extensions: None,
+            extras: Default::default(),
+        });
+    }
+    finish(root, bin, primitives)
+}
+
+fn new_root() -> Root {
+    Root {
+        asset: Asset {
+            generator: Some("hair-lookdev".into()),
+            ..Asset::default()
+        },
+        ..Root::default()
+    }
+}
+
+/// Little-endian bytes of each component of `v`.
+fn floats(v: &[Vec3]) -> Vec<[u8; 4]> {
+    v.iter().flat_map(|p| p.to_array()).map(f32::to_le_bytes).collect()
+}
+
+/// Embeds the buffer and puts the primitives in one mesh on one node of the default scene.
+fn finish(mut root: Root, bin: Vec<u8>, primitives: Vec<Primitive>) -> Result<String, GltfError> {
     root.push(Buffer {
         byte_length: USize64::from(bin.len()),
         uri: Some(format!("data:application/octet-stream;base64,{}", BASE64.encode(&bin))),
