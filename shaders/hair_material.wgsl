@@ -9,9 +9,9 @@
 #import hair::ribbon::{Vertex, RibbonOut, ribbon_vertex}
 #import hair::fiber::fiber_angles
 #import hair::dual_scattering::{hair, shade}
-#import hair::deep_opacity::{hair_count, head_in_maps}
+#import hair::deep_opacity::{hair_count, head_shadows}
 #import hair::cone::{cone_light, cone_deflections}
-#import hair::types::{towards_light, light_falloff, head_blocks}
+#import hair::types::{towards_light, light_falloff}
 
 @vertex
 fn vertex(v: Vertex) -> RibbonOut {
@@ -36,8 +36,7 @@ fn fragment(in: RibbonOut) -> @location(0) vec4<f32> {
     for (var l = 0u; l < hair.light_count; l++) {
         let light = hair.lights[l];
         let wi = towards_light(light.source, in.world_position);
-        if head_blocks(hair.head, in.world_position, wi, light.source)
-            || (hair.head.w < 0.0 && light.power.w > 0.5 && head_in_maps(l, in.world_position)) {
+        if head_shadows(l, in.world_position) {
             continue;
         }
         let a = fiber_angles(in.tangent, wi, wo);

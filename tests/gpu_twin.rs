@@ -110,13 +110,7 @@ struct TwinPixel {
 fn light_maps(req: &RenderRequest) -> Vec<LightMaps> {
     req.lights
         .iter()
-        .map(|l| {
-            let maps = LightMaps::build(&req.strands, l.source, &req.deep_opacity);
-            match &req.head {
-                Some(HeadShape::Mesh(m)) => maps.with_head(m),
-                _ => maps,
-            }
-        })
+        .map(|l| LightMaps::build(&req.strands, l.source, &req.deep_opacity).with_head(req.head.as_ref()))
         .collect()
 }
 
@@ -233,8 +227,8 @@ fn radiance_error(
             .iter()
             .zip(maps)
             .filter_map(|(light, maps)| {
-                let (wi, dist, irradiance) = light_sample(&light.to_scene(), world);
-                if head_shadows(req, maps, world, wi, dist) {
+                let (wi, _, irradiance) = light_sample(&light.to_scene(), world);
+                if maps.head_blocks(world) {
                     return None;
                 }
                 let wo = (req.camera.position - world).normalize();
@@ -456,17 +450,8 @@ fn the_head_shadows_the_hair_and_is_lit_as_its_twin() {
         };
         let maps = light_maps(&req);
         let pixels = twin_pixels(&req, &maps);
-        let light = &req.lights[0];
         let shadowed: Vec<usize> = (pixels.iter())
-            .filter(|p| {
-                head_shadows(
-                    &req,
-                    &maps[0],
-                    p.fibre.0,
-                    light.source.towards(p.fibre.0),
-                    f32::INFINITY,
-                )
-            })
+            .filter(|p| maps[0].head_blocks(p.fibre.0))
             .map(|p| p.index)
             .collect();
         let radiance = render(req.clone()).expect("radiance render");
@@ -534,16 +519,6 @@ fn the_head_shadows_the_hair_and_is_lit_as_its_twin() {
         mapped.len(),
         exact.len()
     );
-}
-
-/// Whether the request's head shadows `world` from a light (unit direction `wi` towards it, `dist` away), as the
-/// material decides: a sphere exactly, a mesh through the light's maps.
-fn head_shadows(req: &RenderRequest, maps: &LightMaps, world: Vec3, wi: Vec3, dist: f32) -> bool {
-    match &req.head {
-        None => false,
-        Some(HeadShape::Sphere(s)) => s.blocks(world, wi, dist),
-        Some(HeadShape::Mesh(_)) => maps.head_blocks(world),
-    }
 }
 
 /// Light 0's deep-opacity counts buffer as the GPU holds it now (read back over the next frames).

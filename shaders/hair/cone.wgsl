@@ -82,11 +82,14 @@ fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<
             let far = near * ratio;
             let medium = hair_medium(l, p + dir * (0.5 * (near + far)), far - near);
             if medium.y > 0.0 {
-                let meet = exp(-tau) * -exp_m1(vec3<f32>(-medium.y)).x;
-                // neighbours' `received`: (1 − s) + s T_f, and the variance s T̄_f σ_f² that light carries.
-                let r = resolve_with(af, beta_f_sq, medium.x, coverage);
-                light += meet * ((1.0 - r.s) + r.s * r.tf);
-                spread += meet * r.s * dot(r.tf, vec3<f32>(1.0 / 3.0)) * r.sigma_f_sq;
+                // neighbours' `received`: (1 − s) + s T_f, and the variance s T̄_f σ_f² that light carries; none
+                // where the head shadows the fibre met.
+                if medium.z > 0.0 {
+                    let meet = exp(-tau) * -exp_m1(vec3<f32>(-medium.y)).x;
+                    let r = resolve_with(af, beta_f_sq, medium.x, coverage);
+                    light += meet * ((1.0 - r.s) + r.s * r.tf);
+                    spread += meet * r.s * dot(r.tf, vec3<f32>(1.0 / 3.0)) * r.sigma_f_sq;
+                }
                 tau += medium.y;
             }
             near = far;

@@ -4,7 +4,7 @@
 // and the point, each layer's hair spread around its mean position in the layer, and the share of a texel its
 // fibres cover. Twins: `render::dom_twin::layered_count`, `render::dom_twin::LightMaps::shadow_path`.
 
-#import hair::types::{HairUniform, COUNT_SCALE, HEAD_BIAS_TEXELS, map_depth, texel_side}
+#import hair::types::{HairUniform, COUNT_SCALE, HEAD_BIAS_TEXELS, map_depth, texel_side, towards_light, head_blocks}
 #import hair::dual_scattering::hair
 
 // Per light: the nearest hair depth (pass 1) and the fixed-point layer counts, moments and overlap, 17 words per
@@ -159,19 +159,34 @@ fn hair_count(l: u32, world: vec3<f32>, towards: vec3<f32>, width: f32) -> vec2<
     return vec2<f32>(max(n, 0.0), map_coverage(l, at.base));
 }
 
-// Whether the head mesh in light l's maps shadows `world`. Twin: `render::dom_twin::LightMaps::head_blocks`.
-fn head_in_maps(l: u32, world: vec3<f32>) -> bool {
-    let at = map_point(l, world);
-    return at.valid && at.behind_head;
+// Whether the head shadows `world` from light l, its maps' `at` there: a sphere exactly, a mesh through the maps
+// (lights without maps only by a sphere). Twin: `render::dom_twin::LightMaps::head_blocks`.
+fn head_shadows_at(l: u32, world: vec3<f32>, at: MapPoint) -> bool {
+    let source = hair.lights[l].source;
+    if hair.head.w > 0.0 {
+        return head_blocks(hair.head, world, towards_light(source, world), source);
+    }
+    return hair.head.w < 0.0 && at.valid && at.behind_head;
 }
 
-// The maps as a density (`HairMedium for LightMaps`): at `q`, the count n towards light `l` and its growth over
-// `len` along the light around it, the fibres a turned ray crosses over `len` there; 0 outside.
-fn hair_medium(l: u32, q: vec3<f32>, len: f32) -> vec2<f32> {
+// `head_shadows_at` looking the point up.
+fn head_shadows(l: u32, world: vec3<f32>) -> bool {
+    var at: MapPoint;
+    at.valid = false;
+    if hair.head.w < 0.0 && hair.lights[l].power.w > 0.5 {
+        at = map_point(l, world);
+    }
+    return head_shadows_at(l, world, at);
+}
+
+// The maps as a density (`HairMedium for LightMaps`): at `q`, the count n towards light `l`, its growth over
+// `len` along the light around it (the fibres a turned ray crosses over `len` there), and 1 where the light
+// reaches q past the head, else 0; (0, 0, 1) outside.
+fn hair_medium(l: u32, q: vec3<f32>, len: f32) -> vec3<f32> {
     let at = map_point(l, q);
     if !at.valid {
-        return vec2<f32>(0.0);
+        return vec3<f32>(0.0, 0.0, 1.0);
     }
     let n = layered_count(l, at.base, at.dz + vec3<f32>(-0.5, 0.0, 0.5) * len);
-    return vec2<f32>(max(n.y, 0.0), max(n.z - n.x, 0.0));
+    return vec3<f32>(max(n.y, 0.0), max(n.z - n.x, 0.0), select(1.0, 0.0, head_shadows_at(l, q, at)));
 }

@@ -142,10 +142,21 @@ pub const CONE_OPAQUE_DEPTH: f32 = 9.0;
 
 /// The hair around a point as a density, not as fibres (the deep opacity maps): what a turned ray meets there.
 pub trait HairMedium {
-    /// At `q`: the fibres between `q` and the light, and the fibres a ray crosses over a length `len` of it
-    /// there. With locally parallel strands a turned ray crosses as many per length as the light's own ray
-    /// (turning keeps its angle to the strands), so this is the count's growth over `len` along the light.
-    fn at(&self, q: Vec3, len: f32) -> (f32, f32);
+    /// At `q`, what a turned ray meets over a length `len` of it there ([`MediumAt`]).
+    fn at(&self, q: Vec3, len: f32) -> MediumAt;
+}
+
+/// The medium at a point of a turned ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MediumAt {
+    /// The fibres between the point and the light.
+    pub n: f32,
+    /// The fibres a ray crosses over the step's length there. With locally parallel strands a turned ray crosses
+    /// as many per length as the light's own ray (turning keeps its angle to the strands), so this is the
+    /// count's growth over that length along the light.
+    pub crossings: f32,
+    /// Whether the light reaches the point past the head (which is not hair: it blocks outright).
+    pub lit: bool,
 }
 
 /// The distances a march along a turned ray covers, scene units: from `first` (past the shaded fibre) to
@@ -163,7 +174,8 @@ pub struct ConeMarch {
 /// met by a march instead of a ray. Along each turned ray the fibre is met between t_j and t_{j+1} with
 /// probability e^{−τ_j}(1 − e^{−Δτ_j}) (τ_j the crossings before t_j; the march ends once τ_j reaches
 /// [`CONE_OPAQUE_DEPTH`]), and the light it received is dual's own answer for a count of the fibres between it
-/// and the light ([`received`], every fibre at θ_i as the maps' count model takes them), at the texel
+/// and the light ([`received`], every fibre at θ_i as the maps' count model takes them; none in the head's
+/// shadow), at the texel
 /// `coverage` of the shaded fibre's own shadow path (the hair around a point covers its texels alike, and the
 /// march then reads no more of the maps than the counts it needs). The fibre's response is taken once per δ, at
 /// the met light's mean variance. The fibre's own response and its local backscatter apart (1/sr, RGB);
@@ -197,11 +209,13 @@ pub fn cone_through_medium(
                 break;
             }
             let far = near * ratio;
-            let (n, crossings) = medium.at(p + dir * (0.5 * (near + far)), far - near);
+            let MediumAt { n, crossings, lit } = medium.at(p + dir * (0.5 * (near + far)), far - near);
             if crossings > 0.0 {
-                let meet = (-tau).exp() * -(-crossings).exp_m1();
-                let (e, e_spread) = received(t, ShadowPath::Count { n, coverage }, theta_i);
-                (light, spread) = (light + meet * e, spread + meet * e_spread);
+                if lit {
+                    let meet = (-tau).exp() * -(-crossings).exp_m1();
+                    let (e, e_spread) = received(t, ShadowPath::Count { n, coverage }, theta_i);
+                    (light, spread) = (light + meet * e, spread + meet * e_spread);
+                }
                 tau += crossings;
             }
             near = far;
@@ -294,39 +308,48 @@ mod tests {
         );
     }
 
-    /// A medium of `density` fibres per unit length whose fibres all see the light clear.
+    /// A medium of `density` fibres per unit length whose fibres all see the light clear, or all lie in the
+    /// head's shadow.
     struct Uniform {
         density: f32,
+        lit: bool,
     }
 
     impl HairMedium for Uniform {
-        fn at(&self, _: Vec3, len: f32) -> (f32, f32) {
-            (0.0, self.density * len)
+        fn at(&self, _: Vec3, len: f32) -> MediumAt {
+            MediumAt {
+                n: 0.0,
+                crossings: self.density * len,
+                lit: self.lit,
+            }
         }
     }
 
     /// The march meets a fibre on a turned ray with the probability the density gives, 1 − e^{−ρ(last − first)}:
     /// an empty medium sends no cone light, and a lit medium's light grows with its density towards the
-    /// quadrature of a_f w(δ) × the fibre's own response (every turned ray meeting a lit fibre).
+    /// quadrature of a_f w(δ) × the fibre's own response (every turned ray meeting a lit fibre); fibres in the
+    /// head's shadow send none, however dense.
     #[test]
     fn the_march_meets_fibres_as_the_density_says() {
         let t = bake_tables(&FiberParams::default(), TableDims::default());
         let (p, u, wo, wi) = (Vec3::ZERO, Vec3::Y, Vec3::Z, Vec3::new(0.6, 0.3, -0.74).normalize());
         let march = ConeMarch { first: 1e-4, last: 0.1 };
-        let light = |density| {
+        let light_with = |density, lit| {
             let (own, back) = cone_through_medium(
                 &t,
                 (p, u, wo),
                 wi,
                 0.0,
                 march,
-                &Uniform { density },
+                &Uniform { density, lit },
                 Terms::DUAL,
                 BackscatterNorm::Derived,
             );
             own + back
         };
+        let light = |density| light_with(density, true);
         assert_eq!(light(0.0), Vec3::ZERO, "no hair, no cone light");
+        assert_eq!(light_with(30.0, false), Vec3::ZERO, "no light behind the head");
         let theta = wi.dot(u).asin();
         let crossing = Crossing::of(&t, theta);
         let full: Vec3 = (0..CONE_DEFLECTIONS)

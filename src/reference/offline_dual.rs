@@ -80,7 +80,9 @@ impl OfflineDual {
     /// the CPU as the real-time renderer builds them (orthographic for directional lights, perspective for
     /// point lights).
     pub fn deep_opacity_maps(mut self, scene: &ReferenceScene, settings: &DeepOpacitySettings) -> Self {
-        let build = |l: &Light| LightMaps::build(&scene.strands, HairLight::of_scene(l).source, settings);
+        let build = |l: &Light| {
+            LightMaps::build(&scene.strands, HairLight::of_scene(l).source, settings).with_head(scene.head.as_ref())
+        };
         self.maps = Some(scene.lights.iter().map(build).collect());
         self
     }
@@ -88,7 +90,8 @@ impl OfflineDual {
     /// One sample of the forward light reaching a fibre at `p` (tangent, unit view `wo`) from light direction `wi`
     /// at distance `dist` along the specular cone ([`crate::dual::neighbours`]), F-like (1/sr, RGB), split into
     /// the fibre's own response and its local backscatter: δ uniform on (−π/2, π/2) weighted by w(δ), the first
-    /// fibre k on the turned ray, and k's field: 1 if its own shadow ray is clear, else dual's d_f Π a_f along it.
+    /// fibre k on the turned ray, and k's field: none in the head's shadow, 1 if its own shadow ray is clear, else
+    /// dual's d_f Π a_f along it.
     /// Also the rays it traced.
     #[allow(clippy::too_many_arguments)]
     fn cone_sample(
@@ -106,6 +109,9 @@ impl OfflineDual {
             return ((Vec3::ZERO, Vec3::ZERO), 1);
         };
         let q = p + hit.t * dir;
+        if scene.head.as_ref().is_some_and(|h| h.blocks(q, wi, dist)) {
+            return ((Vec3::ZERO, Vec3::ZERO), 2);
+        }
         let theta_k = wi
             .dot(scene.bvh.segments[hit.segment as usize].tangent())
             .clamp(-1.0, 1.0)

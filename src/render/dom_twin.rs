@@ -7,14 +7,14 @@ use glam::{UVec2, Vec2, Vec3};
 
 use super::deep_opacity::{COUNT_SCALE, DeepOpacitySettings, HEAD_BIAS_TEXELS, HairBounds, MAX_LAYERS, NO_HAIR_DEPTH};
 use super::lights::{LightSource, MapView, light_view};
-use crate::head::HeadMesh;
+use crate::head::{HeadShape, HeadSphere};
 
 /// Fixed point of a sum of crossings (or of crossings × layer position), as pass 2 adds it atomically.
 fn fixed(x: f32) -> u32 {
     (x * COUNT_SCALE + 0.5) as u32
 }
 use crate::dual::ShadowPath;
-use crate::dual::neighbours::HairMedium;
+use crate::dual::neighbours::{HairMedium, MediumAt};
 use crate::strands::Strands;
 use crate::strands::ribbons::ribbons;
 
@@ -96,6 +96,8 @@ pub struct LightMaps {
     pub first_depth: Vec<f32>,
     /// Pass 1: nearest head-mesh map depth per texel ([`NO_HAIR_DEPTH`] where none, and without a mesh head).
     pub head_depth: Vec<f32>,
+    /// A sphere head, which the material tests exactly rather than through the maps.
+    head_sphere: Option<HeadSphere>,
     /// Pass 2: fixed-point crossings per texel and layer (× [`COUNT_SCALE`]).
     pub counts: Vec<[u32; MAX_LAYERS]>,
     /// Pass 2: fixed-point Σ crossings × position in the layer per texel and layer (× [`COUNT_SCALE`]).
@@ -129,6 +131,7 @@ impl LightMaps {
             view,
             first_depth: vec![NO_HAIR_DEPTH; (r * r) as usize],
             head_depth: vec![NO_HAIR_DEPTH; (r * r) as usize],
+            head_sphere: None,
             counts: vec![[0; MAX_LAYERS]; (r * r) as usize],
             moments: vec![[0; MAX_LAYERS]; (r * r) as usize],
             overlaps: vec![0; (r * r) as usize],
@@ -176,9 +179,17 @@ impl LightMaps {
         self.first_depth = depth.into_iter().map(half_toward_zero).collect();
     }
 
-    /// The maps with a head mesh drawn into pass 1 (`shaders/head_depth.wgsl`): its nearest depth per texel,
-    /// stored at half precision as the hair's is.
-    pub fn with_head(mut self, head: &HeadMesh) -> Self {
+    /// The maps with the head the material sees beside them: a sphere as it is, a mesh drawn into pass 1
+    /// (`shaders/head_depth.wgsl`), its nearest depth per texel stored at half precision as the hair's is.
+    pub fn with_head(mut self, head: Option<&HeadShape>) -> Self {
+        let head = match head {
+            None => return self,
+            Some(HeadShape::Sphere(s)) => {
+                self.head_sphere = Some(*s);
+                return self;
+            }
+            Some(HeadShape::Mesh(m)) => m,
+        };
         let corners: Vec<Projected> = head.positions().iter().map(|&p| self.project(p)).collect();
         let mut depth = std::mem::take(&mut self.head_depth);
         for tri in head.triangles() {
@@ -188,9 +199,13 @@ impl LightMaps {
         self
     }
 
-    /// Whether the head mesh in the maps shadows `world`: its nearest depth in the point's texel lies more than
-    /// [`HEAD_BIAS_TEXELS`] texels in front of the point. The shaders' `head_in_maps`.
+    /// Whether the head shadows `world` from this light, as the material decides (the shaders' `head_shadows`): a
+    /// sphere exactly; a mesh when its nearest depth in the point's texel lies more than [`HEAD_BIAS_TEXELS`]
+    /// texels in front of the point.
     pub fn head_blocks(&self, world: Vec3) -> bool {
+        if let Some(sphere) = self.head_sphere {
+            return sphere.blocks(world, self.source.towards(world), self.source.distance(world));
+        }
         self.texel_of(world)
             .is_some_and(|t| t.head_dz > HEAD_BIAS_TEXELS * self.view.texel_at(t.depth))
     }
@@ -337,12 +352,20 @@ impl Texel<'_> {
 /// count's growth over `len` along the light around it. Directional lights only look along one texel column; for a
 /// point light the depth axis stands in for the ray's.
 impl HairMedium for LightMaps {
-    fn at(&self, q: Vec3, len: f32) -> (f32, f32) {
+    fn at(&self, q: Vec3, len: f32) -> MediumAt {
         let Some(texel) = self.texel_of(q) else {
-            return (0.0, 0.0);
+            return MediumAt {
+                n: 0.0,
+                crossings: 0.0,
+                lit: true,
+            };
         };
         let grown = texel.count(texel.dz + 0.5 * len) - texel.count(texel.dz - 0.5 * len);
-        (texel.count(texel.dz).max(0.0), grown.max(0.0))
+        MediumAt {
+            n: texel.count(texel.dz).max(0.0),
+            crossings: grown.max(0.0),
+            lit: !self.head_blocks(q),
+        }
     }
 }
 

@@ -24,6 +24,14 @@ impl LightSource {
         }
     }
 
+    /// Distance from `p` to the light (∞ for a directional light).
+    pub fn distance(&self, p: Vec3) -> f32 {
+        match *self {
+            LightSource::Directional(_) => f32::INFINITY,
+            LightSource::Point(at) => at.distance(p),
+        }
+    }
+
     /// As the shaders take it: (direction towards the light, 0) or (position, 1).
     pub fn homogeneous(&self) -> Vec4 {
         match *self {
