@@ -659,21 +659,11 @@ fn a_head_mesh_renders_as_the_sphere_it_tessellates() {
         ("path", Box::new(PathTracer::new(&sphere.fiber)) as Box<dyn Integrator>),
         ("dual", Box::new(OfflineDual::new(&sphere, Terms::DUAL))),
     ] {
-        let (a, b) = (go(&sphere, m.as_ref(), 8, 5).image, go(&mesh, m.as_ref(), 8, 5).image);
-        let total: f32 = a.pixels.iter().map(|p| p.element_sum()).sum();
-        let differ: f32 = a
-            .pixels
-            .iter()
-            .zip(&b.pixels)
-            .map(|(p, q)| (*p - *q).abs().element_sum())
-            .sum();
-        let bare = go(&load(&ron), m.as_ref(), 8, 5).image;
-        let headless: f32 = a
-            .pixels
-            .iter()
-            .zip(&bare.pixels)
-            .map(|(p, q)| (*p - *q).abs().element_sum())
-            .sum();
+        let image = |scene: &ReferenceScene| go(scene, m.as_ref(), 8, 5).image.pixels;
+        let a = image(&sphere);
+        let total: f32 = a.iter().map(|p| p.element_sum()).sum();
+        let from_a = |b: Vec<Vec3>| -> f32 { a.iter().zip(&b).map(|(p, q)| (*p - *q).abs().element_sum()).sum() };
+        let (differ, headless) = (from_a(image(&mesh)), from_a(image(&load(&ron))));
         eprintln!(
             "{name}: mesh vs sphere, summed |difference| {:.3} % of the image (the head itself: {:.1} %)",
             100.0 * differ / total,

@@ -15,6 +15,26 @@ pub enum HeadMeshError {
     /// No triangle at all.
     #[error("the head file has no triangles")]
     NoTriangles,
+    /// A triangle names a vertex the mesh does not have.
+    #[error("mesh {mesh} has {vertices} vertices; a triangle names vertex {index}")]
+    BadIndex {
+        /// Which mesh of the file.
+        mesh: usize,
+        /// Its vertex count.
+        vertices: usize,
+        /// The index out of range.
+        index: u32,
+    },
+    /// The normals are not one per vertex.
+    #[error("mesh {mesh} has {vertices} vertices and {normals} normals")]
+    NormalCount {
+        /// Which mesh of the file.
+        mesh: usize,
+        /// Its vertex count.
+        vertices: usize,
+        /// Its normal count.
+        normals: usize,
+    },
     /// A vertex is NaN or infinite.
     #[error("vertex {vertex} of mesh {mesh} is not finite")]
     NotFinite {
@@ -66,6 +86,21 @@ impl HeadMesh {
                 Some(i) => i.clone(),
                 None => (0..mesh.positions.len() as u32).collect(),
             };
+            let vertices = mesh.positions.len();
+            if let Some(&index) = corners.iter().find(|&&i| i as usize >= vertices) {
+                return Err(HeadMeshError::BadIndex {
+                    mesh: m,
+                    vertices,
+                    index,
+                });
+            }
+            if let Some(normals) = mesh.normals.as_ref().map(Vec::len).filter(|&n| n != vertices) {
+                return Err(HeadMeshError::NormalCount {
+                    mesh: m,
+                    vertices,
+                    normals,
+                });
+            }
             triangles.extend(corners.chunks_exact(3).map(|t| [t[0] + base, t[1] + base, t[2] + base]));
             positions.extend_from_slice(&mesh.positions);
             normals.extend(mesh.normals_or_smooth());
@@ -268,6 +303,16 @@ mod tests {
         assert_eq!(
             HeadMesh::new(&[unit_sphere(1.0, 4, 8), sphere]),
             Err(HeadMeshError::NotFinite { mesh: 1, vertex: 5 })
+        );
+        let mut stray = unit_sphere(1.0, 4, 8);
+        stray.indices.as_mut().unwrap()[7] = 99;
+        assert_eq!(
+            HeadMesh::new(&[stray]),
+            Err(HeadMeshError::BadIndex {
+                mesh: 0,
+                vertices: 45,
+                index: 99
+            })
         );
     }
 }

@@ -241,12 +241,29 @@ pub struct DomPass {
     pub info: UVec4,
 }
 
-/// Pass 1 material: writes the depth along the light direction.
+/// Pass 1 material: writes the hair's depth along the light direction into R, or with `head` a head mesh's into
+/// G (`shaders/head_depth.wgsl`, with no depth test or write, so it hides no hair from pass 1).
 #[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
+#[bind_group_data(DomDepthKey)]
 pub struct DomDepthMaterial {
     /// Pass uniform.
     #[uniform(0)]
     pub pass: DomPass,
+    /// Whether it draws a head mesh rather than the hair's ribbons.
+    pub head: bool,
+}
+
+/// Which of the two a [`DomDepthMaterial`] draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct DomDepthKey {
+    /// A head mesh.
+    pub head: bool,
+}
+
+impl From<&DomDepthMaterial> for DomDepthKey {
+    fn from(m: &DomDepthMaterial) -> Self {
+        Self { head: m.head }
+    }
 }
 
 impl Material for DomDepthMaterial {
@@ -266,47 +283,21 @@ impl Material for DomDepthMaterial {
         _pipeline: &MaterialPipeline,
         descriptor: &mut RenderPipelineDescriptor,
         layout: &MeshVertexBufferLayoutRef,
-        _key: MaterialPipelineKey<Self>,
+        key: MaterialPipelineKey<Self>,
     ) -> Result<(), SpecializedMeshPipelineError> {
-        ribbon_pipeline(descriptor, layout)?;
-        blend_by_minimum(descriptor);
-        Ok(())
-    }
-}
-
-/// Pass 1 material of a head mesh: writes its depth along the light direction into G
-/// (`shaders/head_depth.wgsl`), with no depth test or write.
-#[derive(Asset, TypePath, AsBindGroup, Clone, Debug)]
-pub struct HeadDepthMaterial {
-    /// Pass uniform.
-    #[uniform(0)]
-    pub pass: DomPass,
-}
-
-impl Material for HeadDepthMaterial {
-    fn vertex_shader() -> ShaderRef {
-        shaders::HEAD_DEPTH.into()
-    }
-    fn fragment_shader() -> ShaderRef {
-        shaders::HEAD_DEPTH.into()
-    }
-    fn enable_prepass() -> bool {
-        false
-    }
-    fn enable_shadows() -> bool {
-        false
-    }
-    fn specialize(
-        _pipeline: &MaterialPipeline,
-        descriptor: &mut RenderPipelineDescriptor,
-        layout: &MeshVertexBufferLayoutRef,
-        _key: MaterialPipelineKey<Self>,
-    ) -> Result<(), SpecializedMeshPipelineError> {
-        descriptor.vertex.buffers = vec![layout.0.get_layout(&[Mesh::ATTRIBUTE_POSITION.at_shader_location(0)])?];
-        descriptor.primitive.cull_mode = None;
-        if let Some(depth) = descriptor.depth_stencil.as_mut() {
-            depth.depth_write_enabled = Some(false);
-            depth.depth_compare = Some(CompareFunction::Always);
+        if key.bind_group_data.head {
+            descriptor.vertex.shader = shaders::HEAD_DEPTH;
+            descriptor.vertex.buffers = vec![layout.0.get_layout(&[Mesh::ATTRIBUTE_POSITION.at_shader_location(0)])?];
+            descriptor.primitive.cull_mode = None;
+            if let Some(fragment) = descriptor.fragment.as_mut() {
+                fragment.shader = shaders::HEAD_DEPTH;
+            }
+            if let Some(depth) = descriptor.depth_stencil.as_mut() {
+                depth.depth_write_enabled = Some(false);
+                depth.depth_compare = Some(CompareFunction::Always);
+            }
+        } else {
+            ribbon_pipeline(descriptor, layout)?;
         }
         blend_by_minimum(descriptor);
         Ok(())
@@ -406,6 +397,7 @@ pub fn spawn_maps(
         .id();
     let material = depth_materials.add(DomDepthMaterial {
         pass: DomPass::default(),
+        head: false,
     });
     commands.spawn((Mesh3d(hair.0.clone()), MeshMaterial3d(material), pass_layer(slot)));
     DeepOpacityMaps {
@@ -435,8 +427,6 @@ pub fn request_rebuilds(
     mut cameras: Query<(&mut Camera, &mut Transform, &mut Projection, &mut DomAccumulate)>,
     mut depth_materials: ResMut<Assets<DomDepthMaterial>>,
     proxies: Query<(&MeshMaterial3d<DomDepthMaterial>, &RenderLayers)>,
-    head_proxies: Query<(&MeshMaterial3d<HeadDepthMaterial>, &RenderLayers)>,
-    mut head_materials: ResMut<Assets<HeadDepthMaterial>>,
     mut rebuilds: ResMut<DeepOpacityRebuilds>,
 ) {
     let global = settings.is_changed() || bounds.is_changed();
@@ -479,24 +469,12 @@ pub fn request_rebuilds(
             };
             accumulate.pass = pass;
         }
-        let layer = pass_layer(maps.slot);
-        set_pass(&proxies, &mut depth_materials, &layer, |m| m.pass = pass);
-        set_pass(&head_proxies, &mut head_materials, &layer, |m| m.pass = pass);
-    }
-}
-
-/// Sets the pass uniform of the pass-1 materials drawn in `layer`.
-fn set_pass<M: Material>(
-    proxies: &Query<(&MeshMaterial3d<M>, &RenderLayers)>,
-    materials: &mut Assets<M>,
-    layer: &RenderLayers,
-    set: impl Fn(&mut M),
-) {
-    for (material, drawn_in) in proxies {
-        if drawn_in == layer
-            && let Some(mut m) = materials.get_mut(&material.0)
-        {
-            set(&mut m);
+        for (material, layer) in &proxies {
+            if *layer == pass_layer(maps.slot)
+                && let Some(mut m) = depth_materials.get_mut(&material.0)
+            {
+                m.pass = pass;
+            }
         }
     }
 }

@@ -8,7 +8,7 @@ use bevy::prelude::*;
 use bevy::render::storage::ShaderBuffer;
 
 use super::deep_opacity::{
-    DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, HairBounds, HeadDepthMaterial, counts_buffer, float_target,
+    DeepOpacityMaps, DeepOpacitySettings, DomDepthMaterial, DomPass, HairBounds, counts_buffer, float_target,
     pass_layer, segments_buffer, spawn_maps,
 };
 use super::lights::{HairLight, MapView, map_depth};
@@ -91,8 +91,6 @@ pub struct HairAssets<'w> {
     pub hair: ResMut<'w, Assets<HairMaterial>>,
     /// Pass-1 materials.
     pub depth: ResMut<'w, Assets<DomDepthMaterial>>,
-    /// Pass-1 materials of a head mesh.
-    pub head_depth: ResMut<'w, Assets<HeadDepthMaterial>>,
     /// Storage buffers (the segments and the deep-opacity counts).
     pub buffers: ResMut<'w, Assets<ShaderBuffer>>,
 }
@@ -171,7 +169,7 @@ pub struct HeadDrawn {
 
 /// Spawns the head: its triangles as skin ([`HeadMaterial`]) in the main view, which hides the hair behind it.
 /// A sphere shadows the hair through the hair material's uniform (tested analytically); a mesh is also drawn
-/// into every light slot's pass 1 ([`HeadDepthMaterial`]), and the hair tests its shadow in the maps.
+/// into every light slot's pass 1 ([`DomDepthMaterial`] with `head`), and the hair tests its shadow in the maps.
 pub fn spawn_head(
     commands: &mut Commands,
     assets: &mut HairAssets,
@@ -191,8 +189,9 @@ pub fn spawn_head(
     commands.spawn((Mesh3d(mesh.clone()), MeshMaterial3d(material.clone())));
     if let HeadShape::Mesh(_) = head {
         for slot in 0..MAX_LIGHTS {
-            let depth = assets.head_depth.add(HeadDepthMaterial {
-                pass: Default::default(),
+            let depth = assets.depth.add(DomDepthMaterial {
+                pass: DomPass::default(),
+                head: true,
             });
             commands.spawn((Mesh3d(mesh.clone()), MeshMaterial3d(depth), pass_layer(slot)));
         }

@@ -59,7 +59,8 @@ pub struct HairUniform {
     pub light_count: u32,
     /// Deep-opacity layers in use (1–8).
     pub dom_layers: u32,
-    /// The head sphere: centre, radius (0: no head); it hides and shadows the hair.
+    /// The head sphere: centre, radius; w 0: no head; w −1: a head mesh, which the maps hold (either hides and
+    /// shadows the hair).
     pub head: Vec4,
     /// The head's skin albedo, rgb.
     pub skin_albedo: Vec4,

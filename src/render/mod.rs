@@ -24,8 +24,8 @@ use bevy::render::storage::ShaderBuffer;
 use bevy::render::{Render, RenderApp, RenderSystems};
 
 use deep_opacity::{
-    DeepOpacityRebuilds, DeepOpacitySettings, DomDepthMaterial, HeadDepthMaterial, PipelinesSettled, request_rebuilds,
-    settle_rebuilds, time_rebuilds,
+    DeepOpacityRebuilds, DeepOpacitySettings, DomDepthMaterial, PipelinesSettled, request_rebuilds, settle_rebuilds,
+    time_rebuilds,
 };
 use luts::{BakeQueue, HairLook, TableBakes, finish_bake, start_bake};
 use material::{HairMaterial, HeadMaterial};
@@ -54,7 +54,6 @@ impl Plugin for LookPlugin {
     fn build(&self, app: &mut App) {
         init_asset_once::<HairMaterial>(app);
         init_asset_once::<DomDepthMaterial>(app);
-        init_asset_once::<HeadDepthMaterial>(app);
         init_asset_once::<HeadMaterial>(app);
         init_asset_once::<ShaderBuffer>(app);
         init_asset_once::<Image>(app);
@@ -92,7 +91,6 @@ impl Plugin for HairRenderPlugin {
         app.add_plugins((
             MaterialPlugin::<HairMaterial>::default(),
             MaterialPlugin::<DomDepthMaterial>::default(),
-            MaterialPlugin::<HeadDepthMaterial>::default(),
             MaterialPlugin::<HeadMaterial>::default(),
             dom_accumulate::DomAccumulatePlugin,
             progressive::ProgressivePlugin,

@@ -13,7 +13,7 @@ pub const DOM_DEPTH: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b
 /// Deep opacity pass 2 (per-layer hair counts), a compute shader.
 pub const DOM_ACCUMULATE: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a05");
 
-/// Deep opacity pass 1 of a head mesh ([`super::deep_opacity::HeadDepthMaterial`]).
+/// Deep opacity pass 1 of a head mesh ([`super::deep_opacity::DomDepthMaterial`] with `head`).
 pub const HEAD_DEPTH: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a08");
 /// The head's skin ([`super::material::HeadMaterial`]).
 pub const HEAD_MATERIAL: Handle<Shader> = uuid_handle!("6f1b3d1e-3c0a-4f0e-9a53-1d2b7e9c0a07");
