@@ -140,3 +140,42 @@ fn the_library_lists_every_shader_file() {
         "every file in shaders/hair/ is registered in render::shaders::LIBRARY, by name"
     );
 }
+
+/// The value of `const NAME: T = VALUE;` in a WGSL source, as a number (a `u` suffix dropped).
+fn wgsl_const(source: &str, name: &str) -> f64 {
+    let line = (source.lines())
+        .find(|l| l.trim_start().starts_with(&format!("const {name}:")))
+        .unwrap_or_else(|| panic!("no const {name}"));
+    let value = line
+        .split('=')
+        .nth(1)
+        .expect("a const has a value")
+        .trim()
+        .trim_end_matches(';');
+    value
+        .trim_end_matches('u')
+        .parse()
+        .unwrap_or_else(|_| panic!("{name} = {value}"))
+}
+
+/// The constants the shaders repeat from Rust (WGSL cannot import them) equal their Rust twins.
+#[test]
+fn shader_constants_equal_their_rust_twins() {
+    use hair_lookdev::dual::neighbours::{CONE_DEFLECTIONS, CONE_OPAQUE_DEPTH, CONE_STEPS};
+    use hair_lookdev::render::deep_opacity::{COUNT_SCALE, HEAD_BIAS_TEXELS, NO_HAIR_DEPTH};
+    use hair_lookdev::render::material::MAX_LIGHTS;
+    let source = |path: &str| LIBRARY.iter().find(|(p, _)| *p == path).expect("a library file").1;
+    let types = source("shaders/hair/types.wgsl");
+    let cone = source("shaders/hair/cone.wgsl");
+    for (wgsl, name, rust) in [
+        (types, "COUNT_SCALE", COUNT_SCALE as f64),
+        (types, "NO_DEPTH", NO_HAIR_DEPTH as f64),
+        (types, "HEAD_BIAS_TEXELS", HEAD_BIAS_TEXELS as f64),
+        (types, "MAX_LIGHTS", MAX_LIGHTS as f64),
+        (cone, "CONE_DEFLECTIONS", CONE_DEFLECTIONS as f64),
+        (cone, "CONE_STEPS", CONE_STEPS as f64),
+        (cone, "CONE_OPAQUE_DEPTH", CONE_OPAQUE_DEPTH as f64),
+    ] {
+        assert_eq!(wgsl_const(wgsl, name), rust, "{name}");
+    }
+}

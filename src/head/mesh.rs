@@ -103,7 +103,16 @@ impl HeadMesh {
             }
             triangles.extend(corners.chunks_exact(3).map(|t| [t[0] + base, t[1] + base, t[2] + base]));
             positions.extend_from_slice(&mesh.positions);
-            normals.extend(mesh.normals_or_smooth());
+            // A zero normal (given so, or a vertex with no area around it) takes the smooth one, else any unit
+            // vector, so no renderer normalises zero.
+            let smooth = TriMesh {
+                normals: None,
+                ..mesh.clone()
+            }
+            .normals_or_smooth();
+            let given = mesh.normals.as_ref().unwrap_or(&smooth);
+            let unit = |n: Vec3, fallback: Vec3| if n == Vec3::ZERO { fallback } else { n };
+            normals.extend(given.iter().zip(&smooth).map(|(&g, &s)| unit(g, unit(s, Vec3::Y))));
         }
         if triangles.is_empty() {
             return Err(HeadMeshError::NoTriangles);
@@ -123,7 +132,7 @@ impl HeadMesh {
         &self.positions
     }
 
-    /// Unit vertex normals (zero where a vertex has no area around it).
+    /// Unit vertex normals.
     pub fn normals(&self) -> &[Vec3] {
         &self.normals
     }
@@ -296,7 +305,7 @@ mod tests {
     }
 
     #[test]
-    fn meshes_without_triangles_or_with_bad_vertices_are_refused() {
+    fn meshes_without_triangles_or_with_bad_vertices_are_refused_and_zero_normals_mended() {
         assert_eq!(HeadMesh::new(&[]), Err(HeadMeshError::NoTriangles));
         let mut sphere = unit_sphere(1.0, 4, 8);
         sphere.positions[5].y = f32::NAN;
@@ -304,6 +313,11 @@ mod tests {
             HeadMesh::new(&[unit_sphere(1.0, 4, 8), sphere]),
             Err(HeadMeshError::NotFinite { mesh: 1, vertex: 5 })
         );
+        // Zero normals in a file become the smooth ones.
+        let mut unnormal = unit_sphere(1.0, 8, 16);
+        unnormal.normals = Some(vec![Vec3::ZERO; unnormal.positions.len()]);
+        let head = HeadMesh::new(&[unnormal]).unwrap();
+        assert!(head.normals().iter().all(|n| (n.length() - 1.0).abs() < 1e-4));
         let mut stray = unit_sphere(1.0, 4, 8);
         stray.indices.as_mut().unwrap()[7] = 99;
         assert_eq!(

@@ -528,10 +528,17 @@ impl Reader<'_> {
                                 format!("{corners} triangle corners: must be a multiple of 3"),
                             ));
                         }
+                        // A mirroring transform turns the winding; glTF's front faces stay counter-clockwise
+                        // (and smooth normals outward) with each triangle's order reversed.
+                        let mut indices = indices.map(|(i, _)| i);
+                        if world.determinant() < 0.0 {
+                            let order = indices.take().unwrap_or_else(|| (0..positions.len() as u32).collect());
+                            indices = Some(order.chunks_exact(3).flat_map(|t| [t[0], t[2], t[1]]).collect());
+                        }
                         meshes.push(TriMesh {
                             positions,
                             normals,
-                            indices: indices.map(|(i, _)| i),
+                            indices,
                         });
                     }
                     other => {

@@ -56,6 +56,19 @@ fn meshes_round_trip_and_a_head_file_needs_triangles() {
             .unwrap(),
         meshes
     );
+    // Mirrored by its node, the quad keeps facing +z: its winding is turned with it.
+    let mirrored = write_meshes(&[TriMesh {
+        normals: None,
+        ..quad.clone()
+    }])
+    .unwrap()
+    .replace(r#""mesh":0"#, r#""mesh":0,"scale":[-1.0,1.0,1.0]"#);
+    let read = GltfDocument::parse(mirrored.as_bytes())
+        .unwrap()
+        .read_meshes(Vec::new())
+        .unwrap();
+    assert_eq!(read[0].positions[1], Vec3::NEG_X);
+    assert_eq!(read[0].normals_or_smooth(), vec![Vec3::Z; 4]);
     // A groom reader wants strands; a head reader wants triangles.
     assert!(matches!(read_str(&json), Err(GltfError::NoStrands)));
     let strands_only = write(&sample(), StripLayout::PrimitivePerStrand).unwrap();
