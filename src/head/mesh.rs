@@ -5,6 +5,7 @@ use glam::Vec3;
 use thiserror::Error;
 
 use crate::strands::gltf::TriMesh;
+use crate::strands::point_bounds;
 
 /// Triangles per leaf at most.
 const LEAF_TRIANGLES: usize = 4;
@@ -105,11 +106,7 @@ impl HeadMesh {
             positions.extend_from_slice(&mesh.positions);
             // A zero normal (given so, or a vertex with no area around it) takes the smooth one, else any unit
             // vector, so no renderer normalises zero.
-            let smooth = TriMesh {
-                normals: None,
-                ..mesh.clone()
-            }
-            .normals_or_smooth();
+            let smooth = mesh.smooth_normals();
             let given = mesh.normals.as_ref().unwrap_or(&smooth);
             let unit = |n: Vec3, fallback: Vec3| if n == Vec3::ZERO { fallback } else { n };
             normals.extend(given.iter().zip(&smooth).map(|(&g, &s)| unit(g, unit(s, Vec3::Y))));
@@ -183,10 +180,7 @@ impl HeadMesh {
 
     /// A leaf over `tris`, which start at index `first` of the final triangle order.
     fn node_over(&self, tris: &[(Vec3, [u32; 3])], first: usize) -> Node {
-        let points = tris.iter().flat_map(|(_, t)| t.map(|i| self.positions[i as usize]));
-        let (min, max) = points.fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
-            (lo.min(p), hi.max(p))
-        });
+        let (min, max) = point_bounds(tris.iter().flat_map(|(_, t)| t.map(|i| self.positions[i as usize])));
         Node {
             min,
             max,

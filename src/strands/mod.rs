@@ -165,11 +165,7 @@ impl Strands {
     /// Axis-aligned bounds of the points, scene units, `(min, max)`; radii are not included.
     /// An empty groom gives `(+∞, −∞)`.
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        self.points
-            .iter()
-            .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
-                (lo.min(*p), hi.max(*p))
-            })
+        point_bounds(self.points.iter().copied())
     }
 
     /// Heap memory held by the arrays, bytes (capacity × element size).
@@ -340,6 +336,13 @@ pub enum GroomFileError {
         /// What is wrong, naming the field.
         source: groom::GroomError,
     },
+}
+
+/// Axis-aligned bounds of points, `(min, max)`; none gives `(+∞, −∞)`.
+pub fn point_bounds(points: impl IntoIterator<Item = Vec3>) -> (Vec3, Vec3) {
+    (points.into_iter()).fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
+        (lo.min(p), hi.max(p))
+    })
 }
 
 /// Parses a groom file's bytes (`path` names it in errors). A glTF file must be self-contained here

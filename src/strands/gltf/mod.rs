@@ -84,11 +84,13 @@ pub struct TriMesh {
 }
 
 impl TriMesh {
-    /// The file's normals, or area-weighted smooth normals computed from the triangles (unit or zero).
+    /// The file's normals, or [`TriMesh::smooth_normals`].
     pub fn normals_or_smooth(&self) -> Vec<Vec3> {
-        if let Some(n) = &self.normals {
-            return n.clone();
-        }
+        self.normals.clone().unwrap_or_else(|| self.smooth_normals())
+    }
+
+    /// Area-weighted smooth normals computed from the triangles (unit or zero).
+    pub fn smooth_normals(&self) -> Vec<Vec3> {
         let all: Vec<u32>;
         let tris = match &self.indices {
             Some(i) => i.as_slice(),

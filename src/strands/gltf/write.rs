@@ -11,7 +11,7 @@ use gltf::json::validation::{Checked, USize64};
 use gltf::json::{Accessor, Asset, Buffer, Index, Mesh, Node, Root, Scene, buffer::View};
 
 use super::{GltfError, TriMesh};
-use crate::strands::Strands;
+use crate::strands::{Strands, point_bounds};
 
 /// How the writer lays out strands.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -75,9 +75,7 @@ pub fn write(strands: &Strands, layout: StripLayout) -> Result<String, GltfError
     let color_view = (strands.color.as_ref()).map(|c| push_view(&mut root, &mut bin, floats(c).into_iter()));
     let primitive = |root: &mut Root, start: usize, count: usize, indices: Option<Index<Accessor>>| {
         let pts = &strands.points[start..start + count];
-        let bounds = pts.iter().fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
-            (lo.min(*p), hi.max(*p))
-        });
+        let bounds = point_bounds(pts.iter().copied());
         let float = |kind| (kind, ComponentType::F32);
         let mut attributes = BTreeMap::new();
         let range = (start, count);
@@ -136,9 +134,7 @@ pub fn write_meshes(meshes: &[TriMesh]) -> Result<String, GltfError> {
     let mut primitives = Vec::new();
     for mesh in meshes {
         let n = mesh.positions.len();
-        let bounds = (mesh.positions.iter()).fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| {
-            (lo.min(*p), hi.max(*p))
-        });
+        let bounds = point_bounds(mesh.positions.iter().copied());
         let float = |kind| (kind, ComponentType::F32);
         let mut attributes = BTreeMap::new();
         let pos_view = push_view(&mut root, &mut bin, floats(&mesh.positions).into_iter());
