@@ -8,6 +8,7 @@ use std::fmt::Write;
 use std::sync::OnceLock;
 
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
@@ -26,8 +27,10 @@ pub struct ChartPoint {
     pub bias: f64,
 }
 
-/// Chart size, pixels.
-pub const SIZE: (u32, u32) = (720, 480);
+/// Chart size, pixels: the plot, and the legend in a strip right of it (so it never hides a point).
+pub const SIZE: (u32, u32) = (720 + LEGEND_WIDTH, 480);
+/// Width of the legend strip, pixels.
+const LEGEND_WIDTH: u32 = 250;
 
 /// Indices of the Pareto front, fastest first: the points that no other point matches or beats on both wall
 /// time and relative RMSE while beating it on one.
@@ -105,8 +108,8 @@ fn font() -> Result<(), ChartError> {
 }
 
 /// Draws the chart on any plotters backend: log–log axes with a gridline per decade, a line and labelled dots
-/// per method (labels: spp), the Pareto front as a dashed staircase, a legend. Returns each point's position on
-/// the backend, pixels from the top left.
+/// per method (labels: spp), the Pareto front as a dashed staircase, a legend beside the plot. Returns each
+/// point's position on the backend, pixels from the top left.
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     title: &str,
@@ -120,7 +123,8 @@ where
         decades(points.iter().map(|p| p.rel_rmse)),
     );
     root.fill(&WHITE).map_err(drawing)?;
-    let mut chart = ChartBuilder::on(&root)
+    let (plot, side) = root.split_horizontally(SIZE.0 - LEGEND_WIDTH);
+    let mut chart = ChartBuilder::on(&plot)
         .caption(title, ("sans-serif", 16))
         .margin(12)
         .x_label_area_size(40)
@@ -144,14 +148,13 @@ where
         }
     }
     let at = |p: &ChartPoint| (p.seconds.max(1e-12), p.rel_rmse.max(1e-12));
+    let mut legend: Vec<(String, RGBAColor)> = Vec::new();
     for (k, method) in methods.iter().enumerate() {
         let colour = Palette99::pick(k).to_rgba();
         let mine: Vec<&ChartPoint> = points.iter().filter(|p| p.method == *method).collect();
         chart
             .draw_series(LineSeries::new(mine.iter().map(|p| at(p)), colour.stroke_width(2)))
-            .map_err(drawing)?
-            .label(format!("{method} (labels: spp)"))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2)));
+            .map_err(drawing)?;
         chart
             .draw_series(mine.iter().map(|p| {
                 EmptyElement::at(at(p))
@@ -163,6 +166,7 @@ where
                     )
             }))
             .map_err(drawing)?;
+        legend.push((method.to_string(), colour));
     }
     let front = pareto_front(points);
     let staircase: Vec<(f64, f64)> = front
@@ -174,20 +178,44 @@ where
         .collect();
     chart
         .draw_series(DashedLineSeries::new(staircase, 5, 3, BLACK.stroke_width(1)))
-        .map_err(drawing)?
-        .label("Pareto front (dashed)")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 12))
-        .draw()
         .map_err(drawing)?;
+    draw_legend(&side, &legend)?;
     let positions = points.iter().map(|p| chart.backend_coord(&at(p))).collect();
     root.present().map_err(drawing)?;
     Ok(positions)
+}
+
+/// The legend in its strip: a line and the name per method (labels on the dots: spp), then the dashed front.
+fn draw_legend<DB: DrawingBackend>(
+    side: &DrawingArea<DB, Shift>,
+    methods: &[(String, RGBAColor)],
+) -> Result<(), ChartError>
+where
+    DB::ErrorType: 'static,
+{
+    const ROW: i32 = 16;
+    let font = ("sans-serif", 12).into_font();
+    let row = |k: usize| 40 + ROW * k as i32;
+    side.draw(&Text::new("method (dot labels: spp)", (8, row(0) - ROW), font.clone()))
+        .map_err(drawing)?;
+    for (k, (name, colour)) in methods.iter().enumerate() {
+        let y = row(k) + 6;
+        side.draw(&PathElement::new(vec![(8, y), (28, y)], colour.stroke_width(2)))
+            .map_err(drawing)?;
+        side.draw(&Text::new(name.as_str(), (34, row(k)), font.clone()))
+            .map_err(drawing)?;
+    }
+    let y = row(methods.len()) + 6;
+    side.draw(&DashedPathElement::new(
+        vec![(8, y), (28, y)],
+        5,
+        3,
+        BLACK.stroke_width(1),
+    ))
+    .map_err(drawing)?;
+    side.draw(&Text::new("Pareto front", (34, row(methods.len())), font))
+        .map_err(drawing)?;
+    Ok(())
 }
 
 /// The chart as SVG text ([`draw`]).
@@ -260,7 +288,11 @@ mod tests {
         let (rgb, at) = speed_error_rgb("a <test>", &points).unwrap();
         let (w, h) = (SIZE.0 as i32, SIZE.1 as i32);
         for &(x, y) in &at {
-            assert!(x > 60 && x < w && y > 0 && y < h - 40, "inside the plot: ({x}, {y})");
+            let plot_right = w - LEGEND_WIDTH as i32;
+            assert!(
+                x > 60 && x < plot_right && y > 0 && y < h - 40,
+                "inside the plot, left of the legend: ({x}, {y})"
+            );
             let i = 3 * (y * w + x) as usize;
             assert!(rgb[i..i + 3] != [255, 255, 255], "a dot is drawn at ({x}, {y})");
         }
