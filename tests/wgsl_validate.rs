@@ -161,7 +161,7 @@ fn wgsl_const(source: &str, name: &str) -> f64 {
 /// The constants the shaders repeat from Rust (WGSL cannot import them) equal their Rust twins.
 #[test]
 fn shader_constants_equal_their_rust_twins() {
-    use hair_lookdev::dual::neighbours::{CONE_DEFLECTIONS, CONE_OPAQUE_DEPTH, CONE_STEPS};
+    use hair_lookdev::dual::neighbours::{CONE_DEFLECTIONS, CONE_OPAQUE_DEPTH, CONE_STEPS, SPREAD_CROSSINGS};
     use hair_lookdev::render::deep_opacity::{COUNT_SCALE, HEAD_BIAS_TEXELS, NO_HAIR_DEPTH};
     use hair_lookdev::render::material::MAX_LIGHTS;
     let source = |path: &str| LIBRARY.iter().find(|(p, _)| *p == path).expect("a library file").1;
@@ -175,6 +175,7 @@ fn shader_constants_equal_their_rust_twins() {
         (cone, "CONE_DEFLECTIONS", CONE_DEFLECTIONS as f64),
         (cone, "CONE_STEPS", CONE_STEPS as f64),
         (cone, "CONE_OPAQUE_DEPTH", CONE_OPAQUE_DEPTH as f64),
+        (cone, "SPREAD_CROSSINGS", SPREAD_CROSSINGS as f64),
     ] {
         assert_eq!(wgsl_const(wgsl, name), rust, "{name}");
     }

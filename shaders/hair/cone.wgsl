@@ -4,17 +4,20 @@
 // `dual::neighbours::cone_through_medium` with `LightMaps` as the medium. Light scattered by a fibre keeps its
 // component along the (locally parallel) strands and turns about them by δ, so the forward light reaching a
 // fibre last left a fibre on ω_i turned about its tangent; δ by a midpoint rule weighted by the forward
-// deflection density, the first fibre on each turned ray by a march through the maps' density.
+// deflection density after the crossings the light made, the first fibre on each turned ray by a march through
+// the maps' density.
 
 #import hair::types::PI
 #import hair::fiber::{Angles, fiber_angles}
 #import hair::dual_scattering::{hair, ROW_A_F, ROW_BETA_F_SQ, ROW_FORWARD_MEAN, lerp_theta, lerp_theta_phi, azimuthal_base, backscatter, exp_m1, resolve_with, widened_lobes}
 #import hair::deep_opacity::hair_medium
 
-// neighbours::CONE_DEFLECTIONS, neighbours::CONE_STEPS, neighbours::CONE_OPAQUE_DEPTH.
+// neighbours::CONE_DEFLECTIONS, neighbours::CONE_STEPS, neighbours::CONE_OPAQUE_DEPTH,
+// neighbours::SPREAD_CROSSINGS.
 const CONE_DEFLECTIONS: u32 = 4u;
 const CONE_STEPS: u32 = 6u;
 const CONE_OPAQUE_DEPTH: f32 = 9.0;
+const SPREAD_CROSSINGS: u32 = 32u;
 
 // neighbours::turned: ω_i turned about unit `u` by `delta`.
 fn turned(wi: vec3<f32>, u: vec3<f32>, delta: f32) -> vec3<f32> {
@@ -54,6 +57,25 @@ fn deflection_weight(theta: f32, delta: f32) -> f32 {
     return density / mean;
 }
 
+// Start of w_k's (θ, |δ|) table (k = 2 … SPREAD_CROSSINGS), after the eight N_p and N^G_p tables
+// (`render::luts::pack_tables`).
+fn spread_base(k: u32) -> u32 {
+    return azimuthal_base(8u) + (k - 2u) * hair.n_theta * hair.n_phi;
+}
+
+// neighbours::spread_weight: w_k(δ) at `crossings` = k ≥ 1 (interpolated between whole k, held at
+// SPREAD_CROSSINGS), `single` being w_1 = deflection_weight(theta, delta).
+fn spread_weight(theta: f32, delta: f32, crossings: f32, single: f32) -> f32 {
+    let c = clamp(crossings, 1.0, f32(SPREAD_CROSSINGS));
+    let k = min(u32(floor(c)), SPREAD_CROSSINGS - 1u);
+    var lo = single;
+    if k >= 2u {
+        lo = lerp_theta_phi(spread_base(k), theta, delta).x;
+    }
+    let hi = lerp_theta_phi(spread_base(k + 1u), theta, delta).x;
+    return mix(lo, hi, c - f32(k));
+}
+
 // neighbours::cone_through_medium, own response plus local backscatter, for light `l` at a fibre at `p`
 // (tangent `tangent`, unit view `wo`, `width` wide) lit from unit `wi`, whose own shadow look-up gave the texel
 // `coverage`: RGB, 1/sr; multiply by cos θ_i and E. The march runs from one fibre width to the maps' depth span
@@ -69,10 +91,7 @@ fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<
     var sum = vec3<f32>(0.0);
     for (var i = 0u; i < count; i++) {
         let delta = deflection((first + i) % CONE_DEFLECTIONS);
-        let w = deflection_weight(theta_i, delta);
-        if w <= 0.0 {
-            continue;
-        }
+        let single = deflection_weight(theta_i, delta);
         let dir = normalize(turned(wi, u, delta));
         var tau = 0.0;
         var light = vec3<f32>(0.0);
@@ -85,7 +104,8 @@ fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<
                 // neighbours' `received`: (1 − s) + s T_f, and the variance s T̄_f σ_f² that light carries; none
                 // where the head shadows the fibre met.
                 if medium.z > 0.0 {
-                    let meet = exp(-tau) * -exp_m1(vec3<f32>(-medium.y)).x;
+                    let w = spread_weight(theta_i, delta, medium.x + 1.0, single);
+                    let meet = exp(-tau) * -exp_m1(vec3<f32>(-medium.y)).x * w;
                     let r = resolve_with(af, beta_f_sq, medium.x, coverage);
                     light += meet * ((1.0 - r.s) + r.s * r.tf);
                     spread += meet * r.s * dot(r.tf, vec3<f32>(1.0 / 3.0)) * r.sigma_f_sq;
@@ -105,7 +125,7 @@ fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<
 #ifdef DUAL_LOCAL_BACKSCATTER
         response += hair.d_b * backscatter(a, sigma);
 #endif
-        sum += af * response * light * (w / f32(count));
+        sum += af * response * light / f32(count);
     }
     return sum;
 }

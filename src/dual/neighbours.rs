@@ -13,8 +13,10 @@
 //! ω(δ) = (ω_i·u) u + cos δ ω_⊥ + sin δ (u × ω_⊥),    ω_⊥ = ω_i − (ω_i·u) u,
 //! ```
 //!
-//! and k is the first fibre on that ray. Weighted by how much forward light a fibre sends at that deflection,
-//! w(δ) = Σ_p N_p(θ_i, π + δ) / mean_{|δ|<π/2} Σ_p N_p(θ_i, π + δ), the light arriving along ω(δ) is nothing if
+//! and k is the first fibre on that ray. Weighted by how much forward light arrives at that deflection,
+//! w_{n+1}(δ) for the n fibres on k's shadow ray ([`spread_weight`]: one crossing's forward density
+//! w_1(δ) = Σ_p N_p(θ_i, π + δ) / mean_{|δ|<π/2} Σ_p N_p(θ_i, π + δ) convolved with itself once per crossing the
+//! light made, since the deflections add), the light arriving along ω(δ) is nothing if
 //! the ray meets no fibre; otherwise k's forward albedo a_f(θ_k) times the light k receives, dual's own answer
 //! for k (1 if k's shadow ray is clear, else d_f Π a_f along it), times x's response to light from ω(δ): its
 //! own N_p at that azimuth (the deflection is integrated here, so no N^G), M_p widened by β_f²(θ_k) plus k's
@@ -27,7 +29,7 @@
 //! the fan of its forward light, thinning as 1/ℓ, where the straight ray gives d_f a_f whatever ℓ is.
 
 use glam::Vec3;
-use std::f32::consts::PI;
+use std::f32::consts::{FRAC_PI_2, PI};
 
 use super::shading::{
     BackscatterNorm, ShadeTerms, ShadowPath, Terms, backscatter, received, shade_terms_with, widened_lobes,
@@ -77,6 +79,78 @@ pub fn deflection_weight(t: &DualTables, theta: f32, delta: f32) -> f32 {
     }
 }
 
+/// Crossings up to which [`DualTables::deflection_spread`] holds w_k; more count as this many (by then a blond
+/// Chiang fibre's w_k(0) is within 5 % of w_k(80°): `deflection_spread_is_the_convolution_power_of_one_crossing`).
+pub const SPREAD_CROSSINGS: usize = 32;
+/// Harmonics of the forward deflection density kept for its convolution powers.
+const SPREAD_HARMONICS: usize = 64;
+/// Midpoints on |δ| < π/2 for the harmonics' quadrature.
+const SPREAD_NODES: usize = 256;
+
+/// w_k(δ) for k = 2 … [`SPREAD_CROSSINGS`] on the tables' (θ, φ) grid with φ read as |δ| (held at π/2 beyond):
+/// [`DualTables::deflection_spread`]. Forward light that crossed k fibres was deflected at each, and the
+/// deflections about locally parallel tangents add, so its arrival azimuth is the sum of k draws of one
+/// crossing's forward density p(δ) (normalised on |δ| < π/2): the k-fold circular convolution, whose cosine
+/// coefficients are c_m^k with c_m = ∫ p(δ) cos mδ dδ. So p_k(δ) = (1/2π)(1 + 2 Σ_m c_m^k cos mδ), and
+/// w_k = π p_k / ∫_{|δ|<π/2} p_k, with ∫_{|δ|<π/2} cos mδ dδ = 2 sin(mπ/2)/m (the forward light that T_f
+/// counts, kept on the forward half circle).
+pub(super) fn deflection_spreads(t: &DualTables) -> Vec<Vec<Vec3>> {
+    let nodes: Vec<f32> = (0..SPREAD_NODES)
+        .map(|j| midpoint_deflection(j, SPREAD_NODES))
+        .collect();
+    let harmonic_mass: Vec<f32> = (1..=SPREAD_HARMONICS)
+        .map(|m| 2.0 * (m as f32 * FRAC_PI_2).sin() / m as f32)
+        .collect();
+    let cosines: Vec<Vec<f32>> = (0..t.dims.phi)
+        .map(|j| {
+            let delta = t.dims.phi_at(j).min(FRAC_PI_2);
+            (1..=SPREAD_HARMONICS).map(|m| (m as f32 * delta).cos()).collect()
+        })
+        .collect();
+    let mut spreads: Vec<Vec<Vec3>> = (2..=SPREAD_CROSSINGS)
+        .map(|_| Vec::with_capacity(t.dims.theta * t.dims.phi))
+        .collect();
+    for k in 0..t.dims.theta {
+        let theta = t.dims.theta_at(k);
+        let density: Vec<f32> = nodes.iter().map(|&d| forward_density(t, theta, d)).collect();
+        let total: f32 = density.iter().sum();
+        let first: Vec<f32> = (1..=SPREAD_HARMONICS)
+            .map(|m| {
+                let moment = nodes
+                    .iter()
+                    .zip(&density)
+                    .map(|(d, p)| p * (m as f32 * d).cos())
+                    .sum::<f32>();
+                if total > 0.0 { moment / total } else { 0.0 }
+            })
+            .collect();
+        let mut power = first.clone();
+        for spread in spreads.iter_mut() {
+            power.iter_mut().zip(&first).for_each(|(c, c1)| *c *= c1);
+            let mass = PI + 2.0 * power.iter().zip(&harmonic_mass).map(|(c, h)| c * h).sum::<f32>();
+            spread.extend(cosines.iter().map(|cos| {
+                let value = 1.0 + 2.0 * power.iter().zip(cos).map(|(c, x)| c * x).sum::<f32>();
+                Vec3::splat((value * PI / mass).max(0.0))
+            }));
+        }
+    }
+    spreads
+}
+
+/// w_k(δ) at `crossings` = k (≥ 1, fractional counts interpolated between whole ones, more than
+/// [`SPREAD_CROSSINGS`] held there): the forward deflection density of light that crossed k fibres, over its
+/// mean on |δ| < π/2 ([`deflection_spreads`]); `single` is w_1 = [`deflection_weight`] at the same θ and δ.
+pub fn spread_weight(t: &DualTables, theta: f32, delta: f32, crossings: f32, single: f32) -> f32 {
+    let c = crossings.clamp(1.0, SPREAD_CROSSINGS as f32);
+    let k = (c.floor() as usize).min(SPREAD_CROSSINGS - 1);
+    let at = |k: usize| match k {
+        1 => single,
+        _ => lerp_theta_phi(&t.dims, &t.deflection_spread[k - 2], theta, delta).x,
+    };
+    let f = c - k as f32;
+    at(k) * (1.0 - f) + at(k + 1) * f
+}
+
 /// A fibre the light crosses (for the cone, the one its forward light last left), at the light's inclination θ_k
 /// on it: its forward albedo and longitudinal spread.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -121,7 +195,7 @@ pub fn cone_response(
 }
 
 /// Deflections of the quadrature over δ in [`cone_through_medium`]: the midpoint rule on |δ| < π/2, each
-/// point weighted by w(δ).
+/// point weighted by w_{n+1}(δ).
 pub const CONE_DEFLECTIONS: usize = 4;
 /// The `k`-th of `n` midpoints on |δ| < π/2, radians (symmetric about 0): the quadrature over deflections.
 pub fn midpoint_deflection(k: usize, n: usize) -> f32 {
@@ -173,10 +247,10 @@ pub struct ConeMarch {
 /// `wi`, with the hair as a density (`medium`): the module's estimator with δ by quadrature and the first fibre
 /// met by a march instead of a ray. Along each turned ray the fibre is met between t_j and t_{j+1} with
 /// probability e^{−τ_j}(1 − e^{−Δτ_j}) (τ_j the crossings before t_j; the march ends once τ_j reaches
-/// [`CONE_OPAQUE_DEPTH`]), and the light it received is dual's own answer for a count of the fibres between it
-/// and the light ([`received`], every fibre at θ_i as the maps' count model takes them; none in the head's
-/// shadow), at the texel
-/// `coverage` of the shaded fibre's own shadow path (the hair around a point covers its texels alike, and the
+/// [`CONE_OPAQUE_DEPTH`]), weighted by w_{n+1}(δ) for the count n there ([`spread_weight`]), and the light it
+/// received is dual's own answer for that count of the fibres between it and the light ([`received`], every
+/// fibre at θ_i as the maps' count model takes them; none in the head's shadow), at the texel `coverage` of
+/// the shaded fibre's own shadow path (the hair around a point covers its texels alike, and the
 /// march then reads no more of the maps than the counts it needs). The fibre's response is taken once per δ, at
 /// the met light's mean variance. The fibre's own response and its local backscatter apart (1/sr, RGB);
 /// multiply by cos θ_i and E.
@@ -198,10 +272,7 @@ pub fn cone_through_medium(
     let (mut own_sum, mut back_sum) = (Vec3::ZERO, Vec3::ZERO);
     for k in 0..CONE_DEFLECTIONS {
         let delta = deflection(k);
-        let w = deflection_weight(t, theta_i, delta);
-        if w <= 0.0 {
-            continue;
-        }
+        let single = deflection_weight(t, theta_i, delta);
         let dir = turned(wi, tangent, delta).normalize();
         let (mut tau, mut light, mut spread, mut near) = (0.0f32, Vec3::ZERO, 0.0, march.first);
         for _ in 0..CONE_STEPS {
@@ -212,7 +283,8 @@ pub fn cone_through_medium(
             let MediumAt { n, crossings, lit } = medium.at(p + dir * (0.5 * (near + far)), far - near);
             if crossings > 0.0 {
                 if lit {
-                    let meet = (-tau).exp() * -(-crossings).exp_m1();
+                    let w = spread_weight(t, theta_i, delta, n + 1.0, single);
+                    let meet = (-tau).exp() * -(-crossings).exp_m1() * w;
                     let (e, e_spread) = received(t, ShadowPath::Count { n, coverage }, theta_i);
                     (light, spread) = (light + meet * e, spread + meet * e_spread);
                 }
@@ -226,7 +298,7 @@ pub fn cone_through_medium(
         }
         let a = FiberAngles::from_world(tangent, dir, wo);
         let (own, back) = cone_response(t, a, crossing, spread / mean, terms, norm);
-        let scale = light * (w / CONE_DEFLECTIONS as f32);
+        let scale = light / CONE_DEFLECTIONS as f32;
         own_sum += own * scale;
         back_sum += back * scale;
     }
@@ -400,5 +472,69 @@ mod tests {
                 "w(δ) = w(−δ) at δ = {a}"
             );
         }
+    }
+
+    /// w_k is one crossing's forward density convolved with itself k times: w_2 against the convolution done by
+    /// quadrature on the circle (each draw restricted to |δ| < π/2), unit mean over the forward half circle for
+    /// every k, whole k at whole crossings and in between at fractional ones, flattening as k grows (the light
+    /// of dense hair arrives from every forward azimuth: N^G's uniform spread).
+    #[test]
+    fn deflection_spread_is_the_convolution_power_of_one_crossing() {
+        let params = FiberParams {
+            absorption: crate::fiber::Absorption::Melanin {
+                eumelanin: 0.05,
+                pheomelanin: 0.0,
+            },
+            ..FiberParams::default()
+        };
+        let t = bake_tables(&params, TableDims::default());
+        let theta = 0.3;
+        let w = |delta: f32, crossings: f32| {
+            spread_weight(&t, theta, delta, crossings, deflection_weight(&t, theta, delta))
+        };
+        let n = 720;
+        // δ_j = 2πj/n wrapped to (−π, π], so that δ_i − δ_j is δ_{(i − j) mod n}.
+        let grid: Vec<f32> = (0..n)
+            .map(|j| crate::fiber::frame::wrap_angle(2.0 * PI * j as f32 / n as f32))
+            .collect();
+        let one: Vec<f32> = grid
+            .iter()
+            .map(|&d| {
+                if d.abs() < FRAC_PI_2 {
+                    deflection_weight(&t, theta, d)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let two: Vec<f32> = (0..n)
+            .map(|i| (0..n).map(|j| one[j] * one[(i + n - j) % n]).sum::<f32>())
+            .collect();
+        let forward: Vec<usize> = (0..n).filter(|&i| grid[i].abs() < FRAC_PI_2).collect();
+        let mean = forward.iter().map(|&i| two[i]).sum::<f32>() / forward.len() as f32;
+        for &i in forward.iter().step_by(40) {
+            let (want, got) = (two[i] / mean, w(grid[i], 2.0));
+            assert!((got - want).abs() < 0.02, "w_2({}) = {got}, convolved {want}", grid[i]);
+        }
+        let m = 2000;
+        for k in [1.0, 2.0, 3.5, 6.0, SPREAD_CROSSINGS as f32] {
+            let mean = (0..m).map(|j| w(midpoint_deflection(j, m), k)).sum::<f32>() / m as f32;
+            assert!((mean - 1.0).abs() < 0.01, "mean of w_{k}: {mean}");
+        }
+        let peak: Vec<f32> = (1..=SPREAD_CROSSINGS)
+            .map(|k| w(0.0, k as f32) / w(1.4, k as f32))
+            .collect();
+        assert!(peak.windows(2).all(|p| p[1] < p[0]), "flattens with k: {peak:?}");
+        assert!(
+            peak[0] > 1.5 && (peak[SPREAD_CROSSINGS - 1] - 1.0).abs() < 0.05,
+            "{peak:?}"
+        );
+        let (a, b) = (w(0.4, 3.0), w(0.4, 4.0));
+        assert!(
+            (w(0.4, 3.25) - (0.75 * a + 0.25 * b)).abs() < 1e-6,
+            "linear in the crossings between whole ones"
+        );
+        assert_eq!(w(0.4, 0.3), w(0.4, 1.0), "at least the one crossing");
+        assert_eq!(w(0.4, 40.0), w(0.4, SPREAD_CROSSINGS as f32), "held beyond the table");
     }
 }

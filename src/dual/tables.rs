@@ -110,6 +110,10 @@ pub struct DualTables {
     /// Per θ, the mean over |δ| < π/2 of the forward deflection density Σ_p N_p(θ, π + δ) (channels summed,
     /// splatted over RGB): the normaliser of the cone's w(δ) ([`super::neighbours::deflection_weight`]).
     pub forward_density_mean: Vec<Vec3>,
+    /// w_k(θ, |δ|) for k = 2 … [`super::neighbours::SPREAD_CROSSINGS`] crossings, each on the (θ, φ) grid with
+    /// φ read as |δ| (splatted over RGB): the cone's deflection density widened by the crossings before
+    /// ([`super::neighbours::spread_weight`]).
+    pub deflection_spread: Vec<Vec<Vec3>>,
 }
 
 /// One channel's inputs to the backscatter closed forms (a_f, a_b clamped to [`MAX_ATTENUATION`]).
@@ -283,6 +287,7 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
         azimuthal_global: std::array::from_fn(|_| Vec::with_capacity(n * dims.phi)),
         azimuthal: [Vec::new(), Vec::new(), Vec::new(), Vec::new()],
         forward_density_mean: Vec::new(),
+        deflection_spread: Vec::new(),
     };
     for k in 0..n {
         let theta = dims.theta_at(k);
@@ -352,5 +357,6 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
     }
     t.azimuthal = azimuthal;
     t.forward_density_mean = super::neighbours::forward_density_means(&t);
+    t.deflection_spread = super::neighbours::deflection_spreads(&t);
     t
 }

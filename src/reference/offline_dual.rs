@@ -89,9 +89,9 @@ impl OfflineDual {
 
     /// One sample of the forward light reaching a fibre at `p` (tangent, unit view `wo`) from light direction `wi`
     /// at distance `dist` along the specular cone ([`crate::dual::neighbours`]), F-like (1/sr, RGB), split into
-    /// the fibre's own response and its local backscatter: δ uniform on (−π/2, π/2) weighted by w(δ), the first
-    /// fibre k on the turned ray, and k's field: none in the head's shadow, 1 if its own shadow ray is clear, else
-    /// dual's d_f Π a_f along it.
+    /// the fibre's own response and its local backscatter: δ uniform on (−π/2, π/2), the first fibre k on the
+    /// turned ray, weighted by w_{n+1}(δ) for the n fibres on k's shadow ray (its light crossed n + 1), and k's
+    /// field: none in the head's shadow, 1 if its own shadow ray is clear, else dual's d_f Π a_f along it.
     /// Also the rays it traced.
     #[allow(clippy::too_many_arguments)]
     fn cone_sample(
@@ -122,7 +122,10 @@ impl OfflineDual {
         let a = FiberAngles::from_world(tangent, dir, wo);
         let (own, back) =
             neighbours::cone_response(&self.tables, a, crossing, upstream.sigma_f2, self.terms, self.norm);
-        let scale = neighbours::deflection_weight(&self.tables, wi.dot(tangent).clamp(-1.0, 1.0).asin(), delta) * field;
+        let theta_i = wi.dot(tangent).clamp(-1.0, 1.0).asin();
+        let single = neighbours::deflection_weight(&self.tables, theta_i, delta);
+        let w = neighbours::spread_weight(&self.tables, theta_i, delta, upstream.n + 1.0, single);
+        let scale = w * field;
         ((own * scale, back * scale), 2)
     }
 

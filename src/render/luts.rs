@@ -17,10 +17,12 @@ use crate::fiber::{Fiber, FiberParams};
 /// the forward deflection density's mean.
 pub const THETA_ROWS: usize = 7;
 
-/// The packed buffer: `THETA_ROWS × n_θ` rows, then N_p and N^G_p as `[lobe][θ][φ]`, one vec4 (rgb, 0) each.
+/// The packed buffer: `THETA_ROWS × n_θ` rows, then N_p and N^G_p as `[lobe][θ][φ]`, then the cone's w_k as
+/// `[k − 2][θ][φ]`, one vec4 (rgb, 0) each.
 pub fn pack_tables(t: &DualTables) -> Vec<[f32; 4]> {
     let v = |x: Vec3| x.extend(0.0).to_array();
-    let mut out = Vec::with_capacity(THETA_ROWS * t.dims.theta + 2 * N_LOBES * t.dims.theta * t.dims.phi);
+    let grids = 2 * N_LOBES + t.deflection_spread.len();
+    let mut out = Vec::with_capacity(THETA_ROWS * t.dims.theta + grids * t.dims.theta * t.dims.phi);
     out.extend(t.a_f.iter().map(|x| v(*x)));
     out.extend(t.beta_f2.iter().map(|x| v(Vec3::splat(x.element_sum() / 3.0))));
     for row in [
@@ -32,7 +34,12 @@ pub fn pack_tables(t: &DualTables) -> Vec<[f32; 4]> {
     ] {
         out.extend(row.iter().map(|x| v(*x)));
     }
-    for table in t.azimuthal.iter().chain(&t.azimuthal_global) {
+    for table in t
+        .azimuthal
+        .iter()
+        .chain(&t.azimuthal_global)
+        .chain(&t.deflection_spread)
+    {
         out.extend(table.iter().map(|x| v(*x)));
     }
     out
@@ -173,7 +180,8 @@ mod tests {
         let dims = TableDims { theta: 8, phi: 6, h: 8 };
         let t = bake_tables(&FiberParams::default(), dims);
         let packed = pack_tables(&t);
-        assert_eq!(packed.len(), THETA_ROWS * 8 + 2 * N_LOBES * 8 * 6);
+        let spreads = crate::dual::neighbours::SPREAD_CROSSINGS - 1;
+        assert_eq!(packed.len(), THETA_ROWS * 8 + (2 * N_LOBES + spreads) * 8 * 6);
         // a_f row first, σ_b² row last among the θ rows, then N_1 (TT) at its [lobe][θ][φ] offset.
         assert_eq!(packed[3][..3], t.a_f[3].to_array());
         assert_eq!(packed[5 * 8 + 2][..3], t.sigma_b2[2].to_array());
@@ -183,5 +191,11 @@ mod tests {
         );
         let g = THETA_ROWS * 8 + 4 * 8 * 6;
         assert_eq!(packed[g + 3 * 8 * 6 + 5][..3], t.azimuthal_global[3][5].to_array());
+        // w_3 (the second spread table, `spread_base(3)` in shaders/hair/cone.wgsl) at θ node 4, φ node 2.
+        let s = g + 4 * 8 * 6;
+        assert_eq!(
+            packed[s + 8 * 6 + 4 * 6 + 2][..3],
+            t.deflection_spread[1][4 * 6 + 2].to_array()
+        );
     }
 }
