@@ -44,7 +44,7 @@ fn deflection(k: u32) -> f32 {
     return ((f32(k) + 0.5) / f32(CONE_DEFLECTIONS) - 0.5) * PI;
 }
 
-// neighbours::deflection_weight: w(δ) = Σ_p N_p(θ, π + δ) (channels summed) over its mean on |δ| < π/2.
+// neighbours::deflection_weight: w_1(δ) = Σ_p N_p(θ, π + δ) (channels summed) over its mean on |δ| < π/2.
 fn deflection_weight(theta: f32, delta: f32) -> f32 {
     let mean = lerp_theta(ROW_FORWARD_MEAN, theta).x;
     if mean <= 0.0 {

@@ -68,8 +68,8 @@ pub(super) fn forward_density_means(t: &DualTables) -> Vec<Vec3> {
         .collect()
 }
 
-/// w(δ): the forward deflection density at light inclination `theta`, over its mean on |δ| < π/2 (so a uniform
-/// δ weighted by it samples the density). 0 where the fibre sends nothing forward.
+/// w_1(δ): one crossing's forward deflection density at light inclination `theta`, over its mean on |δ| < π/2
+/// (so a uniform δ weighted by it samples the density). 0 where the fibre sends nothing forward.
 pub fn deflection_weight(t: &DualTables, theta: f32, delta: f32) -> f32 {
     let mean = lerp_theta(&t.dims, &t.forward_density_mean, theta).x;
     if mean > 0.0 {
@@ -110,8 +110,8 @@ pub(super) fn deflection_spreads(t: &DualTables) -> Vec<Vec<Vec3>> {
     let mut spreads: Vec<Vec<Vec3>> = (2..=SPREAD_CROSSINGS)
         .map(|_| Vec::with_capacity(t.dims.theta * t.dims.phi))
         .collect();
-    for k in 0..t.dims.theta {
-        let theta = t.dims.theta_at(k);
+    for node in 0..t.dims.theta {
+        let theta = t.dims.theta_at(node);
         let density: Vec<f32> = nodes.iter().map(|&d| forward_density(t, theta, d)).collect();
         let total: f32 = density.iter().sum();
         let first: Vec<f32> = (1..=SPREAD_HARMONICS)
@@ -175,7 +175,7 @@ impl Crossing {
 /// the angles of that direction and the view), per unit of the light `crossing` received, whose own path
 /// spread it by `upstream_sigma_f2` (Σ β_f², radians²): a_f (Σ_p M_p(β_p² + σ²) N_p(φ) × cos factor, d_b f_back^sc)
 /// with σ² = β_f²(θ_k) + `upstream_sigma_f2`, the fibre's own lobe and its local backscatter apart. Multiply
-/// by w(δ), cos θ_i and E.
+/// by w_{n+1}(δ), cos θ_i and E.
 pub fn cone_response(
     t: &DualTables,
     a: FiberAngles,

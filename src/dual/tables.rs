@@ -108,7 +108,7 @@ pub struct DualTables {
     /// N^G_p(θ, Δφ) = (1/π)∫_{Δφ−π/2}^{Δφ+π/2} N_p(θ, ψ) dψ: N_p seen through the isotropic forward spread.
     pub azimuthal_global: [Vec<Vec3>; N_LOBES],
     /// Per θ, the mean over |δ| < π/2 of the forward deflection density Σ_p N_p(θ, π + δ) (channels summed,
-    /// splatted over RGB): the normaliser of the cone's w(δ) ([`super::neighbours::deflection_weight`]).
+    /// splatted over RGB): the normaliser of the cone's w_1(δ) ([`super::neighbours::deflection_weight`]).
     pub forward_density_mean: Vec<Vec3>,
     /// w_k(θ, |δ|) for k = 2 … [`super::neighbours::SPREAD_CROSSINGS`] crossings, each on the (θ, φ) grid with
     /// φ read as |δ| (splatted over RGB): the cone's deflection density widened by the crossings before
