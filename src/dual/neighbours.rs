@@ -443,10 +443,8 @@ mod tests {
         }
     }
 
-    /// w(δ) has unit mean over the forward half circle (it reweights a uniform δ into the fibre's density)
-    /// and peaks straight on for a light, low-absorbing fibre, whose forward light is TT.
-    #[test]
-    fn deflection_weight_is_a_normalised_forward_density() {
+    /// The tables of a light, low-absorbing fibre (eumelanin 0.05), whose forward light is a narrow TT lobe.
+    fn light_fibre_tables() -> DualTables {
         let params = FiberParams {
             absorption: crate::fiber::Absorption::Melanin {
                 eumelanin: 0.05,
@@ -454,7 +452,14 @@ mod tests {
             },
             ..FiberParams::default()
         };
-        let t = bake_tables(&params, TableDims::default());
+        bake_tables(&params, TableDims::default())
+    }
+
+    /// w(δ) has unit mean over the forward half circle (it reweights a uniform δ into the fibre's density)
+    /// and peaks straight on for a light, low-absorbing fibre, whose forward light is TT.
+    #[test]
+    fn deflection_weight_is_a_normalised_forward_density() {
+        let t = light_fibre_tables();
         let n = 2000;
         for theta in [0.0, 0.5, 1.2] {
             let mean = (0..n)
@@ -480,14 +485,7 @@ mod tests {
     /// of dense hair arrives from every forward azimuth: N^G's uniform spread).
     #[test]
     fn deflection_spread_is_the_convolution_power_of_one_crossing() {
-        let params = FiberParams {
-            absorption: crate::fiber::Absorption::Melanin {
-                eumelanin: 0.05,
-                pheomelanin: 0.0,
-            },
-            ..FiberParams::default()
-        };
-        let t = bake_tables(&params, TableDims::default());
+        let t = light_fibre_tables();
         let theta = 0.3;
         let w = |delta: f32, crossings: f32| {
             spread_weight(&t, theta, delta, crossings, deflection_weight(&t, theta, delta))
