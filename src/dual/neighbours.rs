@@ -101,11 +101,10 @@ pub(super) fn deflection_spreads(t: &DualTables) -> Vec<Vec<Vec3>> {
     let harmonic_mass: Vec<f32> = (1..=SPREAD_HARMONICS)
         .map(|m| 2.0 * (m as f32 * FRAC_PI_2).sin() / m as f32)
         .collect();
+    let harmonics_at = |delta: f32| -> Vec<f32> { (1..=SPREAD_HARMONICS).map(|m| (m as f32 * delta).cos()).collect() };
+    let node_cosines: Vec<Vec<f32>> = nodes.iter().map(|&d| harmonics_at(d)).collect();
     let cosines: Vec<Vec<f32>> = (0..t.dims.phi)
-        .map(|j| {
-            let delta = t.dims.phi_at(j).min(FRAC_PI_2);
-            (1..=SPREAD_HARMONICS).map(|m| (m as f32 * delta).cos()).collect()
-        })
+        .map(|j| harmonics_at(t.dims.phi_at(j).min(FRAC_PI_2)))
         .collect();
     let mut spreads: Vec<Vec<Vec3>> = (2..=SPREAD_CROSSINGS)
         .map(|_| Vec::with_capacity(t.dims.theta * t.dims.phi))
@@ -114,12 +113,12 @@ pub(super) fn deflection_spreads(t: &DualTables) -> Vec<Vec<Vec3>> {
         let theta = t.dims.theta_at(node);
         let density: Vec<f32> = nodes.iter().map(|&d| forward_density(t, theta, d)).collect();
         let total: f32 = density.iter().sum();
-        let first: Vec<f32> = (1..=SPREAD_HARMONICS)
+        let first: Vec<f32> = (0..SPREAD_HARMONICS)
             .map(|m| {
-                let moment = nodes
+                let moment = node_cosines
                     .iter()
                     .zip(&density)
-                    .map(|(d, p)| p * (m as f32 * d).cos())
+                    .map(|(cos, p)| p * cos[m])
                     .sum::<f32>();
                 if total > 0.0 { moment / total } else { 0.0 }
             })

@@ -148,9 +148,8 @@ where
         }
     }
     let at = |p: &ChartPoint| (p.seconds.max(1e-12), p.rel_rmse.max(1e-12));
-    let mut legend: Vec<(String, RGBAColor)> = Vec::new();
     for (k, method) in methods.iter().enumerate() {
-        let colour = Palette99::pick(k).to_rgba();
+        let colour = method_colour(k);
         let mine: Vec<&ChartPoint> = points.iter().filter(|p| p.method == *method).collect();
         chart
             .draw_series(LineSeries::new(mine.iter().map(|p| at(p)), colour.stroke_width(2)))
@@ -166,7 +165,6 @@ where
                     )
             }))
             .map_err(drawing)?;
-        legend.push((method.to_string(), colour));
     }
     let front = pareto_front(points);
     let staircase: Vec<(f64, f64)> = front
@@ -179,17 +177,20 @@ where
     chart
         .draw_series(DashedLineSeries::new(staircase, 5, 3, BLACK.stroke_width(1)))
         .map_err(drawing)?;
-    draw_legend(&side, &legend)?;
+    draw_legend(&side, &methods)?;
     let positions = points.iter().map(|p| chart.backend_coord(&at(p))).collect();
     root.present().map_err(drawing)?;
     Ok(positions)
 }
 
-/// The legend in its strip: a line and the name per method (labels on the dots: spp), then the dashed front.
-fn draw_legend<DB: DrawingBackend>(
-    side: &DrawingArea<DB, Shift>,
-    methods: &[(String, RGBAColor)],
-) -> Result<(), ChartError>
+/// The colour of the `k`-th method drawn.
+fn method_colour(k: usize) -> RGBAColor {
+    Palette99::pick(k).to_rgba()
+}
+
+/// The legend in its strip: a line in its colour and the name per method (labels on the dots: spp), then the
+/// dashed front.
+fn draw_legend<DB: DrawingBackend>(side: &DrawingArea<DB, Shift>, methods: &[&str]) -> Result<(), ChartError>
 where
     DB::ErrorType: 'static,
 {
@@ -198,11 +199,14 @@ where
     let row = |k: usize| 40 + ROW * k as i32;
     side.draw(&Text::new("method (dot labels: spp)", (8, row(0) - ROW), font.clone()))
         .map_err(drawing)?;
-    for (k, (name, colour)) in methods.iter().enumerate() {
+    for (k, name) in methods.iter().enumerate() {
         let y = row(k) + 6;
-        side.draw(&PathElement::new(vec![(8, y), (28, y)], colour.stroke_width(2)))
-            .map_err(drawing)?;
-        side.draw(&Text::new(name.as_str(), (34, row(k)), font.clone()))
+        side.draw(&PathElement::new(
+            vec![(8, y), (28, y)],
+            method_colour(k).stroke_width(2),
+        ))
+        .map_err(drawing)?;
+        side.draw(&Text::new(*name, (34, row(k)), font.clone()))
             .map_err(drawing)?;
     }
     let y = row(methods.len()) + 6;
