@@ -163,10 +163,12 @@ fn wgsl_const(source: &str, name: &str) -> f64 {
 fn shader_constants_equal_their_rust_twins() {
     use hair_lookdev::dual::neighbours::{CONE_DEFLECTIONS, CONE_OPAQUE_DEPTH, CONE_STEPS, SPREAD_CROSSINGS};
     use hair_lookdev::render::deep_opacity::{COUNT_SCALE, HEAD_BIAS_TEXELS, NO_HAIR_DEPTH};
+    use hair_lookdev::render::luts::THETA_ROWS;
     use hair_lookdev::render::material::MAX_LIGHTS;
     let source = |path: &str| LIBRARY.iter().find(|(p, _)| *p == path).expect("a library file").1;
     let types = source("shaders/hair/types.wgsl");
     let cone = source("shaders/hair/cone.wgsl");
+    let dual = source("shaders/hair/dual_scattering.wgsl");
     for (wgsl, name, rust) in [
         (types, "COUNT_SCALE", COUNT_SCALE as f64),
         (types, "NO_DEPTH", NO_HAIR_DEPTH as f64),
@@ -176,6 +178,7 @@ fn shader_constants_equal_their_rust_twins() {
         (cone, "CONE_STEPS", CONE_STEPS as f64),
         (cone, "CONE_OPAQUE_DEPTH", CONE_OPAQUE_DEPTH as f64),
         (cone, "SPREAD_CROSSINGS", SPREAD_CROSSINGS as f64),
+        (dual, "THETA_ROWS", THETA_ROWS as f64),
     ] {
         assert_eq!(wgsl_const(wgsl, name), rust, "{name}");
     }

@@ -9,7 +9,7 @@
 
 #import hair::types::PI
 #import hair::fiber::{Angles, fiber_angles}
-#import hair::dual_scattering::{hair, ROW_A_F, ROW_BETA_F_SQ, ROW_FORWARD_MEAN, lerp_theta, lerp_theta_phi, azimuthal_base, backscatter, exp_m1, resolve_with, widened_lobes}
+#import hair::dual_scattering::{hair, ROW_A_F, ROW_BETA_F_SQ, ROW_FORWARD_MEAN, lerp_theta, lerp_theta_phi, azimuthal_base, exp_m1, path_forward, resolve_with, widened_lobes}
 #import hair::deep_opacity::hair_medium
 
 // neighbours::CONE_DEFLECTIONS, neighbours::CONE_STEPS, neighbours::CONE_OPAQUE_DEPTH,
@@ -76,7 +76,7 @@ fn spread_weight(theta: f32, delta: f32, crossings: f32, single: f32) -> f32 {
     return mix(lo, hi, c - f32(k));
 }
 
-// neighbours::cone_through_medium, own response plus local backscatter, for light `l` at a fibre at `p`
+// neighbours::cone_through_medium, the fibre's own response, for light `l` at a fibre at `p`
 // (tangent `tangent`, unit view `wo`, `width` wide) lit from unit `wi`, whose own shadow look-up gave the texel
 // `coverage`: RGB, 1/sr; multiply by cos θ_i and E. The march runs from one fibre width to the maps' depth span
 // (neighbours::ConeMarch). The quadrature's deflections `first` … `first + count − 1` (mod CONE_DEFLECTIONS),
@@ -85,6 +85,7 @@ fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<
     let u = normalize(tangent);
     let theta_i = asin(clamp(dot(wi, u), -1.0, 1.0));
     let af = lerp_theta(ROW_A_F, theta_i);
+    let through = path_forward(theta_i);
     let beta_f_sq = lerp_theta(ROW_BETA_F_SQ, theta_i).x;
     let last = hair.lights[l].texel.z;
     let ratio = pow(max(last / width, 1.0), 1.0 / f32(CONE_STEPS));
@@ -106,7 +107,7 @@ fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<
                 if medium.z > 0.0 {
                     let w = spread_weight(theta_i, delta, medium.x + 1.0, single);
                     let meet = exp(-tau) * -exp_m1(vec3<f32>(-medium.y)).x * w;
-                    let r = resolve_with(af, beta_f_sq, medium.x, coverage);
+                    let r = resolve_with(through, beta_f_sq, medium.x, coverage);
                     light += meet * ((1.0 - r.s) + r.s * r.tf);
                     spread += meet * r.s * dot(r.tf, vec3<f32>(1.0 / 3.0)) * r.sigma_f_sq;
                 }
@@ -118,14 +119,10 @@ fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<
         if mean <= 0.0 {
             continue;
         }
-        // neighbours::cone_response: a_f × (own lobe, d_b f_back^sc), widened by β_f²(θ_i) and the met light's σ².
+        // neighbours::cone_response: a_f × the own lobe, widened by β_f²(θ_i) and the met light's σ².
         let a = fiber_angles(u, dir, wo);
         let sigma = beta_f_sq + spread / mean;
-        var response = widened_lobes(a, sigma, false);
-#ifdef DUAL_LOCAL_BACKSCATTER
-        response += hair.d_b * backscatter(a, sigma);
-#endif
-        sum += af * response * light / f32(count);
+        sum += af * widened_lobes(a, sigma, false) * light / f32(count);
     }
     return sum;
 }

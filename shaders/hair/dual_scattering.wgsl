@@ -8,7 +8,7 @@
 
 @group(#{MATERIAL_BIND_GROUP}) @binding(0) var<uniform> hair: HairUniform;
 // `render::luts::pack_tables`: rows over θ (a_f, β_f² channel mean, A_b paper, A_b all orders, Δ_b, σ_b², the
-// forward deflection density's mean), then N_p and N^G_p, each [lobe][θ][φ].
+// forward deflection density's mean, a_f over all orders), then N_p and N^G_p, each [lobe][θ][φ].
 @group(#{MATERIAL_BIND_GROUP}) @binding(1) var<storage, read> tables: array<vec4<f32>>;
 
 const ROW_A_F: u32 = 0u;
@@ -18,7 +18,8 @@ const ROW_A_B_ALL: u32 = 3u;
 const ROW_DELTA_B: u32 = 4u;
 const ROW_SIGMA_B_SQ: u32 = 5u;
 const ROW_FORWARD_MEAN: u32 = 6u;
-const THETA_ROWS: u32 = 7u;
+const ROW_A_F_ALL: u32 = 7u;
+const THETA_ROWS: u32 = 8u;
 
 // TableDims::theta_index
 fn theta_index(theta: f32) -> f32 {
@@ -109,14 +110,24 @@ struct Resolved {
     sigma_f_sq: f32,
 };
 
-// shading::resolve with ShadowPath::Count { n, coverage }, every fibre at `theta_i`. The crossings are binomial,
-// m = n/c fibres each met with probability c: s = 1 − (1 − c)^m, T_f = d_f ((1 − c + c a_f)^m − (1 − c)^m)/s,
-// σ_f² = n β_f²/s.
-fn resolve(theta_i: f32, n: f32, coverage: f32) -> Resolved {
-    return resolve_with(lerp_theta(ROW_A_F, theta_i), lerp_theta(ROW_BETA_F_SQ, theta_i).x, n, coverage);
+// DualTables::path_forward: T_f's factor per fibre crossed, over all orders or the paper's a_f.
+fn path_forward(theta: f32) -> vec3<f32> {
+#ifdef DUAL_ALL_ORDERS
+    return lerp_theta(ROW_A_F_ALL, theta);
+#else
+    return lerp_theta(ROW_A_F, theta);
+#endif
 }
 
-// `resolve` with a_f(θ_i) and β_f²(θ_i) (channel mean) already looked up, for loops at one θ_i.
+// shading::resolve with ShadowPath::Count { n, coverage }, every fibre at `theta_i`. The crossings are binomial,
+// m = n/c fibres each met with probability c: s = 1 − (1 − c)^m, T_f = d_f ((1 − c + c a_f)^m − (1 − c)^m)/s
+// (a_f: `path_forward`), σ_f² = n β_f²/s.
+fn resolve(theta_i: f32, n: f32, coverage: f32) -> Resolved {
+    return resolve_with(path_forward(theta_i), lerp_theta(ROW_BETA_F_SQ, theta_i).x, n, coverage);
+}
+
+// `resolve` with T_f's factor per crossing (`path_forward`) and β_f²(θ_i) (channel mean) already looked up,
+// for loops at one θ_i.
 fn resolve_with(af: vec3<f32>, beta_f_sq: f32, n: f32, coverage: f32) -> Resolved {
     let nn = max(n, 0.0);
     let c = clamp(coverage, MIN_COVERAGE, MAX_COVERAGE);
@@ -151,7 +162,8 @@ fn widened_lobes(a: Angles, sigma_f_sq: f32, global: bool) -> vec3<f32> {
 }
 
 // shading::shade_terms_with with ShadowPath::Count { n, coverage }, summed: F = F_direct + F_scatter, RGB, 1/sr.
-// With DUAL_CONE_FORWARD the global forward light is left out here: `hair::cone` adds it from the maps.
+// With DUAL_CONE_FORWARD the fibre's own response to the global forward light is left out here (`hair::cone`
+// adds it from the maps); its local backscatter s T_f d_b f_back^sc stays.
 fn shade(a: Angles, n: f32, coverage: f32) -> vec3<f32> {
     let r = resolve(a.theta_i, n, coverage);
     var local_back = vec3<f32>(0.0);
@@ -160,15 +172,16 @@ fn shade(a: Angles, n: f32, coverage: f32) -> vec3<f32> {
 #endif
     var f = (1.0 - r.s) * (fiber_direct(a) + local_back);
 #ifdef DUAL_GLOBAL_FORWARD
-#ifndef DUAL_CONE_FORWARD
     if r.s > 0.0 {
-        var back = vec3<f32>(0.0);
+        var scattered = vec3<f32>(0.0);
 #ifdef DUAL_LOCAL_BACKSCATTER
-        back = hair.d_b * backscatter(a, r.sigma_f_sq);
+        scattered = hair.d_b * backscatter(a, r.sigma_f_sq);
 #endif
-        f += r.s * r.tf * (widened_lobes(a, r.sigma_f_sq, true) + back);
+#ifndef DUAL_CONE_FORWARD
+        scattered += widened_lobes(a, r.sigma_f_sq, true);
+#endif
+        f += r.s * r.tf * scattered;
     }
-#endif
 #endif
     return f;
 }

@@ -18,9 +18,10 @@
 //! w_1(δ) = Σ_p N_p(θ_i, π + δ) / mean_{|δ|<π/2} Σ_p N_p(θ_i, π + δ) convolved with itself once per crossing the
 //! light made, since the deflections add), the light arriving along ω(δ) is nothing if
 //! the ray meets no fibre; otherwise k's forward albedo a_f(θ_k) times the light k receives, dual's own answer
-//! for k (1 if k's shadow ray is clear, else d_f Π a_f along it), times x's response to light from ω(δ): its
+//! for k (1 if k's shadow ray is clear, else T_f along it), times x's response to light from ω(δ): its
 //! own N_p at that azimuth (the deflection is integrated here, so no N^G), M_p widened by β_f²(θ_k) plus k's
-//! path's Σ β_f², and its local backscatter d_b f_back^sc. Offline (`reference --method dual`) one δ and one
+//! path's Σ β_f². (x's local backscatter stays the shading's s T_f d_b f_back^sc: f_back answers the light
+//! flux at x's depth, not the direction it comes from; `dual::shading`.) Offline (`reference --method dual`) one δ and one
 //! traced ray per sample and light estimate it without bias; with the hair as a density (the deep opacity
 //! maps: [`cone_through_medium`], the real-time renderer's model and `--method dual-maps`) δ is a quadrature
 //! and the first fibre a march.
@@ -31,9 +32,7 @@
 use glam::Vec3;
 use std::f32::consts::{FRAC_PI_2, PI};
 
-use super::shading::{
-    BackscatterNorm, ShadeTerms, ShadowPath, Terms, backscatter, received, shade_terms_with, widened_lobes,
-};
+use super::shading::{BackscatterNorm, ShadeTerms, ShadowPath, Terms, received, shade_terms_with, widened_lobes};
 use super::tables::{DualTables, lerp_theta, lerp_theta_phi};
 use crate::fiber::cross_section::N_LOBES;
 use crate::fiber::frame::FiberAngles;
@@ -170,27 +169,14 @@ impl Crossing {
     }
 }
 
-/// The fibre's response (1/sr, RGB) to the forward light of `crossing` arriving from the turned direction (`a`:
-/// the angles of that direction and the view), per unit of the light `crossing` received, whose own path
-/// spread it by `upstream_sigma_f2` (Σ β_f², radians²): a_f (Σ_p M_p(β_p² + σ²) N_p(φ) × cos factor, d_b f_back^sc)
-/// with σ² = β_f²(θ_k) + `upstream_sigma_f2`, the fibre's own lobe and its local backscatter apart. Multiply
-/// by w_{n+1}(δ), cos θ_i and E.
-pub fn cone_response(
-    t: &DualTables,
-    a: FiberAngles,
-    crossing: Crossing,
-    upstream_sigma_f2: f32,
-    terms: Terms,
-    norm: BackscatterNorm,
-) -> (Vec3, Vec3) {
+/// The fibre's own response (1/sr, RGB) to the forward light of `crossing` arriving from the turned direction
+/// (`a`: the angles of that direction and the view), per unit of the light `crossing` received, whose own path
+/// spread it by `upstream_sigma_f2` (Σ β_f², radians²): a_f Σ_p M_p(β_p² + σ²) N_p(φ) × cos factor with
+/// σ² = β_f²(θ_k) + `upstream_sigma_f2`. (Its local backscatter is the shading's s T_f d_b f_back^sc: f_back
+/// answers the flux, not its direction; `dual::shading`.) Multiply by w_{n+1}(δ), cos θ_i and E.
+pub fn cone_response(t: &DualTables, a: FiberAngles, crossing: Crossing, upstream_sigma_f2: f32) -> Vec3 {
     let sigma_f2 = crossing.beta_f2 + upstream_sigma_f2.max(0.0);
-    let own = widened_lobes(t, &t.azimuthal, a, sigma_f2);
-    let back = if terms.local_backscatter {
-        t.d_b * backscatter(t, terms, a, sigma_f2, norm)
-    } else {
-        Vec3::ZERO
-    };
-    (crossing.a_f * own, crossing.a_f * back)
+    crossing.a_f * widened_lobes(t, &t.azimuthal, a, sigma_f2)
 }
 
 /// Deflections of the quadrature over δ in [`cone_through_medium`]: the midpoint rule on |δ| < π/2, each
@@ -251,9 +237,7 @@ pub struct ConeMarch {
 /// fibre at θ_i as the maps' count model takes them; none in the head's shadow), at the texel `coverage` of
 /// the shaded fibre's own shadow path (the hair around a point covers its texels alike, and the
 /// march then reads no more of the maps than the counts it needs). The fibre's response is taken once per δ, at
-/// the met light's mean variance. The fibre's own response and its local backscatter apart (1/sr, RGB);
-/// multiply by cos θ_i and E.
-#[allow(clippy::too_many_arguments)]
+/// the met light's mean variance. The fibre's own response (1/sr, RGB; T_f per `terms`); multiply by cos θ_i and E.
 pub fn cone_through_medium(
     t: &DualTables,
     (p, tangent, wo): (Vec3, Vec3, Vec3),
@@ -262,13 +246,12 @@ pub fn cone_through_medium(
     march: ConeMarch,
     medium: &impl HairMedium,
     terms: Terms,
-    norm: BackscatterNorm,
-) -> (Vec3, Vec3) {
+) -> Vec3 {
     let tangent = tangent.normalize();
     let theta_i = wi.dot(tangent).clamp(-1.0, 1.0).asin();
     let crossing = Crossing::of(t, theta_i);
     let ratio = (march.last / march.first).max(1.0).powf(1.0 / CONE_STEPS as f32);
-    let (mut own_sum, mut back_sum) = (Vec3::ZERO, Vec3::ZERO);
+    let mut own_sum = Vec3::ZERO;
     for k in 0..CONE_DEFLECTIONS {
         let delta = deflection(k);
         let single = deflection_weight(t, theta_i, delta);
@@ -284,7 +267,7 @@ pub fn cone_through_medium(
                 if lit {
                     let w = spread_weight(t, theta_i, delta, n + 1.0, single);
                     let meet = (-tau).exp() * -(-crossings).exp_m1() * w;
-                    let (e, e_spread) = received(t, ShadowPath::Count { n, coverage }, theta_i);
+                    let (e, e_spread) = received(t, ShadowPath::Count { n, coverage }, theta_i, terms);
                     (light, spread) = (light + meet * e, spread + meet * e_spread);
                 }
                 tau += crossings;
@@ -296,12 +279,9 @@ pub fn cone_through_medium(
             continue;
         }
         let a = FiberAngles::from_world(tangent, dir, wo);
-        let (own, back) = cone_response(t, a, crossing, spread / mean, terms, norm);
-        let scale = light / CONE_DEFLECTIONS as f32;
-        own_sum += own * scale;
-        back_sum += back * scale;
+        own_sum += cone_response(t, a, crossing, spread / mean) * light / CONE_DEFLECTIONS as f32;
     }
-    (own_sum, back_sum)
+    own_sum
 }
 
 /// Dual's F term by term at a fibre at `p` (unit `tangent`, unit view `wo`) lit from unit `wi` through
@@ -323,8 +303,8 @@ pub fn shade_in_medium(
     if !terms.along_cone() {
         return own;
     }
-    let (light, back) = cone_through_medium(t, (p, tangent, wo), wi, path.coverage(), march, medium, terms, norm);
-    own.with_cone_light(path.shadowed(), light, back)
+    let light = cone_through_medium(t, (p, tangent, wo), wi, path.coverage(), march, medium, terms);
+    own.with_cone_light(path.shadowed(), light)
 }
 
 #[cfg(test)]
@@ -361,18 +341,17 @@ mod tests {
             a_f: Vec3::ONE,
             beta_f2: 0.0,
         };
-        let (own, back) = cone_response(&t, a, lossless, 0.0, Terms::DUAL, BackscatterNorm::Derived);
+        let own = cone_response(&t, a, lossless, 0.0);
         let direct = t.fiber_eval(a);
         assert!(
             (own - direct).abs().max_element() < 1e-5 * direct.max_element(),
             "{own} vs {direct}"
         );
-        assert!(back.min_element() > 0.0, "local backscatter of the arriving light");
         let half = Crossing {
             a_f: Vec3::splat(0.5),
             beta_f2: 0.0,
         };
-        let (own_half, _) = cone_response(&t, a, half, 0.0, Terms::DUAL, BackscatterNorm::Derived);
+        let own_half = cone_response(&t, a, half, 0.0);
         assert!(
             (own_half - 0.5 * own).abs().max_element() < 1e-6,
             "scales with the crossing's a_f"
@@ -405,19 +384,8 @@ mod tests {
         let t = bake_tables(&FiberParams::default(), TableDims::default());
         let (p, u, wo, wi) = (Vec3::ZERO, Vec3::Y, Vec3::Z, Vec3::new(0.6, 0.3, -0.74).normalize());
         let march = ConeMarch { first: 1e-4, last: 0.1 };
-        let light_with = |density, lit| {
-            let (own, back) = cone_through_medium(
-                &t,
-                (p, u, wo),
-                wi,
-                0.0,
-                march,
-                &Uniform { density, lit },
-                Terms::DUAL,
-                BackscatterNorm::Derived,
-            );
-            own + back
-        };
+        let light_with =
+            |density, lit| cone_through_medium(&t, (p, u, wo), wi, 0.0, march, &Uniform { density, lit }, Terms::DUAL);
         let light = |density| light_with(density, true);
         assert_eq!(light(0.0), Vec3::ZERO, "no hair, no cone light");
         assert_eq!(light_with(30.0, false), Vec3::ZERO, "no light behind the head");
@@ -427,8 +395,7 @@ mod tests {
             .map(|k| {
                 let delta = deflection(k);
                 let a = FiberAngles::from_world(u, turned(wi, u, delta), wo);
-                let (own, back) = cone_response(&t, a, crossing, 0.0, Terms::DUAL, BackscatterNorm::Derived);
-                (own + back) * deflection_weight(&t, theta, delta) / CONE_DEFLECTIONS as f32
+                cone_response(&t, a, crossing, 0.0) * deflection_weight(&t, theta, delta) / CONE_DEFLECTIONS as f32
             })
             .sum();
         let met = |density: f32| 1.0 - (-density * (march.last - march.first)).exp();

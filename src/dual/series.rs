@@ -58,6 +58,21 @@ pub fn medium_all_orders(af: f64, ab: f64) -> f64 {
     (af * (c - kappa) / ab).clamp(0.0, 1.0)
 }
 
+/// Forward transmittance per fibre crossed over all orders, in the random hair volume of [`medium_all_orders`]:
+/// a′_f = 1 − κ, κ = √((1 − a_f)² − a_b²).
+///
+/// Derivation. In that volume's two-stream equations the light entering at the top (D(0) = 1, U bounded) goes
+/// on away from the light as D(μ) = e^{−κμ} at μ fibres deep: it counts the paths that turned round an even
+/// number of times, not only those that went forward at every fibre (the paper's T_f = Π a_f, which is
+/// e^{−(1 − a_f)μ} in the same volume). The volume's crossings are Poisson, E[x^N] = e^{−μ(1 − x)}, so a factor
+/// x per crossing reproduces D(μ) exactly for x = 1 − κ; used per crossing it keeps the deep opacity maps'
+/// binomial count and the traced count of [`crate::dual::ShadowPath`] as they are. With a_b = 0 it is a_f
+/// (the paper's T_f); lossless (a_f + a_b = 1) it is 1, the flux a conservative volume keeps at every depth.
+pub fn medium_forward(af: f64, ab: f64) -> f64 {
+    let c = (1.0 - af).max(0.0);
+    1.0 - (c * c - ab * ab).max(0.0).sqrt()
+}
+
 /// Δ_b of the 1+3-backscatter model, exactly: Σ_paths w·shift / (A_1 + A_3), in the units of α.
 pub fn shift_exact(af: f64, ab: f64, alpha_f: f64, alpha_b: f64) -> f64 {
     let x = af * af;
@@ -174,6 +189,41 @@ pub fn layered_sums(af: f64, ab: f64, orders: usize, max_events: usize) -> Layer
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The two-stream volume integrated from its top with the reflectance [`medium_all_orders`] derives (U(0) = R,
+    /// R = A_b / a_f) carries D(μ) = E[(a′_f)^N] for Poisson N of mean μ: the two closed forms are one solution.
+    /// And a′_f is the paper's a_f without backscatter, 1 without loss, between the two otherwise.
+    #[test]
+    fn medium_forward_is_the_two_stream_flux_per_crossing() {
+        for &(af, ab) in &[(0.5, 0.1), (0.72, 0.23), (0.3, 0.02), (0.8, 0.15)] {
+            let c = 1.0 - af;
+            let r = medium_all_orders(af, ab) / af;
+            let (mut d, mut u) = (1.0f64, r);
+            let h = 1e-3;
+            let slope = |d: f64, u: f64| (-c * d + ab * u, c * u - ab * d);
+            for _ in 0..3000 {
+                let k1 = slope(d, u);
+                let k2 = slope(d + 0.5 * h * k1.0, u + 0.5 * h * k1.1);
+                let k3 = slope(d + 0.5 * h * k2.0, u + 0.5 * h * k2.1);
+                let k4 = slope(d + h * k3.0, u + h * k3.1);
+                d += h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+                u += h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+            }
+            let poisson = (-3.0 * (1.0 - medium_forward(af, ab))).exp();
+            assert!(
+                (d - poisson).abs() < 1e-6 * poisson.max(1e-3),
+                "a_f {af}, a_b {ab}: D(3) {d} vs {poisson}"
+            );
+            assert!((u - r * d).abs() < 1e-6, "U stays R D: {u} vs {}", r * d);
+            let x = medium_forward(af, ab);
+            assert!(af < x && x < 1.0, "a_f {af}, a_b {ab}: a′_f {x}");
+        }
+        assert!((medium_forward(0.6, 0.0) - 0.6).abs() < 1e-12);
+        assert!(
+            (medium_forward(0.7, 0.3) - 1.0).abs() < 1e-6,
+            "lossless: √ of a rounding-sized κ²"
+        );
+    }
 
     #[test]
     fn closed_forms_match_exact_path_sums() {

@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! s            = clamp(n, 0, 1)                 soft "behind hair" fraction (no popping as lights move)
-//! T_f          = d_f · exp(−Σ_k −ln a_f(θ_k))   (or d_f a_f(θ_i)^n for disciplined hair)
+//! T_f          = d_f · exp(−Σ_k −ln a′_f(θ_k))  (or d_f a′_f(θ_i)^n for disciplined hair)
 //! σ_f²         = Σ_k β_f²(θ_k)                  (or n β_f²(θ_i))
 //! f_s^dir      = S(ω_i, ω_o), the fibre itself, N_p from the table
 //! f_s^sc       = Σ_p M_p(θ_i, θ_o; β_p² + σ_f²) N^G_p(θ, φ) × cos factor   (M_p widened, `Fiber::longitudinal_widened`)
@@ -12,9 +12,18 @@
 //! F_scatter    = s · T_f · (f_s^sc + d_b f_back^sc)
 //! L_o          = (F_direct + F_scatter) cos θ_i L_light
 //! ```
+//! a′_f is the forward transmittance per crossing over all orders (`series::medium_forward`, with
+//! [`Terms::all_orders`]; the paper's a_f without): light that turned round twice goes on away from the light too.
 //! That F_scatter is the paper's ([`Terms::STRAIGHT`]). The default ([`Terms::DUAL`], `cone_forward`) replaces
-//! it, at lit and shadowed fibres alike, by the forward light along the specular cone from the hair around the
-//! fibre ([`crate::dual::neighbours`]), which needs the hair and so is added by the caller.
+//! its f_s^sc, at lit and shadowed fibres alike, by the forward light along the specular cone from the hair
+//! around the fibre ([`crate::dual::neighbours`]), which needs the hair and so is added by the caller; its
+//! s T_f d_b f_back^sc stays. The fibre's own lobes resolve the direction the forward light arrives from, which
+//! the cone gives; f_back does not (it is the volume's answer to the light flux at the fibre's depth, whatever
+//! its direction), and that flux is what T_f is (the two-stream D of `series::medium_forward`). At a lit
+//! fibre (n = 0) the light entering the volume is the direct light alone: the forward light of the hair below
+//! it is inside A_b already (the same two-stream), so the cone's light is not backscattered a second time.
+//! (It was, until the measurement in the README's accuracy section: the near-white front- and top-lit scenes
+//! were 19–21 % too bright, their lit fibres' backscatter 1.6× the path tracer's.)
 //! Normalisation, derived rather than copied: every lobe here has unit area over θ_i (½g in θ_h, as the
 //! fibre's M_p), so that ∫ S cos θ_i dω_i is an energy fraction. f_back's azimuthal shape (1 + cos φ)/(2π)
 //! has unit mean over the circle, so ∫ f_back cos θ_i dω_i ≈ 2π · A_b/(4π) · 2 = A_b: the backscattered energy
@@ -64,7 +73,7 @@ pub enum ShadowPath {
     Accumulated {
         /// Fibres crossed.
         n: f32,
-        /// Σ_k −ln a_f(θ_k), RGB.
+        /// Σ_k −ln a_f(θ_k), RGB, with a_f the per-crossing factor of T_f ([`DualTables::path_forward`]).
         neg_ln_af: Vec3,
         /// Σ_k β_f²(θ_k), radians².
         sigma_f2: f32,
@@ -183,7 +192,7 @@ impl Binomial {
 /// back-lit suite scenes were 17–42 points of bias below traced shadow rays with a_f^n. Poisson crossings of
 /// fibres about as wide as a texel leave too many rays clear: black_curly_back (0.4 mm fibres, 512² maps) was
 /// 12 points brighter than traced shadow rays with them, 2 darker with the binomial.
-fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32) -> (f32, Vec3, f32) {
+fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32, terms: Terms) -> (f32, Vec3, f32) {
     match path {
         ShadowPath::Count { n, coverage } => {
             let n = n.max(0.0);
@@ -194,7 +203,7 @@ fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32) -> (f32, Vec3, f32) {
             }
             // (1 − c + c a)^m − (1 − c)^m = e^{B + d}(1 − e^{−d}), B = m ln(1 − c), d = m ln(1 + c a/(1 − c)) ≥ 0:
             // no cancellation when d is small, and no 0 × ∞ when wide fibres (c near 1) stack (B → −∞, d → ∞).
-            let af = lerp_theta(&t.dims, &t.a_f, theta_i);
+            let af = lerp_theta(&t.dims, t.path_forward(terms.all_orders), theta_i);
             let reaching = af.to_array().map(|a| {
                 let d = m * (c * a / (1.0 - c)).ln_1p();
                 (ln_clear + d).exp() * -(-d).exp_m1()
@@ -212,10 +221,10 @@ fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32) -> (f32, Vec3, f32) {
 }
 
 /// The light a fibre receives from the light per unit of the light's own, as dual answers it for the shadow path
-/// `path` at inclination `theta_i`: (1 − s) + s T_f (RGB), and s T̄_f σ_f² (the variance that light carries,
-/// T̄_f the channel mean, radians²), so that a sum of such answers gives a light-weighted mean variance.
-pub fn received(t: &DualTables, path: ShadowPath, theta_i: f32) -> (Vec3, f32) {
-    let (s, tf, sigma_f2) = resolve(t, path, theta_i);
+/// `path` at inclination `theta_i` (T_f per `terms`): (1 − s) + s T_f (RGB), and s T̄_f σ_f² (the variance that
+/// light carries, T̄_f the channel mean, radians²), so that a sum of such answers gives a light-weighted mean variance.
+pub fn received(t: &DualTables, path: ShadowPath, theta_i: f32, terms: Terms) -> (Vec3, f32) {
+    let (s, tf, sigma_f2) = resolve(t, path, theta_i, terms);
     ((1.0 - s) + s * tf, s * tf.element_sum() / 3.0 * sigma_f2)
 }
 
@@ -231,7 +240,7 @@ pub enum BackscatterNorm {
 }
 
 /// f_back with extra variance `spread`, per channel (table look-ups at θ_d), in the given form.
-pub(super) fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32, norm: BackscatterNorm) -> Vec3 {
+fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32, norm: BackscatterNorm) -> Vec3 {
     let theta_d = a.theta_d();
     let ab = lerp_theta(
         &t.dims,
@@ -288,13 +297,12 @@ impl ShadeTerms {
         self.direct + self.lit_multiple + self.shadowed_forward + self.shadowed_back
     }
 
-    /// These terms with the forward light along the cone added (`own`: the fibre's own response to it, `back`:
-    /// its local backscatter; [`crate::dual::neighbours`]) at a fibre a share `s` of whose direct light
-    /// crossed hair: the lit share's part is local multiple scattering, the rest global.
-    pub fn with_cone_light(mut self, s: f32, own: Vec3, back: Vec3) -> Self {
-        self.lit_multiple += (1.0 - s) * (own + back);
+    /// These terms with the fibre's own response to the forward light along the cone added (`own`;
+    /// [`crate::dual::neighbours`]) at a fibre a share `s` of whose direct light crossed hair: the lit share's
+    /// part is local multiple scattering, the rest global.
+    pub fn with_cone_light(mut self, s: f32, own: Vec3) -> Self {
+        self.lit_multiple += (1.0 - s) * own;
         self.shadowed_forward += s * own;
-        self.shadowed_back += s * back;
         self
     }
 
@@ -327,7 +335,7 @@ pub fn shade_terms_with(
     terms: Terms,
     norm: BackscatterNorm,
 ) -> ShadeTerms {
-    let (s, tf, sigma_f2) = resolve(t, path, a.theta_i);
+    let (s, tf, sigma_f2) = resolve(t, path, a.theta_i, terms);
     let direct = t.fiber_eval(a);
     let local = terms.local_backscatter;
     let mut out = ShadeTerms {
@@ -339,8 +347,10 @@ pub fn shade_terms_with(
         },
         ..ShadeTerms::default()
     };
-    if terms.global_forward && !terms.along_cone() && s > 0.0 {
-        out.shadowed_forward = s * tf * widened_lobes(t, &t.azimuthal_global, a, sigma_f2);
+    if terms.global_forward && s > 0.0 {
+        if !terms.along_cone() {
+            out.shadowed_forward = s * tf * widened_lobes(t, &t.azimuthal_global, a, sigma_f2);
+        }
         if local {
             let pi = if norm == BackscatterNorm::Printed { PI } else { 1.0 };
             out.shadowed_back = s * tf * t.d_b * pi * backscatter(t, terms, a, sigma_f2, norm);
@@ -366,11 +376,11 @@ mod tests {
         };
         let t = bake_tables(&FiberParams::default(), dims);
         let theta = 0.3;
-        let a = lerp_theta(&t.dims, &t.a_f, theta);
+        let a = lerp_theta(&t.dims, t.path_forward(true), theta);
         let close = |x: Vec3, y: Vec3, tol: f32| (x - y).abs().max_element() <= tol * y.max_element();
 
         let n = 1.7;
-        let (s, tf, sigma) = resolve(&t, ShadowPath::poisson(n), theta);
+        let (s, tf, sigma) = resolve(&t, ShadowPath::poisson(n), theta, Terms::DUAL);
         let poisson = (1.0 - (-n).exp(), t.d_f * (-n).exp() * ((a * n).exp() - Vec3::ONE) / s);
         assert!(
             (s - poisson.0).abs() < 1e-5 && close(tf, poisson.1, 1e-4),
@@ -378,12 +388,12 @@ mod tests {
         );
         assert!(sigma > 0.0);
 
-        let (s, tf, _) = resolve(&t, ShadowPath::Count { n: 2.0, coverage: 1.0 }, theta);
+        let (s, tf, _) = resolve(&t, ShadowPath::Count { n: 2.0, coverage: 1.0 }, theta, Terms::DUAL);
         assert!((s - 1.0).abs() < 1e-5, "two whole-texel fibres always shadow: s = {s}");
         assert!(close(tf, t.d_f * a * a, 0.02), "{tf} vs {}", t.d_f * a * a);
 
         // Two fibres, each over half the texel: none with ¼, one with ½, both with ¼.
-        let (s, tf, sigma) = resolve(&t, ShadowPath::Count { n: 1.0, coverage: 0.5 }, theta);
+        let (s, tf, sigma) = resolve(&t, ShadowPath::Count { n: 1.0, coverage: 0.5 }, theta, Terms::DUAL);
         let expected = t.d_f * (0.5 * a + 0.25 * a * a) / 0.75;
         assert!(
             (s - 0.75).abs() < 1e-5 && close(tf, expected, 1e-4),
@@ -405,7 +415,7 @@ mod tests {
         let t = bake_tables(&FiberParams::default(), dims);
         for coverage in [1e-7, 0.3, 0.9, 0.999, 1.0] {
             for n in [0.0, 0.5, 20.0, 200.0, 5000.0] {
-                let (s, tf, sigma) = resolve(&t, ShadowPath::Count { n, coverage }, 0.4);
+                let (s, tf, sigma) = resolve(&t, ShadowPath::Count { n, coverage }, 0.4, Terms::DUAL);
                 assert!(
                     (0.0..=1.0).contains(&s) && tf.is_finite() && sigma.is_finite(),
                     "n {n}, c {coverage}: s {s}, T_f {tf}, σ² {sigma}"

@@ -87,6 +87,9 @@ pub struct DualTables {
     pub a_f: Vec<Vec3>,
     /// Backward attenuation a_b(θ).
     pub a_b: Vec<Vec3>,
+    /// Forward transmittance per fibre crossed over all orders (`series::medium_forward`): the factor the
+    /// default T_f takes per crossing ([`DualTables::path_forward`]).
+    pub a_f_all_orders: Vec<Vec3>,
     /// Forward shift ᾱ_f(θ), radians (lobe-energy-weighted α_p).
     pub alpha_f: Vec<Vec3>,
     /// Backward shift ᾱ_b(θ), radians.
@@ -156,6 +159,12 @@ impl DualTables {
         self.fiber.eval_with(a, |p, theta, phi| {
             lerp_theta_phi(&self.dims, &self.azimuthal[p], theta, phi)
         })
+    }
+
+    /// The factor per fibre crossed that T_f multiplies along a shadow path, per θ: over all orders
+    /// ([`DualTables::a_f_all_orders`], with `all_orders`, the default) or the paper's a_f (forward at every fibre).
+    pub fn path_forward(&self, all_orders: bool) -> &[Vec3] {
+        if all_orders { &self.a_f_all_orders } else { &self.a_f }
     }
 }
 
@@ -282,6 +291,7 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
         beta_b2: Vec::with_capacity(n),
         a_b_paper: Vec::with_capacity(n),
         a_b_all_orders: Vec::with_capacity(n),
+        a_f_all_orders: Vec::with_capacity(n),
         delta_b: Vec::with_capacity(n),
         sigma_b2: Vec::with_capacity(n),
         azimuthal_global: std::array::from_fn(|_| Vec::with_capacity(n * dims.phi)),
@@ -332,6 +342,8 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
         }));
         t.a_b_all_orders
             .push(per_channel(&|c| series::medium_all_orders(c.af, c.ab)));
+        t.a_f_all_orders
+            .push(per_channel(&|c| series::medium_forward(c.af, c.ab)));
         t.delta_b.push(per_channel(&|c| {
             series::shift_paper(c.af, c.ab, c.alpha_f, c.alpha_b).clamp(-max_shift, max_shift)
         }));

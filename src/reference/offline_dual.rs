@@ -72,7 +72,13 @@ impl OfflineDual {
     /// Replaces the traced shadow rays by the paper's voxel grid of `cell` metres
     /// ([`ShadowGrid`], built now for the scene's lights).
     pub fn voxel_grid(mut self, scene: &ReferenceScene, cell: f32) -> Result<Self, GridError> {
-        self.grid = Some(ShadowGrid::build(&scene.bvh, &self.tables, &scene.lights, cell)?);
+        self.grid = Some(ShadowGrid::build(
+            &scene.bvh,
+            &self.tables,
+            self.terms,
+            &scene.lights,
+            cell,
+        )?);
         Ok(self)
     }
 
@@ -88,11 +94,10 @@ impl OfflineDual {
     }
 
     /// One sample of the forward light reaching a fibre at `p` (tangent, unit view `wo`) from light direction `wi`
-    /// at distance `dist` along the specular cone ([`crate::dual::neighbours`]), F-like (1/sr, RGB), split into
-    /// the fibre's own response and its local backscatter: δ uniform on (−π/2, π/2), the first fibre k on the
-    /// turned ray, weighted by w_{n+1}(δ) for the n fibres on k's shadow ray (its light crossed n + 1), and k's
-    /// field: none in the head's shadow, 1 if its own shadow ray is clear, else dual's d_f Π a_f along it.
-    /// Also the rays it traced.
+    /// at distance `dist` along the specular cone ([`crate::dual::neighbours`]): the fibre's own response to it,
+    /// F-like (1/sr, RGB): δ uniform on (−π/2, π/2), the first fibre k on the turned ray, weighted by
+    /// w_{n+1}(δ) for the n fibres on k's shadow ray (its light crossed n + 1), and k's field: none in the
+    /// head's shadow, 1 if its own shadow ray is clear, else dual's T_f along it. Also the rays it traced.
     #[allow(clippy::too_many_arguments)]
     fn cone_sample(
         &self,
@@ -102,31 +107,36 @@ impl OfflineDual {
         dist: f32,
         skip: u32,
         rng: &mut SplitMix64,
-    ) -> ((Vec3, Vec3), u64) {
+    ) -> (Vec3, u64) {
         let delta = (rng.f32() - 0.5) * std::f32::consts::PI;
         let dir = neighbours::turned(wi, tangent, delta).normalize();
         let Some(hit) = scene.bvh.intersect(&Ray { origin: p, dir }, dist, skip) else {
-            return ((Vec3::ZERO, Vec3::ZERO), 1);
+            return (Vec3::ZERO, 1);
         };
         let q = p + hit.t * dir;
         if scene.head.as_ref().is_some_and(|h| h.blocks(q, wi, dist)) {
-            return ((Vec3::ZERO, Vec3::ZERO), 2);
+            return (Vec3::ZERO, 2);
         }
         let theta_k = wi
             .dot(scene.bvh.segments[hit.segment as usize].tangent())
             .clamp(-1.0, 1.0)
             .asin();
-        let upstream = trace_sums(&scene.bvh, &self.tables, &Ray { origin: q, dir: wi }, dist, hit.segment);
-        let (field, _) = received(&self.tables, upstream.into(), theta_k);
+        let upstream = trace_sums(
+            &scene.bvh,
+            &self.tables,
+            self.terms,
+            &Ray { origin: q, dir: wi },
+            dist,
+            hit.segment,
+        );
+        let (field, _) = received(&self.tables, upstream.into(), theta_k, self.terms);
         let crossing = neighbours::Crossing::of(&self.tables, theta_k);
         let a = FiberAngles::from_world(tangent, dir, wo);
-        let (own, back) =
-            neighbours::cone_response(&self.tables, a, crossing, upstream.sigma_f2, self.terms, self.norm);
+        let own = neighbours::cone_response(&self.tables, a, crossing, upstream.sigma_f2);
         let theta_i = wi.dot(tangent).clamp(-1.0, 1.0).asin();
         let single = neighbours::deflection_weight(&self.tables, theta_i, delta);
         let w = neighbours::spread_weight(&self.tables, theta_i, delta, upstream.n + 1.0, single);
-        let scale = w * field;
-        ((own * scale, back * scale), 2)
+        (own * w * field, 2)
     }
 
     /// What lies between `p` (on segment `skip`) and light `light`: traced, or from the grid or the maps.
@@ -145,7 +155,7 @@ impl OfflineDual {
         }
         match &self.grid {
             Some(grid) => grid.path(light, ray.origin),
-            None => trace_sums(&scene.bvh, &self.tables, ray, dist, skip),
+            None => trace_sums(&scene.bvh, &self.tables, self.terms, ray, dist, skip),
         }
         .into()
     }
@@ -193,9 +203,9 @@ impl Integrator for OfflineDual {
                 None => {
                     let own = shade_terms_with(&self.tables, a, path, self.terms, self.norm);
                     if self.terms.along_cone() {
-                        let ((light, back), traced) = self.cone_sample(scene, at, wi, dist, hit.segment, rng);
+                        let (light, traced) = self.cone_sample(scene, at, wi, dist, hit.segment, rng);
                         rays += traced;
-                        own.with_cone_light(path.shadowed(), light, back)
+                        own.with_cone_light(path.shadowed(), light)
                     } else {
                         own
                     }

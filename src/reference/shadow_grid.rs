@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use super::bvh::{NO_SEGMENT, Ray, SegmentBvh};
 use super::light_sample;
 use super::shadow_path::{PathSums, trace_sums};
-use crate::dual::DualTables;
+use crate::dual::{DualTables, Terms};
 use crate::scene::Light;
 use crate::strands::groom::SplitMix64;
 
@@ -111,8 +111,14 @@ pub struct ShadowGrid {
 impl ShadowGrid {
     /// Builds the grid over the fibres' bounds with cells of `cell` metres, tracing
     /// [`RAYS_PER_NODE`] jittered shadow rays per node and light at the corners of cells that hold fibre,
-    /// in parallel; deterministic.
-    pub fn build(bvh: &SegmentBvh, tables: &DualTables, lights: &[Light], cell: f32) -> Result<Self, GridError> {
+    /// in parallel; deterministic. T_f's factor per crossing is `terms`'s ([`DualTables::path_forward`]).
+    pub fn build(
+        bvh: &SegmentBvh,
+        tables: &DualTables,
+        terms: Terms,
+        lights: &[Light],
+        cell: f32,
+    ) -> Result<Self, GridError> {
         if !(cell > 0.0 && cell.is_finite()) {
             return Err(GridError::Cell(cell));
         }
@@ -150,6 +156,7 @@ impl ShadowGrid {
                             acc.plus(Moments::of_ray(trace_sums(
                                 bvh,
                                 tables,
+                                terms,
                                 &Ray { origin: p, dir },
                                 dist,
                                 NO_SEGMENT,
@@ -264,7 +271,7 @@ mod tests {
             direction: -Vec3::Y,
             irradiance: Vec3::ONE,
         }];
-        let grid = ShadowGrid::build(&bvh, &tables, &light, PAPER_CELL).unwrap();
+        let grid = ShadowGrid::build(&bvh, &tables, Terms::DUAL, &light, PAPER_CELL).unwrap();
         (bvh, grid)
     }
 
@@ -312,10 +319,10 @@ mod tests {
         );
         let bvh = SegmentBvh::new(&Strands::from_polylines(slab(0.0, 1).iter().map(|l| &l[..]), 4e-4));
         assert_eq!(
-            ShadowGrid::build(&bvh, &tables, &[], 0.0).unwrap_err(),
+            ShadowGrid::build(&bvh, &tables, Terms::DUAL, &[], 0.0).unwrap_err(),
             GridError::Cell(0.0)
         );
-        let too_fine = ShadowGrid::build(&bvh, &tables, &[], 1e-5).unwrap_err();
+        let too_fine = ShadowGrid::build(&bvh, &tables, Terms::DUAL, &[], 1e-5).unwrap_err();
         assert!(
             matches!(too_fine, GridError::TooLarge { nodes, .. } if nodes > MAX_NODES),
             "{too_fine}"

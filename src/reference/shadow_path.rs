@@ -6,7 +6,8 @@ use glam::Vec3;
 
 use super::bvh::{Ray, SegmentBvh};
 use crate::dual::neighbours::Crossing;
-use crate::dual::{DualTables, ShadowPath};
+use crate::dual::tables::lerp_theta;
+use crate::dual::{DualTables, ShadowPath, Terms};
 
 /// What a shadow ray crosses, summed over the fibres as [`ShadowPath::Accumulated`] holds it: the count n,
 /// Σ −ln a_f (RGB) and Σ β_f² (radians²).
@@ -14,7 +15,7 @@ use crate::dual::{DualTables, ShadowPath};
 pub struct PathSums {
     /// Fibres crossed (a fraction of rays shadowed, from the grid).
     pub n: f32,
-    /// Σ −ln a_f(θ_k), RGB.
+    /// Σ −ln a_f(θ_k), RGB, a_f being T_f's factor per crossing ([`DualTables::path_forward`]).
     pub neg_ln_af: Vec3,
     /// Σ β_f²(θ_k), radians².
     pub sigma_f2: f32,
@@ -31,16 +32,16 @@ impl From<PathSums> for ShadowPath {
 }
 
 /// Traces the shadow ray and accumulates, for every fibre k it crosses outside `skip`'s segment and its
-/// neighbours (once per fibre, as [`SegmentBvh::for_each_crossing`] counts them), −ln a_f(θ_k) and β_f²(θ_k)
-/// (channel mean) at the fibre's own inclination θ_k = asin(ω · u_k).
-pub fn trace_sums(bvh: &SegmentBvh, tables: &DualTables, ray: &Ray, dist: f32, skip: u32) -> PathSums {
+/// neighbours (once per fibre, as [`SegmentBvh::for_each_crossing`] counts them), −ln a_f(θ_k) (T_f's factor
+/// per crossing for `terms`) and β_f²(θ_k) (channel mean) at the fibre's own inclination θ_k = asin(ω · u_k).
+pub fn trace_sums(bvh: &SegmentBvh, tables: &DualTables, terms: Terms, ray: &Ray, dist: f32, skip: u32) -> PathSums {
     let mut s = PathSums::default();
+    let forward = tables.path_forward(terms.all_orders);
     bvh.for_each_crossing(ray, dist, skip, |k| {
         let theta = ray.dir.dot(bvh.segments[k as usize].tangent()).clamp(-1.0, 1.0).asin();
-        let crossed = Crossing::of(tables, theta);
         s.n += 1.0;
-        s.neg_ln_af -= crossed.a_f.max(Vec3::splat(1e-6)).ln();
-        s.sigma_f2 += crossed.beta_f2;
+        s.neg_ln_af -= lerp_theta(&tables.dims, forward, theta).max(Vec3::splat(1e-6)).ln();
+        s.sigma_f2 += Crossing::of(tables, theta).beta_f2;
     });
     s
 }
