@@ -156,6 +156,7 @@ fn assert_sane(t: &DualTables, what: &str) {
         (&t.beta_b2, "beta_b2"),
         (&t.a_b_paper, "A_b"),
         (&t.a_b_all_orders, "A_b_all"),
+        (&t.a_f_all_orders, "a_f_all"),
         (&t.sigma_b2, "sigma_b2"),
     ] {
         nonneg(v, name);
@@ -169,6 +170,12 @@ fn assert_sane(t: &DualTables, what: &str) {
         assert!(
             t.a_b_paper[k].max_element() <= 1.0 && t.a_b_all_orders[k].max_element() <= 1.0,
             "{what}: A_b clamp"
+        );
+        assert!(
+            (t.a_f_all_orders[k] - t.a_f[k]).min_element() >= -1e-6 && t.a_f_all_orders[k].max_element() <= 1.0,
+            "{what}: a_f ≤ a′_f ≤ 1 at θ node {k}: {} vs {}",
+            t.a_f_all_orders[k],
+            t.a_f[k]
         );
         assert!(
             t.delta_b[k].abs().max_element() <= MAX_BACKSCATTER_SHIFT + 1e-6,
@@ -572,7 +579,11 @@ fn ten_thousand_random_valid_looks_stay_finite() {
         let t = bake_tables(&params, dims);
         let finite = |v: &[Vec3]| v.iter().all(|x| x.is_finite() && x.min_element() >= 0.0);
         assert!(
-            finite(&t.a_f) && finite(&t.a_b) && finite(&t.a_b_paper) && finite(&t.a_b_all_orders),
+            finite(&t.a_f)
+                && finite(&t.a_b)
+                && finite(&t.a_b_paper)
+                && finite(&t.a_b_all_orders)
+                && finite(&t.a_f_all_orders),
             "look {look}: {params:?}"
         );
         assert!(

@@ -385,7 +385,7 @@ pub fn plan_view(
     }
     choices.push(Choice {
         decision: format!(
-            "A_b over all orders: {}",
+            "A_b and T_f over all orders: {}",
             if quality.terms.all_orders { "on" } else { "off" }
         ),
         reason: "costs nothing at run time (table content only)".into(),

@@ -87,12 +87,14 @@ pub struct Terms {
     pub local_backscatter: bool,
     /// Global multiple scattering: the F_scatter term for points behind hair.
     pub global_forward: bool,
-    /// A_b over all orders in a random volume (`series::medium_all_orders`) instead of the paper's A_1 + A_3.
+    /// A_b over all orders in a random volume (`series::medium_all_orders`) instead of the paper's A_1 + A_3,
+    /// and T_f's factor per crossing over all orders in the same volume (`series::medium_forward`) instead of a_f.
     pub all_orders: bool,
     /// The global forward light taken along the specular cone from the hair around the fibre, at lit and
     /// shadowed fibres alike ([`crate::dual::neighbours`]), instead of the paper's T_f along the straight
-    /// shadow ray (shadowed fibres only). [`shade_terms_with`] leaves that light out; the caller, who has the
-    /// hair, adds it ([`ShadeTerms::with_cone_light`]).
+    /// shadow ray (shadowed fibres only), for the fibre's own lobes; its local backscatter stays s T_f d_b f_back^sc.
+    /// [`shade_terms_with`] leaves that light out; the caller, who has the hair, adds it
+    /// ([`ShadeTerms::with_cone_light`]).
     pub cone_forward: bool,
 }
 

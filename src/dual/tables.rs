@@ -342,8 +342,10 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
         }));
         t.a_b_all_orders
             .push(per_channel(&|c| series::medium_all_orders(c.af, c.ab)));
-        t.a_f_all_orders
-            .push(per_channel(&|c| series::medium_forward(c.af, c.ab)));
+        // Unclamped: medium_forward has no pole at a_f = 1, and the clamp would put a′_f below a_f there.
+        t.a_f_all_orders.push(Vec3::from_array(std::array::from_fn(|c| {
+            series::medium_forward(t.a_f[k][c] as f64, t.a_b[k][c] as f64) as f32
+        })));
         t.delta_b.push(per_channel(&|c| {
             series::shift_paper(c.af, c.ab, c.alpha_f, c.alpha_b).clamp(-max_shift, max_shift)
         }));

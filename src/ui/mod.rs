@@ -296,7 +296,7 @@ pub fn panel(
                 terms.global_forward,
                 egui::Checkbox::new(&mut terms.cone_forward, "forward light along the cone"),
             );
-            ui.checkbox(&mut terms.all_orders, "A_b over all orders");
+            ui.checkbox(&mut terms.all_orders, "A_b and T_f over all orders");
             if ui.button("single scattering only").clicked() {
                 terms = Terms::SINGLE;
             }
