@@ -164,7 +164,7 @@ impl Crossing {
     pub fn of(t: &DualTables, theta_k: f32) -> Self {
         Self {
             a_f: lerp_theta(&t.dims, &t.a_f, theta_k),
-            beta_f2: lerp_theta(&t.dims, &t.beta_f2, theta_k).element_sum() / 3.0,
+            beta_f2: t.beta_f2_mean(theta_k),
         }
     }
 }

@@ -53,9 +53,15 @@ pub fn medium_all_orders(af: f64, ab: f64) -> f64 {
     if ab <= 0.0 {
         return 0.0;
     }
-    let c = (1.0 - af).max(0.0);
-    let kappa = (c * c - ab * ab).max(0.0).sqrt();
+    let (c, kappa) = two_stream(af, ab);
     (af * (c - kappa) / ab).clamp(0.0, 1.0)
+}
+
+/// The two-stream volume's loss per fibre crossed c = 1 − a_f and its decay rate κ = √(c² − a_b²) (D, U ∝ e^{−κμ}),
+/// shared by [`medium_all_orders`] and [`medium_forward`]; κ clamped at 0 where a_f + a_b > 1.
+fn two_stream(af: f64, ab: f64) -> (f64, f64) {
+    let c = (1.0 - af).max(0.0);
+    (c, (c * c - ab * ab).max(0.0).sqrt())
 }
 
 /// Forward transmittance per fibre crossed over all orders, in the random hair volume of [`medium_all_orders`]:
@@ -69,8 +75,7 @@ pub fn medium_all_orders(af: f64, ab: f64) -> f64 {
 /// binomial count and the traced count of [`crate::dual::ShadowPath`] as they are. With a_b = 0 it is a_f
 /// (the paper's T_f); lossless (a_f + a_b = 1) it is 1, the flux a conservative volume keeps at every depth.
 pub fn medium_forward(af: f64, ab: f64) -> f64 {
-    let c = (1.0 - af).max(0.0);
-    1.0 - (c * c - ab * ab).max(0.0).sqrt()
+    1.0 - two_stream(af, ab).1
 }
 
 /// Δ_b of the 1+3-backscatter model, exactly: Σ_paths w·shift / (A_1 + A_3), in the units of α.

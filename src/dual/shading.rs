@@ -211,7 +211,7 @@ fn resolve(t: &DualTables, path: ShadowPath, theta_i: f32, terms: Terms) -> (f32
                 (ln_clear + d).exp() * -(-d).exp_m1()
             });
             let tf = t.d_f * Vec3::from_array(reaching) / s;
-            let beta_f2 = lerp_theta(&t.dims, &t.beta_f2, theta_i).element_sum() / 3.0;
+            let beta_f2 = t.beta_f2_mean(theta_i);
             (s, tf, n * beta_f2 / s)
         }
         ShadowPath::Accumulated { n, neg_ln_af, sigma_f2 } => (
@@ -401,7 +401,7 @@ mod tests {
             (s - 0.75).abs() < 1e-5 && close(tf, expected, 1e-4),
             "{s} {tf} vs {expected}"
         );
-        let beta_f2 = lerp_theta(&t.dims, &t.beta_f2, theta).element_sum() / 3.0;
+        let beta_f2 = t.beta_f2_mean(theta);
         assert!((sigma - beta_f2 / 0.75).abs() < 1e-5 * sigma);
     }
 

@@ -166,6 +166,12 @@ impl DualTables {
     pub fn path_forward(&self, all_orders: bool) -> &[Vec3] {
         if all_orders { &self.a_f_all_orders } else { &self.a_f }
     }
+
+    /// β̄_f²(θ) averaged over the channels, radians²: the variance one crossing adds to the light's σ_f²
+    /// (`ROW_BETA_F_SQ` on the GPU, packed already averaged).
+    pub fn beta_f2_mean(&self, theta: f32) -> f32 {
+        lerp_theta(&self.dims, &self.beta_f2, theta).element_sum() / 3.0
+    }
 }
 
 /// Bilinear interpolation in a (θ, φ ∈ [0, π]) table; φ is folded by symmetry.

@@ -5,7 +5,6 @@
 use glam::Vec3;
 
 use super::bvh::{Ray, SegmentBvh};
-use crate::dual::neighbours::Crossing;
 use crate::dual::tables::lerp_theta;
 use crate::dual::{DualTables, ShadowPath, Terms};
 
@@ -41,7 +40,7 @@ pub fn trace_sums(bvh: &SegmentBvh, tables: &DualTables, terms: Terms, ray: &Ray
         let theta = ray.dir.dot(bvh.segments[k as usize].tangent()).clamp(-1.0, 1.0).asin();
         s.n += 1.0;
         s.neg_ln_af -= lerp_theta(&tables.dims, forward, theta).max(Vec3::splat(1e-6)).ln();
-        s.sigma_f2 += Crossing::of(tables, theta).beta_f2;
+        s.sigma_f2 += tables.beta_f2_mean(theta);
     });
     s
 }
