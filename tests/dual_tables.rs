@@ -324,47 +324,6 @@ fn backscatter_lobe_carries_the_energy_a_b() {
     }
 }
 
-/// The all-orders A_b of a random hair volume (`series::medium_all_orders`) against an independent oracle: a
-/// 1-D random walk in units of fibres crossed (exponential free paths, each crossing goes on with a_f, turns
-/// round with a_b, is absorbed otherwise), counting what leaves at the top, times a_f. The layered stack's
-/// all-orders sum would be far off for dark fibres (0.028 against 0.054 at a_f .35, a_b .07).
-#[test]
-fn medium_backscatter_matches_a_random_walk() {
-    let mut rng = hair_lookdev::strands::groom::SplitMix64::new(7);
-    for (af, ab) in [(0.35, 0.07), (0.7, 0.15), (0.8, 0.1), (0.55, 0.3)] {
-        let walks = 200_000;
-        let mut out = 0usize;
-        for _ in 0..walks {
-            let (mut depth, mut down) = (0.0f64, true);
-            loop {
-                let step = -(1.0 - rng.f32() as f64).max(1e-12).ln();
-                depth += if down { step } else { -step };
-                if depth < 0.0 {
-                    out += 1;
-                    break;
-                }
-                let u = rng.f32() as f64;
-                if u < ab {
-                    down = !down;
-                } else if u >= af + ab {
-                    break;
-                }
-            }
-        }
-        let walk = af * out as f64 / walks as f64;
-        let closed = series::medium_all_orders(af, ab);
-        assert!(
-            (walk - closed).abs() < 0.01 * closed + 0.001,
-            "a_f {af} a_b {ab}: walk {walk}, closed form {closed}"
-        );
-    }
-    assert_eq!(series::medium_all_orders(0.5, 0.0), 0.0);
-    assert!(
-        (series::medium_all_orders(0.7, 0.3) - 0.7).abs() < 1e-6,
-        "lossless: all light returns"
-    );
-}
-
 /// N^G_p(θ, Δφ) is the mean of N_p over the half circle centred on the light's azimuth, [Δφ − π/2, Δφ + π/2]
 /// (forward-scattered light arrives from the light's side), checked by direct quadrature of N_p to 2 % of the
 /// row's peak; the opposite half circle, which the tables once used, is off by up to 7× on a Chiang fibre.

@@ -5,7 +5,8 @@
 //! - `absorption`: grey σ_a from 0 (lossless) to 3 (dark);
 //! - `width`: the longitudinal roughness β_m, for lobe widths of about 1° to 20° (Chiang: std ≈ 0.726 β_m rad);
 //! - `inclination`: the light's angle to the strands' normal plane, 0° (across the strands) to 89.5° (along them);
-//! - `density`: 300 strands to 6000 (fewer leave no pixel half covered at 64², which the metrics need).
+//! - `density`: 300 strands to 24000 (fewer leave no pixel half covered at 64², which the metrics need; the densest
+//!   show the model's dense limit).
 //!
 //! Each point is a scene written under `<out>/scenes/` (`<sweep>_<value>.scene.ron`) and the suite renders and
 //! compares them with the path tracer, so the outputs are the suite's (`suite.csv`, `suite.md`, `suite.svg`, a
@@ -122,7 +123,7 @@ pub fn sweep_points() -> Vec<(&'static str, f32, String)> {
     for deg in [0.0, 30.0, 60.0, 80.0, 89.5] {
         points.push(("inclination", deg, scene(sigma, beta, deg, strands)));
     }
-    for n in [300u32, 700, 1500, 3000, 6000] {
+    for n in [300u32, 700, 1500, 3000, 6000, 12000, 24000] {
         points.push(("density", n as f32, scene(sigma, beta, light, n)));
     }
     points
