@@ -33,8 +33,9 @@
 //! smaller) and gave front-lit hair half what it gets. The cosine keeps it smooth in φ (no seam in the
 //! real-time image as the light turns). The energy is A_b to 5 % for narrow lobes; wider ones lose energy to the
 //! cos²θ_i/cos²θ_d of the form and to the clipping at θ_i = ±90°: 21–26 % at Chiang's default β = 0.3, about
-//! half at β = 0.6 (measured in `tests/dual_tables.rs`). Normalised exactly it made near-white hair 23–89 % too
-//! bright (A_b is a semi-infinite volume's; docs/physics.md, "Finite hair"), so the loss stays. The printed
+//! half at β = 0.6 (measured in `tests/dual_tables.rs`). Normalised exactly (d'Eon's lobe in θ_i, or this form
+//! divided by its own energy at θ_o) it made near-white hair 23–89 % and 32–57 % too bright (A_b is a
+//! semi-infinite volume's; docs/physics.md, "Finite hair"), so the loss stays. The printed
 //! 2A_b g/(π cos²θ_d) integrates to 8A_b with g in θ_h (erratum 3), and the printed π in F_scatter then
 //! convolves a uniform forward spread (density 1/π over a half circle, total 1) with an azimuthally flat
 //! f_back, which leaves f_back unchanged: no π belongs there. So the printed form weighs backscatter 8× (lit)
