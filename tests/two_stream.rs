@@ -8,14 +8,10 @@ use hair_lookdev::dual::{TableDims, bake_tables};
 use hair_lookdev::fiber::{Absorption, ChiangLobes, FiberModel, FiberParams};
 use std::f32::consts::PI;
 
-/// A Chiang fibre of grey absorption `sigma_a` and roughness 0.3.
+/// A Chiang fibre with the default lobes (β 0.3, α 2°) and grey absorption `sigma_a`.
 fn chiang(sigma_a: f32) -> FiberParams {
     FiberParams {
-        model: FiberModel::Chiang(ChiangLobes {
-            beta_m: 0.3,
-            beta_n: 0.3,
-            alpha_deg: 2.0,
-        }),
+        model: FiberModel::Chiang(ChiangLobes::default()),
         absorption: Absorption::SigmaA(Vec3::splat(sigma_a)),
         ..FiberParams::default()
     }
