@@ -11,7 +11,7 @@
 #import hair::dual_scattering::{hair, shade}
 #import hair::deep_opacity::{hair_count, head_shadows}
 #import hair::cone::{cone_light, cone_deflections}
-#import hair::types::{towards_light, light_falloff}
+#import hair::types::{towards_light, light_falloff, UNKNOWN_DEPTH}
 
 @vertex
 fn vertex(v: Vertex) -> RibbonOut {
@@ -40,12 +40,12 @@ fn fragment(in: RibbonOut) -> @location(0) vec4<f32> {
             continue;
         }
         let a = fiber_angles(in.tangent, wi, wo);
-        var count = vec2<f32>(0.0);
+        var count = vec3<f32>(0.0, 0.0, UNKNOWN_DEPTH);
         if light.power.w > 0.5 {
             count = hair_count(l, in.world_position, wi, in.width);
         }
         let irradiance = light.power.rgb * light_falloff(light.source, in.world_position);
-        var f = shade(a, count.x, count.y);
+        var f = shade(a, count.x, count.y, count.z);
 #ifdef DUAL_CONE_FORWARD
         if light.power.w > 0.5 {
             f += cone_light(l, in.world_position, in.tangent, wo, wi, in.width, count.y, deflections.x, deflections.y);

@@ -1,6 +1,7 @@
 //! Dual-scattering tables: energy, resolution, closed-form accuracy, and stability where methods break.
 
 use glam::Vec3;
+use hair_lookdev::dual::intercept::intercept;
 use hair_lookdev::dual::series;
 use hair_lookdev::dual::tables::{MAX_BACKSCATTER_SHIFT, MAX_BACKSCATTER_WIDTH, lerp_theta};
 use hair_lookdev::dual::{DualTables, ShadowPath, TableDims, Terms, bake_tables, shade};
@@ -280,13 +281,14 @@ fn closed_forms_stay_finite_and_clamped_as_a_f_tends_to_one() {
     }
 }
 
-/// ∫ d_b f_back cos θ_i dω_i against d_b A_b, the normalisation derived in `dual::shading` (the printed form
-/// gives 8 A_b), to first order in the lobe width (A_b and the cos² factor at the lobe's peak θ_h = Δ_b(θ_d)).
-/// The form's cos²θ_i / cos²θ_d factor and the clipping at θ_i = ±90° lose energy as the lobe widens: measured
-/// 3–5 % at β 0.1, 21–26 % at the default β 0.3, 49–54 % at β 0.6 (blond σ_a, θ_o 0.3).
+/// ∫ d_b f_back cos θ_i dω_i against d_b A_b Q/R_∞ (deep hair), the energy the derived form is normalised to
+/// (`dual::shading`, `dual::intercept`), at the lobe's peak θ_h = Δ_b(θ_d): the form is divided by its own
+/// energy at the view, so narrow and wide lobes alike carry it (measured 0.95–0.97 of it at β 0.1, 0.3 and 0.6,
+/// blond σ_a, θ_o 0.3: A_b, Δ_b, σ_b and Q change with θ_d across the lobe). Without that division the cos²θ_i/cos²θ_d factor and the clipping at θ_i = ±90° lost
+/// 3–5 % at β 0.1, 21–26 % at β 0.3 and 49–54 % at β 0.6. The printed form gives 8 A_b.
 #[test]
 fn backscatter_lobe_carries_the_energy_a_b() {
-    for (beta, lo, hi) in [(0.1f32, 0.94, 0.98), (0.3, 0.72, 0.81), (0.6, 0.44, 0.53)] {
+    for beta in [0.1f32, 0.3, 0.6] {
         let t = bake_tables(&chiang(Vec3::new(0.1, 0.15, 0.25), beta), TableDims::default());
         let local = Terms {
             local_backscatter: true,
@@ -314,11 +316,12 @@ fn backscatter_lobe_carries_the_energy_a_b() {
         let delta = lerp_theta(&t.dims, &t.delta_b, theta_o);
         let expect = Vec3::from_array(std::array::from_fn(|c| {
             let (theta_i, theta_d) = (2.0 * delta[c] - theta_o, theta_o - delta[c]);
-            t.d_b * lerp_theta(&t.dims, &t.a_b_paper, theta_d)[c] * (theta_i.cos() / theta_d.cos()).powi(2)
+            let share = intercept(&t.dims, &t.intercept, theta_i, f32::INFINITY)[c];
+            t.d_b * lerp_theta(&t.dims, &t.a_b_paper, theta_d)[c] * share
         }));
         let ratio = e / expect;
         assert!(
-            ratio.min_element() > lo && ratio.max_element() < hi,
+            ratio.min_element() > 0.93 && ratio.max_element() < 1.01,
             "β {beta}: ∫ d_b f_back cos = {e}, d_b A_b = {expect}"
         );
     }

@@ -239,7 +239,9 @@ fn radiance_error(
                     last: maps.span(),
                 };
                 let norm = BackscatterNorm::Derived;
-                let f = shade_in_medium(&tables, (world, tangent, wo), wi, path, march, maps, terms, norm);
+                let behind = maps.hair_behind(world, width);
+                let at = (world, tangent, wo);
+                let f = shade_in_medium(&tables, at, wi, path, march, maps, terms, norm, behind);
                 Some(f.total() * a.theta_i.cos() * irradiance)
             })
             .sum();

@@ -393,7 +393,9 @@ fn any_change_restarts_accumulation() {
         converge(&mut app);
         edit(app.world_mut());
         let mut restarted = false;
-        for _ in 0..200 {
+        // A look's tables bake off the frame (a fraction of a second, more on a loaded machine).
+        let deadline = std::time::Instant::now() + Duration::from_secs(30);
+        while std::time::Instant::now() < deadline {
             app.update();
             if camera(&mut app).0.samples == 1 {
                 restarted = true;

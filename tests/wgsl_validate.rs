@@ -31,7 +31,7 @@ fn main(@location(0) p: vec3<f32>, @location(1) t: vec3<f32>, @location(2) w: f3
     let a = fiber_angles(t, wi, normalize(p));
     let count = hair_count(0u, p, wi, w) + hair_count(1u, p, wi, w) + hair_count(2u, p, wi, w);
     let lit = select(light_falloff(source, p), 0.0, head_blocks(vec4<f32>(0.0, 0.0, 0.0, 0.1), p, wi, source));
-    var f = shade(a, count.x, count.y);
+    var f = shade(a, count.x, count.y, count.z);
 #ifdef DUAL_CONE_FORWARD
     let d = cone_deflections(vec2<u32>(p.xy), 7u);
     f += cone_light(0u, p, t, normalize(p), wi, w, count.y, d.x, d.y);

@@ -4,7 +4,7 @@
 // and the point, each layer's hair spread around its mean position in the layer, and the share of a texel its
 // fibres cover. Twins: `render::dom_twin::layered_count`, `render::dom_twin::LightMaps::shadow_path`.
 
-#import hair::types::{HairUniform, COUNT_SCALE, HEAD_BIAS_TEXELS, map_depth, texel_side, towards_light, head_blocks}
+#import hair::types::{HairUniform, UNKNOWN_DEPTH, COUNT_SCALE, HEAD_BIAS_TEXELS, map_depth, texel_side, towards_light, head_blocks}
 #import hair::dual_scattering::hair
 
 // Per light: the nearest hair depth (pass 1) and the fixed-point layer counts, moments and overlap, 17 words per
@@ -136,27 +136,35 @@ fn own_crossing(l: u32, base: u32, dz: f32, own: f32) -> f32 {
     return min(own, cm.x) * layer_share(vec3<f32>(t), cm.x, cm.y).x;
 }
 
-// The crossing-weighted mean share of the texel its fibres cover: overlap over the layers' total count.
-fn map_coverage(l: u32, base: u32) -> f32 {
+// The texel's count over all its layers: every fibre a ray through it crosses.
+fn map_total(l: u32, base: u32) -> f32 {
     var total = 0.0;
     for (var k = 0u; k < hair.dom_layers; k++) {
         total += map_word(l, base + k);
     }
+    return total;
+}
+
+// The crossing-weighted mean share of the texel its fibres cover: overlap over the layers' total count.
+fn map_coverage(l: u32, base: u32) -> f32 {
+    let total = map_total(l, base);
     let overlap = map_word(l, base + 16u);
     return select(0.0, clamp(overlap / total, 0.0, 1.0), total > 0.0);
 }
 
-// (n, coverage) towards light `l` (unit direction `towards`, `towards_light`) of a point on a fibre `width` wide,
-// read one fibre width towards the light and without the fibre's own crossing (pass 2 counted it at its centre
-// line); (0, 0) outside the map.
-fn hair_count(l: u32, world: vec3<f32>, towards: vec3<f32>, width: f32) -> vec2<f32> {
+// (n, coverage, behind) towards light `l` (unit direction `towards`, `towards_light`) of a point on a fibre
+// `width` wide, read one fibre width towards the light and without the fibre's own crossing (pass 2 counted it
+// at its centre line); `behind` the fibres past the point along the light (the texel's total less n and the
+// fibre). Outside the map (0, 0, UNKNOWN_DEPTH). Twin: `render::dom_twin::LightMaps::{shadow_path, hair_behind}`.
+fn hair_count(l: u32, world: vec3<f32>, towards: vec3<f32>, width: f32) -> vec3<f32> {
     let at = map_point(l, world + towards * width);
     if !at.valid {
-        return vec2<f32>(0.0);
+        return vec3<f32>(0.0, 0.0, UNKNOWN_DEPTH);
     }
     let own = min(width / texel_side(hair.lights[l].texel, at.depth), 1.0);
     let n = layered_count(l, at.base, vec3<f32>(at.dz)).x - own_crossing(l, at.base, at.dz, own);
-    return vec2<f32>(max(n, 0.0), map_coverage(l, at.base));
+    let total = map_total(l, at.base);
+    return vec3<f32>(max(n, 0.0), map_coverage(l, at.base), max(total - n - own, 0.0));
 }
 
 // Whether the head shadows `world` from light l, its maps' `at` there: a sphere exactly, a mesh through the maps

@@ -3,12 +3,13 @@
 // The GPU twin of `dual::shading::shade` and the table look-ups of `dual::tables`.
 // Shader defs: DUAL_LOCAL_BACKSCATTER, DUAL_GLOBAL_FORWARD, DUAL_ALL_ORDERS (the `Terms` switches).
 
-#import hair::types::{PI, MAX_INCLINATION, MIN_VARIANCE, HairUniform}
+#import hair::types::{PI, MAX_INCLINATION, MIN_VARIANCE, MIN_FORM_ENERGY, HairUniform}
 #import hair::fiber::{Angles, gaussian, longitudinal, cos_factor, azimuthal_inclination, wrap_angle}
 
 @group(#{MATERIAL_BIND_GROUP}) @binding(0) var<uniform> hair: HairUniform;
 // `render::luts::pack_tables`: rows over θ (a_f, β_f² channel mean, A_b paper, A_b all orders, Δ_b, σ_b², the
-// forward deflection density's mean, a_f over all orders), then N_p and N^G_p, each [lobe][θ][φ].
+// forward deflection density's mean, a_f over all orders, then the intercept Q(M)/R_∞ at each of the
+// INTERCEPT_DEPTHS), then N_p and N^G_p, each [lobe][θ][φ].
 @group(#{MATERIAL_BIND_GROUP}) @binding(1) var<storage, read> tables: array<vec4<f32>>;
 
 const ROW_A_F: u32 = 0u;
@@ -19,7 +20,13 @@ const ROW_DELTA_B: u32 = 4u;
 const ROW_SIGMA_B_SQ: u32 = 5u;
 const ROW_FORWARD_MEAN: u32 = 6u;
 const ROW_A_F_ALL: u32 = 7u;
-const THETA_ROWS: u32 = 8u;
+const ROW_INTERCEPT: u32 = 8u;
+const THETA_ROWS: u32 = 17u;
+// dual::intercept::INTERCEPT_DEPTHS: 0.25 · 2^d fibres, d = 0 … INTERCEPT_LAST.
+const INTERCEPT_FIRST_DEPTH: f32 = 0.25;
+const INTERCEPT_LAST: u32 = 8u;
+const FORM_NODES: u32 = 16u;
+const FORM_SPAN: f32 = 5.0;
 
 // TableDims::theta_index
 fn theta_index(theta: f32) -> f32 {
@@ -69,8 +76,35 @@ fn fiber_direct(a: Angles) -> vec3<f32> {
     return sum * cos_factor(hair.model, a);
 }
 
-// shading::backscatter: f_back with extra variance `spread`, azimuthal shape (1 + cos φ)/(2π).
-fn backscatter(a: Angles, spread: f32) -> vec3<f32> {
+// intercept::intercept: Q(M)/R_∞ at θ_i with `behind` fibres behind, log-linear in M between the baked depths.
+fn intercept(theta_i: f32, behind: f32) -> vec3<f32> {
+    let x = min(log2(max(behind / INTERCEPT_FIRST_DEPTH, 1.0)), f32(INTERCEPT_LAST));
+    let d = min(u32(floor(x)), INTERCEPT_LAST - 1u);
+    return mix(lerp_theta(ROW_INTERCEPT + d, theta_i), lerp_theta(ROW_INTERCEPT + d + 1u, theta_i), x - f32(d));
+}
+
+// intercept::backscatter_form_energy: ½∫ g(θ_h − Δ, v) cos²θ_i / cos²θ_d dθ_i at the view's θ_o.
+fn form_energy(theta_o: f32, delta: f32, variance: f32) -> f32 {
+    let sd = sqrt(variance);
+    let lo = max(delta - FORM_SPAN * sd, 0.5 * (theta_o - 0.5 * PI));
+    let hi = min(delta + FORM_SPAN * sd, 0.5 * (theta_o + 0.5 * PI));
+    if hi <= lo {
+        return 0.0;
+    }
+    let h = (hi - lo) / f32(FORM_NODES);
+    var sum = 0.0;
+    for (var k = 0u; k < FORM_NODES; k++) {
+        let th = lo + (f32(k) + 0.5) * h;
+        let ci = cos(2.0 * th - theta_o);
+        let cd = cos(theta_o - th);
+        sum += gaussian(th - delta, variance) * ci * ci / (cd * cd);
+    }
+    return sum * h;
+}
+
+// shading::backscatter (derived form): f_back with extra variance `spread`, azimuthal shape (1 + cos φ)/(2π),
+// divided by its own energy at the view and scaled by the intercept of a fibre with `behind` fibres behind it.
+fn backscatter(a: Angles, spread: f32, behind: f32) -> vec3<f32> {
     let theta_d = 0.5 * (a.theta_o - a.theta_i);
 #ifdef DUAL_ALL_ORDERS
     let ab = lerp_theta(ROW_A_B_ALL, theta_d);
@@ -78,15 +112,20 @@ fn backscatter(a: Angles, spread: f32) -> vec3<f32> {
     let ab = lerp_theta(ROW_A_B_PAPER, theta_d);
 #endif
     let delta = lerp_theta(ROW_DELTA_B, theta_d);
-    let var_b = lerp_theta(ROW_SIGMA_B_SQ, theta_d);
+    let var_b = max(lerp_theta(ROW_SIGMA_B_SQ, theta_d) + vec3<f32>(spread), vec3<f32>(MIN_VARIANCE));
     let th = 0.5 * (a.theta_i + a.theta_o);
     let g = vec3<f32>(
-        gaussian(th - delta.x, max(var_b.x + spread, MIN_VARIANCE)),
-        gaussian(th - delta.y, max(var_b.y + spread, MIN_VARIANCE)),
-        gaussian(th - delta.z, max(var_b.z + spread, MIN_VARIANCE)),
+        gaussian(th - delta.x, var_b.x),
+        gaussian(th - delta.y, var_b.y),
+        gaussian(th - delta.z, var_b.z),
     );
+    let energy = max(vec3<f32>(
+        form_energy(a.theta_o, delta.x, var_b.x),
+        form_energy(a.theta_o, delta.y, var_b.y),
+        form_energy(a.theta_o, delta.z, var_b.z),
+    ), vec3<f32>(MIN_FORM_ENERGY));
     let c = cos(theta_d);
-    return ab * g * (1.0 + cos(a.phi)) / (4.0 * PI * c * c);
+    return ab * intercept(a.theta_i, behind) * g * (1.0 + cos(a.phi)) / (4.0 * PI * c * c * energy);
 }
 
 // e^x − 1 without cancellation near 0.
@@ -161,21 +200,22 @@ fn widened_lobes(a: Angles, sigma_f_sq: f32, global: bool) -> vec3<f32> {
     return sum * cos_factor(hair.model, a);
 }
 
-// shading::shade_terms_with with ShadowPath::Count { n, coverage }, summed: F = F_direct + F_scatter, RGB, 1/sr.
+// shading::shade_terms_with with ShadowPath::Count { n, coverage } and `behind` fibres behind the point along the
+// light, summed: F = F_direct + F_scatter, RGB, 1/sr.
 // With DUAL_CONE_FORWARD the fibre's own response to the global forward light is left out here (`hair::cone`
 // adds it from the maps); its local backscatter s T_f d_b f_back^sc stays.
-fn shade(a: Angles, n: f32, coverage: f32) -> vec3<f32> {
+fn shade(a: Angles, n: f32, coverage: f32, behind: f32) -> vec3<f32> {
     let r = resolve(a.theta_i, n, coverage);
     var local_back = vec3<f32>(0.0);
 #ifdef DUAL_LOCAL_BACKSCATTER
-    local_back = hair.d_b * backscatter(a, 0.0);
+    local_back = hair.d_b * backscatter(a, 0.0, behind);
 #endif
     var f = (1.0 - r.s) * (fiber_direct(a) + local_back);
 #ifdef DUAL_GLOBAL_FORWARD
     if r.s > 0.0 {
         var scattered = vec3<f32>(0.0);
 #ifdef DUAL_LOCAL_BACKSCATTER
-        scattered = hair.d_b * backscatter(a, r.sigma_f_sq);
+        scattered = hair.d_b * backscatter(a, r.sigma_f_sq, behind);
 #endif
 #ifndef DUAL_CONE_FORWARD
         scattered += widened_lobes(a, r.sigma_f_sq, true);

@@ -8,6 +8,10 @@ const TAU: f32 = 6.283185307179586;
 const MAX_INCLINATION: f32 = 1.5620696;
 // dual::shading::MIN_VARIANCE.
 const MIN_VARIANCE: f32 = 1e-6;
+// dual::shading::MIN_FORM_ENERGY.
+const MIN_FORM_ENERGY: f32 = 0.1;
+// Fibres behind a point where nothing is known (the CPU's ∞): past the intercept's deepest depth, deep hair.
+const UNKNOWN_DEPTH: f32 = 1.0e6;
 const MAX_LIGHTS: u32 = 3u;
 
 struct GpuLight {

@@ -73,7 +73,7 @@ const CANONICAL: &str = "(
         absorption: SigmaA(({SIGMA}, {SIGMA}, {SIGMA})),
         eta: 1.55,
         d_f: 0.7,
-        d_b: 0.7,
+        d_b: 1.0,
     )),
     camera: (position: (0.0, -0.07, -0.8), target: (0.0, -0.07, 0.0), up: (0.0, 1.0, 0.0), fov_y_deg: 34.0, resolution: (64, 64)),
     lights: [Directional(direction: {LIGHT}, irradiance: (3.0, 3.0, 3.0))],

@@ -285,7 +285,8 @@ pub fn cone_through_medium(
 }
 
 /// Dual's F term by term at a fibre at `p` (unit `tangent`, unit view `wo`) lit from unit `wi` through
-/// `path`, in the hair `medium`: [`shade_terms_with`], and with [`Terms::along_cone`] the forward light along
+/// `path`, with `behind` fibres of hair behind it along the light, in the hair `medium`: [`shade_terms_with`],
+/// and with [`Terms::along_cone`] the forward light along
 /// the cone through the medium ([`cone_through_medium`]). What the real-time renderer shades per light, with
 /// the deep opacity maps as the medium (the CPU twin of `shade` plus `cone_light` in `shaders/hair/`).
 #[allow(clippy::too_many_arguments)]
@@ -298,8 +299,9 @@ pub fn shade_in_medium(
     medium: &impl HairMedium,
     terms: Terms,
     norm: BackscatterNorm,
+    behind: f32,
 ) -> ShadeTerms {
-    let own = shade_terms_with(t, FiberAngles::from_world(tangent, wi, wo), path, terms, norm);
+    let own = shade_terms_with(t, FiberAngles::from_world(tangent, wi, wo), path, terms, norm, behind);
     if !terms.along_cone() {
         return own;
     }

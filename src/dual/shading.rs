@@ -2,12 +2,13 @@
 //!
 //! ```text
 //! s            = clamp(n, 0, 1)                 soft "behind hair" fraction (no popping as lights move)
+//! M            = the fibres behind the point along the light (traced away from it, or the maps' count past it)
 //! T_f          = d_f · exp(−Σ_k −ln a′_f(θ_k))  (or d_f a′_f(θ_i)^n for disciplined hair)
 //! σ_f²         = Σ_k β_f²(θ_k)                  (or n β_f²(θ_i))
 //! f_s^dir      = S(ω_i, ω_o), the fibre itself, N_p from the table
 //! f_s^sc       = Σ_p M_p(θ_i, θ_o; β_p² + σ_f²) N^G_p(θ, φ) × cos factor   (M_p widened, `Fiber::longitudinal_widened`)
-//! f_back^dir   = A_b(θ_d) g(θ_h − Δ_b(θ_d), σ_b²(θ_d))        (1 + cos φ) / (4π cos²θ_d)
-//! f_back^sc    = A_b(θ_d) g(θ_h − Δ_b(θ_d), σ_b²(θ_d) + σ_f²) (1 + cos φ) / (4π cos²θ_d)
+//! f_back^dir   = A_b(θ_d) Q(M)/R_∞ g(θ_h − Δ_b(θ_d), σ_b²(θ_d))        (1 + cos φ) / (4π cos²θ_d E)
+//! f_back^sc    = A_b(θ_d) Q(M)/R_∞ g(θ_h − Δ_b(θ_d), σ_b²(θ_d) + σ_f²) (1 + cos φ) / (4π cos²θ_d E)
 //! F_direct     = (1 − s) (f_s^dir + d_b f_back^dir)
 //! F_scatter    = s · T_f · (f_s^sc + d_b f_back^sc)
 //! L_o          = (F_direct + F_scatter) cos θ_i L_light
@@ -31,11 +32,14 @@
 //! the hair behind the shaded fibre leaves towards the light's side (φ = 0), none of it towards the far
 //! side (φ = π); uniform, it lit back-lit hair from the wrong side (the path tracer's light there is 12–15×
 //! smaller) and gave front-lit hair half what it gets. The cosine keeps it smooth in φ (no seam in the
-//! real-time image as the light turns). The energy is A_b to 5 % for narrow lobes; wider ones lose energy to the
-//! cos²θ_i/cos²θ_d of the form and to the clipping at θ_i = ±90°: 21–26 % at Chiang's default β = 0.3, about
-//! half at β = 0.6 (measured in `tests/dual_tables.rs`). Normalised exactly (d'Eon's lobe in θ_i, or this form
-//! divided by its own energy at θ_o) it made near-white hair 23–89 % and 32–57 % too bright (A_b is a
-//! semi-infinite volume's; docs/physics.md, "Finite hair"), so the loss stays. The printed
+//! real-time image as the light turns). Wider lobes lose energy to the cos²θ_i/cos²θ_d of the form and to the
+//! clipping at θ_i = ±90° (21–26 % at Chiang's default β = 0.3, about half at β = 0.6), so the form is divided
+//! by its own energy at the view, E(θ_o) ([`intercept::backscatter_form_energy`]). And A_b is a semi-infinite
+//! volume's planar flux, which a fibre in finite hair does not receive: its energy is A_b Q(M)/R_∞, the share of
+//! the hair's backscatter a lit fibre with M fibres behind it (along the light, `behind`) intercepts
+//! ([`crate::dual::intercept`]). Divided by E alone, near-white hair was 32–57 % too bright; with Q(M)/R_∞ and
+//! d_b = 1 the traced suite's worst scene went from 16.7 % to 12.6 % (README, "Accuracy"; docs/physics.md,
+//! "Finite hair"). d_b (default 1) stays a dimmer on the whole term. The printed
 //! 2A_b g/(π cos²θ_d) integrates to 8A_b with g in θ_h (erratum 3), and the printed π in F_scatter then
 //! convolves a uniform forward spread (density 1/π over a half circle, total 1) with an azimuthally flat
 //! f_back, which leaves f_back unchanged: no π belongs there. So the printed form weighs backscatter 8× (lit)
@@ -53,6 +57,7 @@
 use glam::Vec3;
 use std::f32::consts::PI;
 
+use super::intercept;
 use super::tables::{DualTables, lerp_theta, lerp_theta_phi};
 use crate::fiber::cross_section::N_LOBES;
 use crate::fiber::frame::FiberAngles;
@@ -60,6 +65,9 @@ use crate::fiber::marschner::gaussian;
 
 /// Smallest variance a shading Gaussian is evaluated with (radians²): keeps β → 0 finite (a 0.06° spike).
 pub const MIN_VARIANCE: f32 = 1e-6;
+/// f_back's form is divided by at most 1/this of its energy: at grazing views (θ_o → 90°) the energy goes to 0
+/// with the cos²θ_i of the light it would need, and the division must not blow up there.
+pub const MIN_FORM_ENERGY: f32 = 0.1;
 
 /// What the light went through on its way to the shaded point (read from deep opacity maps or traced).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -235,16 +243,19 @@ pub fn received(t: &DualTables, path: ShadowPath, theta_i: f32, terms: Terms) ->
 /// The form of the local backscatter f_back.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BackscatterNorm {
-    /// (1 + cos φ) A_b g / (4π cos²θ_d), whose integral over ω_i is A_b (the module doc): the default, and
-    /// the GPU's.
+    /// (1 + cos φ) A_b Q(M)/R_∞ g / (4π cos²θ_d E(θ_o)), whose integral over ω_i is A_b Q(M)/R_∞ (the module
+    /// doc): the default, and the GPU's.
     Derived,
     /// As printed in the paper: 2A_b g/(π cos²θ_d), azimuthally uniform, with the extra π in F_scatter: 8× a
     /// uniform derived f_back where lit and 8π× behind hair. For measuring the paper's published form.
     Printed,
 }
 
-/// f_back with extra variance `spread`, per channel (table look-ups at θ_d), in the given form.
-fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32, norm: BackscatterNorm) -> Vec3 {
+/// f_back with extra variance `spread`, per channel (table look-ups at θ_d), in the given form, at a fibre with
+/// `behind` fibres of hair behind it along the light (∞ where unknown). The derived form is divided by its own
+/// energy at the view (`intercept::backscatter_form_energy`) and scaled by the share Q(M)/R_∞ of the hair's
+/// backscatter such a fibre intercepts (`intercept::intercept`), so its energy is A_b Q(M)/R_∞.
+fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32, norm: BackscatterNorm, behind: f32) -> Vec3 {
     let theta_d = a.theta_d();
     let ab = lerp_theta(
         &t.dims,
@@ -258,14 +269,18 @@ fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32, norm: 
     let delta = lerp_theta(&t.dims, &t.delta_b, theta_d);
     let var = lerp_theta(&t.dims, &t.sigma_b2, theta_d);
     let th = a.theta_h();
-    let g = Vec3::from_array(std::array::from_fn(|c| {
-        gaussian(th - delta[c], (var[c] + spread).max(MIN_VARIANCE))
-    }));
-    let shape = match norm {
-        BackscatterNorm::Derived => (1.0 + a.phi.cos()) / (4.0 * PI),
-        BackscatterNorm::Printed => 2.0 / PI,
-    };
-    ab * g * shape / theta_d.cos().powi(2)
+    let variance = (var + Vec3::splat(spread)).max(Vec3::splat(MIN_VARIANCE));
+    let g = Vec3::from_array(std::array::from_fn(|c| gaussian(th - delta[c], variance[c])));
+    match norm {
+        BackscatterNorm::Derived => {
+            let energy = Vec3::from_array(std::array::from_fn(|c| {
+                intercept::backscatter_form_energy(a.theta_o, delta[c], variance[c]).max(MIN_FORM_ENERGY)
+            }));
+            let share = intercept::intercept(&t.dims, &t.intercept, a.theta_i, behind);
+            ab * share * g * (1.0 + a.phi.cos()) / (4.0 * PI * theta_d.cos().powi(2) * energy)
+        }
+        BackscatterNorm::Printed => ab * g * 2.0 / (PI * theta_d.cos().powi(2)),
+    }
 }
 
 /// Σ_p M_p(θ_i, θ_o; β_p² + σ_f²) N_p(θ, φ) × cos factor (1/sr, RGB): the fibre's lobes with their longitudinal
@@ -328,16 +343,18 @@ pub fn shade(t: &DualTables, a: FiberAngles, path: ShadowPath, terms: Terms) -> 
 
 /// [`shade`], term by term.
 pub fn shade_terms(t: &DualTables, a: FiberAngles, path: ShadowPath, terms: Terms) -> ShadeTerms {
-    shade_terms_with(t, a, path, terms, BackscatterNorm::Derived)
+    shade_terms_with(t, a, path, terms, BackscatterNorm::Derived, f32::INFINITY)
 }
 
-/// [`shade_terms`] with f_back in the given form.
+/// [`shade_terms`] with f_back in the given form, at a fibre with `behind` fibres of hair behind it along the
+/// light (∞: semi-infinite hair, as [`shade_terms`] takes it).
 pub fn shade_terms_with(
     t: &DualTables,
     a: FiberAngles,
     path: ShadowPath,
     terms: Terms,
     norm: BackscatterNorm,
+    behind: f32,
 ) -> ShadeTerms {
     let (s, tf, sigma_f2) = resolve(t, path, a.theta_i, terms);
     let direct = t.fiber_eval(a);
@@ -345,7 +362,7 @@ pub fn shade_terms_with(
     let mut out = ShadeTerms {
         direct: (1.0 - s) * direct,
         lit_multiple: if local {
-            (1.0 - s) * t.d_b * backscatter(t, terms, a, 0.0, norm)
+            (1.0 - s) * t.d_b * backscatter(t, terms, a, 0.0, norm, behind)
         } else {
             Vec3::ZERO
         },
@@ -357,7 +374,7 @@ pub fn shade_terms_with(
         }
         if local {
             let pi = if norm == BackscatterNorm::Printed { PI } else { 1.0 };
-            out.shadowed_back = s * tf * t.d_b * pi * backscatter(t, terms, a, sigma_f2, norm);
+            out.shadowed_back = s * tf * t.d_b * pi * backscatter(t, terms, a, sigma_f2, norm, behind);
         }
     }
     out

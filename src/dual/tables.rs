@@ -117,6 +117,10 @@ pub struct DualTables {
     /// φ read as |δ| (splatted over RGB): the cone's deflection density widened by the crossings before
     /// ([`super::neighbours::spread_weight`]).
     pub deflection_spread: Vec<Vec<Vec3>>,
+    /// Q(M)/R_∞ per depth of [`super::intercept::INTERCEPT_DEPTHS`], each over θ_i: the share of the hair's
+    /// backscatter a lit fibre with M fibres behind it intercepts, against the semi-infinite A_b
+    /// ([`super::intercept`]).
+    pub intercept: Vec<Vec<Vec3>>,
 }
 
 /// One channel's inputs to the backscatter closed forms (a_f, a_b clamped to [`MAX_ATTENUATION`]).
@@ -304,6 +308,7 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
         azimuthal: [Vec::new(), Vec::new(), Vec::new(), Vec::new()],
         forward_density_mean: Vec::new(),
         deflection_spread: Vec::new(),
+        intercept: super::intercept::bake_intercept(&dims, &azimuthal),
     };
     for k in 0..n {
         let theta = dims.theta_at(k);

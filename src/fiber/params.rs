@@ -25,8 +25,9 @@ pub struct FiberParams {
     /// Forward-scattering density factor d_f (unitless, [0, 1]; the paper uses 0.7).
     #[serde(default = "default_density")]
     pub d_f: f32,
-    /// Backward-scattering density factor d_b (unitless, [0, 1]; the paper uses 0.7).
-    #[serde(default = "default_density")]
+    /// Backward-scattering density factor d_b (unitless, [0, 1]): a dimmer on the local backscatter. 1 is the
+    /// model as derived, whose finite-hair intercept (`dual::intercept`) stands for what the paper's 0.7 did.
+    #[serde(default = "default_backscatter_density")]
     pub d_b: f32,
 }
 
@@ -35,6 +36,9 @@ fn default_eta() -> f32 {
 }
 fn default_density() -> f32 {
     0.7
+}
+fn default_backscatter_density() -> f32 {
+    1.0
 }
 
 /// The single-fibre scattering model and the parameters only it uses.
@@ -294,7 +298,7 @@ impl Default for FiberParams {
             absorption: Absorption::SigmaA(Vec3::new(0.15, 0.2, 0.3)),
             eta: default_eta(),
             d_f: default_density(),
-            d_b: default_density(),
+            d_b: default_backscatter_density(),
         }
     }
 }

@@ -5,7 +5,9 @@
 //! crossed fibre's own light inclination θ_k = asin(ω_i · u_k) — the paper's definition of T_f and σ_f², with
 //! no deep-opacity-map discretisation — then shades term by term with
 //! [`crate::dual::shading::shade_terms_with`] (`ShadowPath::Accumulated`): `L = Σ_lights F(ω_i, ω_o) cos θ_i E`. Single scattering is [`Terms::SINGLE`] of the same shading: the fibre
-//! alone (far field from the tables) where the shadow ray is clear, nothing behind hair. Background radiance
+//! alone (far field from the tables) where the shadow ray is clear, nothing behind hair. The local backscatter
+//! takes the depth of hair behind the fibre (`dual::intercept`) from one more ray, traced away from the light
+//! (the maps: the texel's count past the point). Background radiance
 //! is seen by camera rays only (neither method models environment light on the hair).
 //!
 //! With [`OfflineDual::voxel_grid`] the shadow paths come from the paper's precomputed grid instead
@@ -198,10 +200,19 @@ impl Integrator for OfflineDual {
                         first: fibre.r0 + fibre.r1,
                         last: maps.span(),
                     };
-                    neighbours::shade_in_medium(&self.tables, at, wi, path, march, maps, self.terms, self.norm)
+                    let behind = maps.hair_behind(p, fibre.r0 + fibre.r1);
+                    let (terms, norm) = (self.terms, self.norm);
+                    neighbours::shade_in_medium(&self.tables, at, wi, path, march, maps, terms, norm, behind)
                 }
                 None => {
-                    let own = shade_terms_with(&self.tables, a, path, self.terms, self.norm);
+                    let behind = if self.terms.local_backscatter && self.norm == BackscatterNorm::Derived {
+                        rays += 1;
+                        let away = Ray { origin: p, dir: -wi };
+                        trace_sums(bvh, &self.tables, self.terms, &away, f32::INFINITY, hit.segment).n
+                    } else {
+                        f32::INFINITY
+                    };
+                    let own = shade_terms_with(&self.tables, a, path, self.terms, self.norm, behind);
                     if self.terms.along_cone() {
                         let (light, traced) = self.cone_sample(scene, at, wi, dist, hit.segment, rng);
                         rays += traced;

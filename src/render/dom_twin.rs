@@ -278,16 +278,31 @@ impl LightMaps {
     /// expected crossing there (its texel share, min(1, width in texels)) is taken out of its layer's share.
     /// Nothing outside the map (or behind a point light).
     pub fn shadow_path(&self, world: Vec3, width: f32) -> ShadowPath {
-        let Some(texel) = self.texel_of(world + self.source.towards(world) * width) else {
-            return ShadowPath::poisson(0.0);
-        };
+        self.lookup(world, width)
+            .map_or(ShadowPath::poisson(0.0), |(texel, n, _)| texel.path(n))
+    }
+
+    /// The fibres behind the same point along the light (away from it), for the local backscatter's depth
+    /// of hair: the texel's total count less [`LightMaps::shadow_path`]'s n and the fibre itself; ∞ outside
+    /// the map (nothing known, so the semi-infinite volume).
+    pub fn hair_behind(&self, world: Vec3, width: f32) -> f32 {
+        self.lookup(world, width).map_or(f32::INFINITY, |(texel, n, own)| {
+            let total: f32 = texel.counts[..texel.ends.len()].iter().sum();
+            (total - n - own).max(0.0)
+        })
+    }
+
+    /// The texel one fibre width towards the light from `world`, the count n in front of the point without
+    /// the fibre's own crossing, and that fibre's texel share.
+    fn lookup(&self, world: Vec3, width: f32) -> Option<(Texel<'_>, f32, f32)> {
+        let texel = self.texel_of(world + self.source.towards(world) * width)?;
         let mut n = texel.count(texel.dz);
+        let own = (width / self.view.texel_at(texel.depth)).min(1.0);
         let (k, t) = layer_position(texel.dz, texel.ends);
         if texel.dz >= 0.0 && texel.counts[k] > 0.0 {
-            let own = (width / self.view.texel_at(texel.depth)).min(1.0);
             n -= own.min(texel.counts[k]) * layer_share(t, texel.counts[k], texel.moments[k]);
         }
-        texel.path(n)
+        Some((texel, n, own))
     }
 
     /// The scene-unit depth of the hair along the light (the maps' view box).

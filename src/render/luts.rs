@@ -14,8 +14,8 @@ use crate::fiber::cross_section::N_LOBES;
 use crate::fiber::{Fiber, FiberParams};
 
 /// Rows over θ ahead of the azimuthal tables: a_f, β_f² (channel mean, in x), A_b paper, A_b all orders, Δ_b, σ_b²,
-/// the forward deflection density's mean, a_f over all orders.
-pub const THETA_ROWS: usize = 8;
+/// the forward deflection density's mean, a_f over all orders, then the intercept at each baked depth.
+pub const THETA_ROWS: usize = 8 + crate::dual::intercept::INTERCEPT_DEPTHS.len();
 
 /// The packed buffer: `THETA_ROWS × n_θ` rows, then N_p and N^G_p as `[lobe][θ][φ]`, then the cone's w_k as
 /// `[k − 2][θ][φ]`, one vec4 (rgb, 0) each.
@@ -32,7 +32,10 @@ pub fn pack_tables(t: &DualTables) -> Vec<[f32; 4]> {
         &t.sigma_b2,
         &t.forward_density_mean,
         &t.a_f_all_orders,
-    ] {
+    ]
+    .into_iter()
+    .chain(&t.intercept)
+    {
         out.extend(row.iter().map(|x| v(*x)));
     }
     for table in t
@@ -183,11 +186,12 @@ mod tests {
         let packed = pack_tables(&t);
         let spreads = crate::dual::neighbours::SPREAD_CROSSINGS - 1;
         assert_eq!(packed.len(), THETA_ROWS * 8 + (2 * N_LOBES + spreads) * 8 * 6);
-        // a_f row first, σ_b² the sixth, a_f over all orders last among the θ rows (`ROW_*` in
+        // a_f row first, σ_b² the sixth, a_f over all orders the eighth, then the intercept's depths (`ROW_*` in
         // shaders/hair/dual_scattering.wgsl), then N_1 (TT) at its [lobe][θ][φ] offset.
         assert_eq!(packed[3][..3], t.a_f[3].to_array());
         assert_eq!(packed[5 * 8 + 2][..3], t.sigma_b2[2].to_array());
         assert_eq!(packed[7 * 8 + 4][..3], t.a_f_all_orders[4].to_array());
+        assert_eq!(packed[(8 + 3) * 8 + 6][..3], t.intercept[3][6].to_array());
         assert_eq!(
             packed[THETA_ROWS * 8 + 8 * 6 + 2 * 6 + 1][..3],
             t.azimuthal[1][2 * 6 + 1].to_array()
