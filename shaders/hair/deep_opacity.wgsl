@@ -145,9 +145,9 @@ fn map_total(l: u32, base: u32) -> f32 {
     return total;
 }
 
-// The crossing-weighted mean share of the texel its fibres cover: overlap over the layers' total count.
-fn map_coverage(l: u32, base: u32) -> f32 {
-    let total = map_total(l, base);
+// The crossing-weighted mean share of the texel its fibres cover: overlap over the layers' `total` count
+// (`map_total`). Twin: `render::dom_twin::mean_coverage`.
+fn map_coverage(l: u32, base: u32, total: f32) -> f32 {
     let overlap = map_word(l, base + 16u);
     return select(0.0, clamp(overlap / total, 0.0, 1.0), total > 0.0);
 }
@@ -164,7 +164,7 @@ fn hair_count(l: u32, world: vec3<f32>, towards: vec3<f32>, width: f32) -> vec3<
     let own = min(width / texel_side(hair.lights[l].texel, at.depth), 1.0);
     let n = layered_count(l, at.base, vec3<f32>(at.dz)).x - own_crossing(l, at.base, at.dz, own);
     let total = map_total(l, at.base);
-    return vec3<f32>(max(n, 0.0), map_coverage(l, at.base), max(total - n - own, 0.0));
+    return vec3<f32>(max(n, 0.0), map_coverage(l, at.base, total), max(total - n - own, 0.0));
 }
 
 // Whether the head shadows `world` from light l, its maps' `at` there: a sphere exactly, a mesh through the maps

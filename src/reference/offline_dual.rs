@@ -207,8 +207,9 @@ impl Integrator for OfflineDual {
                 None => {
                     let behind = if self.terms.local_backscatter && self.norm == BackscatterNorm::Derived {
                         rays += 1;
-                        let away = Ray { origin: p, dir: -wi };
-                        trace_sums(bvh, &self.tables, self.terms, &away, f32::INFINITY, hit.segment).n
+                        let (away, mut behind) = (Ray { origin: p, dir: -wi }, 0.0);
+                        bvh.for_each_crossing(&away, f32::INFINITY, hit.segment, |_| behind += 1.0);
+                        behind
                     } else {
                         f32::INFINITY
                     };

@@ -286,10 +286,8 @@ impl LightMaps {
     /// of hair: the texel's total count less [`LightMaps::shadow_path`]'s n and the fibre itself; ∞ outside
     /// the map (nothing known, so the semi-infinite volume).
     pub fn hair_behind(&self, world: Vec3, width: f32) -> f32 {
-        self.lookup(world, width).map_or(f32::INFINITY, |(texel, n, own)| {
-            let total: f32 = texel.counts[..texel.ends.len()].iter().sum();
-            (total - n - own).max(0.0)
-        })
+        self.lookup(world, width)
+            .map_or(f32::INFINITY, |(texel, n, own)| (texel.total() - n - own).max(0.0))
     }
 
     /// The texel one fibre width towards the light from `world`, the count n in front of the point without
@@ -354,11 +352,16 @@ impl Texel<'_> {
         layered_count(dz, &self.counts[..l], &self.moments[..l], self.ends)
     }
 
+    /// The count over all the layers in use: every fibre a ray through the texel crosses.
+    fn total(&self) -> f32 {
+        self.counts[..self.ends.len()].iter().sum()
+    }
+
     /// The shadow path of `n` crossings of this texel's fibres.
     fn path(&self, n: f32) -> ShadowPath {
         ShadowPath::Count {
             n: n.max(0.0),
-            coverage: mean_coverage(self.overlap, self.counts[..self.ends.len()].iter().sum()),
+            coverage: mean_coverage(self.overlap, self.total()),
         }
     }
 }
