@@ -1,8 +1,9 @@
 //! Dual-scattering tables: energy, resolution, closed-form accuracy, and stability where methods break.
 
 use glam::Vec3;
-use hair_lookdev::dual::intercept::intercept;
+use hair_lookdev::dual::intercept::{backscatter_form_energy, intercept};
 use hair_lookdev::dual::series;
+use hair_lookdev::dual::shading::{BackscatterNorm, PRINTED_FINITE_HAIR, shade_terms_with};
 use hair_lookdev::dual::tables::{MAX_BACKSCATTER_SHIFT, MAX_BACKSCATTER_WIDTH, lerp_theta};
 use hair_lookdev::dual::{DualTables, ShadowPath, TableDims, Terms, bake_tables, shade};
 use hair_lookdev::fiber::frame::FiberAngles;
@@ -285,7 +286,8 @@ fn closed_forms_stay_finite_and_clamped_as_a_f_tends_to_one() {
 /// (`dual::shading`, `dual::intercept`), at the lobe's peak θ_h = Δ_b(θ_d): the form is divided by its own
 /// energy at the view, so narrow and wide lobes alike carry it (measured 0.95–0.97 of it at β 0.1, 0.3 and 0.6,
 /// blond σ_a, θ_o 0.3: A_b, Δ_b, σ_b and Q change with θ_d across the lobe). Without that division the cos²θ_i/cos²θ_d factor and the clipping at θ_i = ±90° lost
-/// 3–5 % at β 0.1, 21–26 % at β 0.3 and 49–54 % at β 0.6. The printed form gives 8 A_b.
+/// 3–5 % at β 0.1, 21–26 % at β 0.3 and 49–54 % at β 0.6. The printed form (not divided by its energy E, and
+/// with the paper's 0.7 × the look's d_b, `PRINTED_FINITE_HAIR`) gives 8 · 0.7 d_b A_b E.
 #[test]
 fn backscatter_lobe_carries_the_energy_a_b() {
     for beta in [0.1f32, 0.3, 0.6] {
@@ -298,7 +300,8 @@ fn backscatter_lobe_carries_the_energy_a_b() {
         };
         let theta_o = 0.3f32;
         let q = hair_lookdev::fiber::quadrature::gauss_legendre(200);
-        let mut e = Vec3::ZERO;
+        let (mut derived, mut printed) = (Vec3::ZERO, Vec3::ZERO);
+        let clear = ShadowPath::poisson(0.0);
         for n in &q {
             let ti = n.x * FRAC_PI_2;
             for j in 0..90 {
@@ -308,21 +311,37 @@ fn backscatter_lobe_carries_the_energy_a_b() {
                     theta_o,
                     phi,
                 };
-                let back = shade(&t, a, ShadowPath::poisson(0.0), local)
-                    - shade(&t, a, ShadowPath::poisson(0.0), Terms::SINGLE);
-                e += back * (n.w * FRAC_PI_2 * 2.0 * PI / 90.0 * ti.cos().powi(2));
+                let w = n.w * FRAC_PI_2 * 2.0 * PI / 90.0 * ti.cos().powi(2);
+                derived +=
+                    shade_terms_with(&t, a, clear, local, BackscatterNorm::Derived, f32::INFINITY).lit_multiple * w;
+                printed +=
+                    shade_terms_with(&t, a, clear, local, BackscatterNorm::Printed, f32::INFINITY).lit_multiple * w;
             }
         }
-        let delta = lerp_theta(&t.dims, &t.delta_b, theta_o);
-        let expect = Vec3::from_array(std::array::from_fn(|c| {
+        let (delta, var) = (
+            lerp_theta(&t.dims, &t.delta_b, theta_o),
+            lerp_theta(&t.dims, &t.sigma_b2, theta_o),
+        );
+        let peak = |c: usize| {
             let (theta_i, theta_d) = (2.0 * delta[c] - theta_o, theta_o - delta[c]);
-            let share = intercept(&t.dims, &t.intercept, theta_i, f32::INFINITY)[c];
-            t.d_b * lerp_theta(&t.dims, &t.a_b_paper, theta_d)[c] * share
+            (theta_i, t.d_b * lerp_theta(&t.dims, &t.a_b_paper, theta_d)[c])
+        };
+        let expect = Vec3::from_array(std::array::from_fn(|c| {
+            let (theta_i, ab) = peak(c);
+            ab * intercept(&t.dims, &t.intercept, theta_i, f32::INFINITY)[c]
         }));
-        let ratio = e / expect;
+        let ratio = derived / expect;
         assert!(
             ratio.min_element() > 0.93 && ratio.max_element() < 1.01,
-            "β {beta}: ∫ d_b f_back cos = {e}, d_b A_b = {expect}"
+            "β {beta}: ∫ d_b f_back cos = {derived}, d_b A_b = {expect}"
+        );
+        let expect = Vec3::from_array(std::array::from_fn(|c| {
+            8.0 * PRINTED_FINITE_HAIR * peak(c).1 * backscatter_form_energy(theta_o, delta[c], var[c])
+        }));
+        let ratio = printed / expect;
+        assert!(
+            ratio.min_element() > 0.93 && ratio.max_element() < 1.01,
+            "β {beta}: printed ∫ d_b f_back cos = {printed}, 8 · 0.7 d_b A_b E = {expect}"
         );
     }
 }

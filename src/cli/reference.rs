@@ -76,7 +76,8 @@ pub struct ReferenceArgs {
     /// Path tracer: bounces before Russian roulette may end a path.
     #[arg(long, default_value_t = 32)]
     pub rr_depth: u32,
-    /// Dual: the paper's printed f_back normalisation (2/π, and π in F_scatter) instead of the derived 1/(4π).
+    /// Dual: the paper's printed f_back normalisation (2/π, and π in F_scatter, with d_b 0.7 × the look's) instead
+    /// of the derived 1/(4π).
     #[arg(long)]
     pub printed_backscatter: bool,
     /// Dual-grid: cell size of the voxel grid, metres.

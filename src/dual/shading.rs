@@ -68,6 +68,10 @@ pub const MIN_VARIANCE: f32 = 1e-6;
 /// f_back's form is divided by at most 1/this of its energy: at grazing views (θ_o → 90°) the energy goes to 0
 /// with the cos²θ_i of the light it would need, and the division must not blow up there.
 pub const MIN_FORM_ENERGY: f32 = 0.1;
+/// The printed form's stand-in for finite hair: the paper's d_b = 0.7, which the derived form replaces by
+/// Q(M)/R_∞ (with d_b 1 by default). The printed form takes 0.7 × the look's d_b, so that the default look shades
+/// it as the paper does and the slider still dims it.
+pub const PRINTED_FINITE_HAIR: f32 = 0.7;
 
 /// What the light went through on its way to the shaded point (read from deep opacity maps or traced).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -247,7 +251,8 @@ pub enum BackscatterNorm {
     /// doc): the default, and the GPU's.
     Derived,
     /// As printed in the paper: 2A_b g/(π cos²θ_d), azimuthally uniform, with the extra π in F_scatter: 8× a
-    /// uniform derived f_back where lit and 8π× behind hair. For measuring the paper's published form.
+    /// uniform derived f_back where lit and 8π× behind hair; its d_b is the paper's 0.7 × the look's
+    /// ([`PRINTED_FINITE_HAIR`]). For measuring the paper's published form.
     Printed,
 }
 
@@ -279,7 +284,7 @@ fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32, norm: 
             let share = intercept::intercept(&t.dims, &t.intercept, a.theta_i, behind);
             ab * share * g * (1.0 + a.phi.cos()) / (4.0 * PI * theta_d.cos().powi(2) * energy)
         }
-        BackscatterNorm::Printed => ab * g * 2.0 / (PI * theta_d.cos().powi(2)),
+        BackscatterNorm::Printed => PRINTED_FINITE_HAIR * ab * g * 2.0 / (PI * theta_d.cos().powi(2)),
     }
 }
 
