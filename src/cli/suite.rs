@@ -33,8 +33,8 @@ pub enum SuiteMethod {
     Dual,
     /// Offline dual with the paper's straight-ray global term (`reference --method dual-straight`).
     DualStraight,
-    /// Offline dual scattering in the paper's published form: its printed f_back normalisation, A_1 + A_3 and
-    /// the straight-ray global term.
+    /// Offline dual scattering in the paper's published form: its printed f_back normalisation (with the paper's
+    /// d_b 0.7 × the look's), A_1 + A_3 and the straight-ray global term.
     DualPrinted,
     /// Offline dual scattering with the paper's voxel grid of shadow paths (0.5 cm cells).
     DualGrid,
