@@ -22,6 +22,16 @@ pub struct BenchArgs {
     pub map_resolutions: Vec<u32>,
 }
 
+/// A warning to print after a figure that is the difference of two frame times (a pass's frame minus the empty
+/// frame) when it is not positive: the frames' noise is larger than the pass, so it and its ratio mean nothing.
+fn unresolved(difference_ms: f32) -> &'static str {
+    if difference_ms > 0.0 {
+        ""
+    } else {
+        " (unresolved: the empty frame's noise exceeds the pass; raise --frames or --rounds)"
+    }
+}
+
 /// Runs the measurement and prints the figures and ratios.
 pub fn run(args: &BenchArgs) -> Result<(), RenderError> {
     let request = match &args.scene {
@@ -39,12 +49,16 @@ pub fn run(args: &BenchArgs) -> Result<(), RenderError> {
     println!("frame_single_ms: {:.2}", c.single_ms);
     println!("frame_straight_ms: {:.2}", c.straight_ms);
     println!("frame_every_deflection_ms: {:.2}", c.every_deflection_ms);
-    println!("depth_pass_ms: {:.2}", c.depth_pass_ms);
-    println!("rebuild_ms: {:.2}", c.rebuild_ms);
+    println!("depth_pass_ms: {:.2}{}", c.depth_pass_ms, unresolved(c.depth_pass_ms));
+    println!("rebuild_ms: {:.2}{}", c.rebuild_ms, unresolved(c.rebuild_ms));
     println!("dual_over_single: {:.3}", c.dual_over_single);
     println!("dual_over_straight: {:.3}", c.dual_over_straight);
     println!("every_deflection_over_dual: {:.3}", c.every_deflection_over_dual);
-    println!("rebuild_over_depth_pass: {:.3}", c.rebuild_over_depth_pass);
+    println!(
+        "rebuild_over_depth_pass: {:.3}{}",
+        c.rebuild_over_depth_pass,
+        unresolved(c.depth_pass_ms.min(c.rebuild_ms))
+    );
     println!("idle_frames_bakes: {}", c.idle_bakes);
     println!("idle_frames_rebuilds: {}", c.idle_rebuilds);
     println!("converged_frame_ms: {:.2}", c.converged_ms);
@@ -62,12 +76,26 @@ pub fn run(args: &BenchArgs) -> Result<(), RenderError> {
     );
     for r in measure_rebuilds(&request, &args.map_resolutions, args.frames, args.rounds)? {
         println!(
-            "rebuild_at_{0}: depth pass {1:.2} ms, rebuild {2:.2} ms ({3:.3}x)",
+            "rebuild_at_{0}: depth pass {1:.2} ms, rebuild {2:.2} ms ({3:.3}x){4}",
             r.resolution,
             r.depth_pass_ms,
             r.rebuild_ms,
-            r.rebuild_ms / r.depth_pass_ms.max(1e-3)
+            r.rebuild_ms / r.depth_pass_ms.max(1e-3),
+            unresolved(r.depth_pass_ms.min(r.rebuild_ms))
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::unresolved;
+
+    /// A pass measured as a positive difference prints bare; zero or negative (noise) is flagged, not shown as a cost.
+    #[test]
+    fn a_difference_below_the_noise_is_flagged() {
+        assert_eq!(unresolved(12.5), "");
+        assert!(unresolved(0.0).contains("unresolved"));
+        assert!(unresolved(-728.8).contains("--frames"));
+    }
 }
