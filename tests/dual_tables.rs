@@ -326,23 +326,23 @@ fn backscatter_lobe_carries_the_energy_a_b() {
             let (theta_i, theta_d) = (2.0 * delta[c] - theta_o, theta_o - delta[c]);
             (theta_i, t.d_b * lerp_theta(&t.dims, &t.a_b_paper, theta_d)[c])
         };
-        let expect = Vec3::from_array(std::array::from_fn(|c| {
+        let derived_expect = Vec3::from_array(std::array::from_fn(|c| {
             let (theta_i, ab) = peak(c);
             ab * intercept(&t.dims, &t.intercept, theta_i, f32::INFINITY)[c]
         }));
-        let ratio = derived / expect;
-        assert!(
-            ratio.min_element() > 0.93 && ratio.max_element() < 1.01,
-            "β {beta}: ∫ d_b f_back cos = {derived}, d_b A_b = {expect}"
-        );
-        let expect = Vec3::from_array(std::array::from_fn(|c| {
+        let printed_expect = Vec3::from_array(std::array::from_fn(|c| {
             8.0 * PRINTED_FINITE_HAIR * peak(c).1 * backscatter_form_energy(theta_o, delta[c], var[c])
         }));
-        let ratio = printed / expect;
-        assert!(
-            ratio.min_element() > 0.93 && ratio.max_element() < 1.01,
-            "β {beta}: printed ∫ d_b f_back cos = {printed}, 8 · 0.7 d_b A_b E = {expect}"
-        );
+        for (form, got, expect) in [
+            ("derived, against d_b A_b Q/R_∞", derived, derived_expect),
+            ("printed, against 8 · 0.7 d_b A_b E", printed, printed_expect),
+        ] {
+            let ratio = got / expect;
+            assert!(
+                ratio.min_element() > 0.93 && ratio.max_element() < 1.01,
+                "β {beta}, {form}: ∫ d_b f_back cos = {got}, expected {expect}"
+            );
+        }
     }
 }
 
