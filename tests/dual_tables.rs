@@ -1,8 +1,7 @@
 //! Dual-scattering tables: energy, resolution, closed-form accuracy, and stability where methods break.
 
 use glam::Vec3;
-use hair_lookdev::dual::form_energy::form_energy;
-use hair_lookdev::dual::intercept::intercept;
+use hair_lookdev::dual::intercept::{backscatter_form_energy, intercept};
 use hair_lookdev::dual::series;
 use hair_lookdev::dual::shading::{BackscatterNorm, PRINTED_FINITE_HAIR, shade_terms_with};
 use hair_lookdev::dual::tables::{MAX_BACKSCATTER_SHIFT, MAX_BACKSCATTER_WIDTH, lerp_theta};
@@ -332,7 +331,7 @@ fn backscatter_lobe_carries_the_energy_a_b() {
             ab * intercept(&t.dims, &t.intercept, theta_i, f32::INFINITY)[c]
         }));
         let printed_expect = Vec3::from_array(std::array::from_fn(|c| {
-            8.0 * PRINTED_FINITE_HAIR * peak(c).1 * form_energy(theta_o, delta[c], var[c])
+            8.0 * PRINTED_FINITE_HAIR * peak(c).1 * backscatter_form_energy(theta_o, delta[c], var[c])
         }));
         for (form, got, expect) in [
             ("derived, against d_b A_b Q/R_∞", derived, derived_expect),

@@ -161,9 +161,7 @@ fn wgsl_const(source: &str, name: &str) -> f64 {
 /// The constants the shaders repeat from Rust (WGSL cannot import them) equal their Rust twins.
 #[test]
 fn shader_constants_equal_their_rust_twins() {
-    use hair_lookdev::dual::form_energy as form;
     use hair_lookdev::dual::neighbours::{CONE_DEFLECTIONS, CONE_OPAQUE_DEPTH, CONE_STEPS, SPREAD_CROSSINGS};
-    use hair_lookdev::dual::tables::MAX_BACKSCATTER_SHIFT;
     use hair_lookdev::render::deep_opacity::{COUNT_SCALE, HEAD_BIAS_TEXELS, NO_HAIR_DEPTH};
     use hair_lookdev::render::luts::THETA_ROWS;
     use hair_lookdev::render::material::MAX_LIGHTS;
@@ -181,16 +179,7 @@ fn shader_constants_equal_their_rust_twins() {
         (cone, "CONE_OPAQUE_DEPTH", CONE_OPAQUE_DEPTH as f64),
         (cone, "SPREAD_CROSSINGS", SPREAD_CROSSINGS as f64),
         (dual, "THETA_ROWS", THETA_ROWS as f64),
-        (dual, "FORM_VIEW_LIMIT", form::VIEW_LIMIT as f64),
-        (dual, "FORM_VIEW_NODES", form::VIEW_NODES as f64),
-        (dual, "FORM_SHIFT_NODES", form::SHIFT_NODES as f64),
-        (dual, "FORM_WIDTH_NODES", form::WIDTH_NODES as f64),
-        (dual, "FORM_WIDTH_SCALE", form::WIDTH_SCALE as f64),
-        (dual, "FORM_CELLS", form::FORM_CELLS as f64),
-        (dual, "FORM_RULE_NODES", form::RULE_NODES as f64),
-        (dual, "FORM_RULE_SPAN", form::RULE_SPAN as f64),
-        (dual, "MAX_BACKSCATTER_SHIFT", MAX_BACKSCATTER_SHIFT as f64),
     ] {
-        assert!((wgsl_const(wgsl, name) - rust).abs() <= 1e-6 * rust.abs(), "{name}");
+        assert_eq!(wgsl_const(wgsl, name), rust, "{name}");
     }
 }

@@ -9,8 +9,7 @@
 @group(#{MATERIAL_BIND_GROUP}) @binding(0) var<uniform> hair: HairUniform;
 // `render::luts::pack_tables`: rows over θ (a_f, β_f² channel mean, A_b paper, A_b all orders, Δ_b, σ_b², the
 // forward deflection density's mean, a_f over all orders, then the intercept Q(M)/R_∞ at each of the
-// INTERCEPT_DEPTHS), then f_back's form energy (FORM_CELLS cells, form_energy::FormEnergy::cells), then N_p and
-// N^G_p, each [lobe][θ][φ].
+// INTERCEPT_DEPTHS), then N_p and N^G_p, each [lobe][θ][φ].
 @group(#{MATERIAL_BIND_GROUP}) @binding(1) var<storage, read> tables: array<vec4<f32>>;
 
 const ROW_A_F: u32 = 0u;
@@ -26,17 +25,8 @@ const THETA_ROWS: u32 = 17u;
 // dual::intercept::INTERCEPT_DEPTHS: 0.25 · 2^d fibres, d = 0 … INTERCEPT_LAST.
 const INTERCEPT_FIRST_DEPTH: f32 = 0.25;
 const INTERCEPT_LAST: u32 = 8u;
-// dual::form_energy: the table's grid and the rule beyond it.
-const FORM_VIEW_LIMIT: f32 = 1.2;
-const FORM_VIEW_NODES: u32 = 49u;
-const FORM_SHIFT_NODES: u32 = 25u;
-const FORM_WIDTH_NODES: u32 = 33u;
-const FORM_WIDTH_SCALE: f32 = 0.25;
-const FORM_CELLS: u32 = 38400u;
-const FORM_RULE_NODES: u32 = 16u;
-const FORM_RULE_SPAN: f32 = 5.0;
-// dual::tables::MAX_BACKSCATTER_SHIFT (π/6): the table's range of Δ.
-const MAX_BACKSCATTER_SHIFT: f32 = 0.5235988;
+const FORM_NODES: u32 = 16u;
+const FORM_SPAN: f32 = 5.0;
 
 // TableDims::theta_index
 fn theta_index(theta: f32) -> f32 {
@@ -68,7 +58,7 @@ fn lerp_theta_phi(base: u32, theta: f32, phi: f32) -> vec3<f32> {
 }
 
 fn azimuthal_base(p: u32) -> u32 {
-    return THETA_ROWS * hair.n_theta + FORM_CELLS + p * hair.n_theta * hair.n_phi;
+    return THETA_ROWS * hair.n_theta + p * hair.n_theta * hair.n_phi;
 }
 
 fn azimuthal_global_base(p: u32) -> u32 {
@@ -93,53 +83,23 @@ fn intercept(theta_i: f32, behind: f32) -> vec3<f32> {
     return mix(lerp_theta(ROW_INTERCEPT + d, theta_i), lerp_theta(ROW_INTERCEPT + d + 1u, theta_i), x - f32(d));
 }
 
-// form_energy::form_energy_rule: ½∫ g(θ_h − Δ, v) cos²θ_i / cos²θ_d dθ_i at the view's θ_o, FORM_RULE_NODES nodes.
-fn form_energy_rule(theta_o: f32, delta: f32, variance: f32) -> f32 {
+// intercept::backscatter_form_energy: ½∫ g(θ_h − Δ, v) cos²θ_i / cos²θ_d dθ_i at the view's θ_o.
+fn form_energy(theta_o: f32, delta: f32, variance: f32) -> f32 {
     let sd = sqrt(variance);
-    let lo = max(delta - FORM_RULE_SPAN * sd, 0.5 * (theta_o - 0.5 * PI));
-    let hi = min(delta + FORM_RULE_SPAN * sd, 0.5 * (theta_o + 0.5 * PI));
+    let lo = max(delta - FORM_SPAN * sd, 0.5 * (theta_o - 0.5 * PI));
+    let hi = min(delta + FORM_SPAN * sd, 0.5 * (theta_o + 0.5 * PI));
     if hi <= lo {
         return 0.0;
     }
-    let h = (hi - lo) / f32(FORM_RULE_NODES);
+    let h = (hi - lo) / f32(FORM_NODES);
     var sum = 0.0;
-    for (var k = 0u; k < FORM_RULE_NODES; k++) {
+    for (var k = 0u; k < FORM_NODES; k++) {
         let th = lo + (f32(k) + 0.5) * h;
         let ci = cos(2.0 * th - theta_o);
         let cd = cos(theta_o - th);
         sum += gaussian(th - delta, variance) * ci * ci / (cd * cd);
     }
     return sum * h;
-}
-
-// form_energy::grid: (lower node, fraction) of x on `nodes` nodes spanning ±half, clamped.
-fn form_grid(x: f32, half: f32, nodes: u32) -> vec2<f32> {
-    let f = clamp(0.5 * (x / half + 1.0), 0.0, 1.0) * f32(nodes - 1u);
-    let k = min(floor(f), f32(nodes - 2u));
-    return vec2<f32>(k, f - k);
-}
-
-// form_energy::form_energy: FormEnergy::at (trilinear: width, then view, then shift) for |θ_o| ≤ FORM_VIEW_LIMIT,
-// the rule beyond.
-fn form_energy(theta_o: f32, delta: f32, variance: f32) -> f32 {
-    if abs(theta_o) > FORM_VIEW_LIMIT {
-        return form_energy_rule(theta_o, delta, variance);
-    }
-    let sd = sqrt(max(variance, 0.0));
-    let gi = form_grid(theta_o, FORM_VIEW_LIMIT, FORM_VIEW_NODES);
-    let gj = form_grid(delta, MAX_BACKSCATTER_SHIFT, FORM_SHIFT_NODES);
-    let gk = form_grid(2.0 * sd / (sd + FORM_WIDTH_SCALE) - 1.0, 1.0, FORM_WIDTH_NODES);
-    let cell = (u32(gi.x) * FORM_SHIFT_NODES + u32(gj.x)) * (FORM_WIDTH_NODES - 1u) + u32(gk.x);
-    let base = THETA_ROWS * hair.n_theta;
-    let c0 = tables[base + cell];
-    let c1 = tables[base + cell + FORM_WIDTH_NODES - 1u];
-    let lo0 = c0.x + (c0.y - c0.x) * gk.y;
-    let hi0 = c0.z + (c0.w - c0.z) * gk.y;
-    let lo1 = c1.x + (c1.y - c1.x) * gk.y;
-    let hi1 = c1.z + (c1.w - c1.z) * gk.y;
-    let p0 = lo0 + (hi0 - lo0) * gi.y;
-    let p1 = lo1 + (hi1 - lo1) * gi.y;
-    return p0 + (p1 - p0) * gj.y;
 }
 
 // shading::backscatter (derived form): f_back with extra variance `spread`, azimuthal shape (1 + cos φ)/(2π),

@@ -1,5 +1,5 @@
 //! The local backscatter of finite hair: how much of the light the hair behind a lit fibre sends back reaches
-//! that fibre, against the semi-infinite two-stream volume A_b is computed for.
+//! that fibre, against the semi-infinite two-stream volume A_b is computed for, and the energy of f_back's form.
 //!
 //! A_b (`series::medium_all_orders`) is a planar flux: the light leaving the top of a semi-infinite two-stream
 //! volume, per unit of the light entering it. A fibre inside the hair is a cylinder, met by returning light from
@@ -23,7 +23,7 @@
 
 use glam::Vec3;
 use rayon::prelude::*;
-use std::f32::consts::PI;
+use std::f32::consts::{FRAC_PI_2, PI};
 
 use super::series;
 use super::tables::{TableDims, lerp_theta, lerp_theta_phi};
@@ -40,6 +40,10 @@ const WALKS: usize = 4096;
 const TURN_BINS: usize = 256;
 /// A walk carrying less than this (largest channel) is kept with probability ½ and doubled (Russian roulette).
 const ROULETTE: f32 = 0.05;
+/// Midpoint nodes over f_back's lobe (±[`FORM_SPAN`] standard deviations) in [`backscatter_form_energy`].
+const FORM_NODES: usize = 16;
+/// Half-width of that integral in standard deviations.
+const FORM_SPAN: f32 = 5.0;
 
 /// Q(M)/R_∞ per depth of [`INTERCEPT_DEPTHS`] (outer) and θ node (inner), RGB, for the fibre whose N_p are
 /// `azimuthal` (θ the light's inclination). Symmetric in θ like N_p, so half is walked and mirrored.
@@ -157,6 +161,28 @@ pub fn intercept(dims: &TableDims, table: &[Vec<Vec3>], theta: f32, behind: f32)
     lerp_theta(dims, &table[d], theta).lerp(lerp_theta(dims, &table[d + 1], theta), x - d as f32)
 }
 
+/// ½∫ g(θ_h − Δ, v) cos²θ_i / cos²θ_d dθ_i over θ_i ∈ [−π/2, π/2] at the view's `theta_o` (radians, v in
+/// radians²): the energy f_back's form (1 + cos φ)/(4π) g / cos²θ_d delivers per unit of A_b under uniform light,
+/// which the clipping at ±90° and the cos²θ_i/cos²θ_d take below 1 (0.76 at β 0.3). With θ_h = (θ_i + θ_o)/2
+/// it is ∫ g(θ_h − Δ) cos²(2θ_h − θ_o)/cos²(θ_o − θ_h) dθ_h, by the midpoint rule over the lobe.
+pub fn backscatter_form_energy(theta_o: f32, delta: f32, variance: f32) -> f32 {
+    let sd = variance.sqrt();
+    let lo = (delta - FORM_SPAN * sd).max(0.5 * (theta_o - FRAC_PI_2));
+    let hi = (delta + FORM_SPAN * sd).min(0.5 * (theta_o + FRAC_PI_2));
+    if hi <= lo {
+        return 0.0;
+    }
+    let h = (hi - lo) / FORM_NODES as f32;
+    (0..FORM_NODES)
+        .map(|k| {
+            let th = lo + (k as f32 + 0.5) * h;
+            crate::fiber::marschner::gaussian(th - delta, variance) * (2.0 * th - theta_o).cos().powi(2)
+                / (theta_o - th).cos().powi(2)
+        })
+        .sum::<f32>()
+        * h
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -205,5 +231,40 @@ mod tests {
         );
         assert_eq!(at(64.0), at(f32::INFINITY));
         assert_eq!(at(0.0), at(0.25));
+    }
+
+    /// The form's energy by its 16-node rule against a fine midpoint rule over θ_i, for lobes from a spike to a
+    /// radian wide: within 0.5 % up to θ_o 1.2, 2 % at 1.55 (89°), where cos²θ_i/cos²θ_d rises from 0 to 2
+    /// within 0.03 rad of the clip at θ_i = −90°, narrower than the nodes. 1 for a narrow lobe seen square on.
+    #[test]
+    fn form_energy_matches_a_fine_quadrature() {
+        let fine = |theta_o: f32, delta: f32, v: f32| {
+            let n = 200_000;
+            let h = PI / n as f32;
+            (0..n)
+                .map(|k| {
+                    let ti = -FRAC_PI_2 + (k as f32 + 0.5) * h;
+                    let (th, td) = (0.5 * (ti + theta_o), 0.5 * (theta_o - ti));
+                    (crate::fiber::marschner::gaussian(th - delta, v) * (ti.cos() / td.cos()).powi(2)) as f64
+                })
+                .sum::<f64>() as f32
+                * h
+                * 0.5
+        };
+        let cases = [
+            (0.0, 0.0, 1e-6, 0.005),
+            (0.3, -0.05, 0.02, 0.005),
+            (1.2, 0.1, 0.3, 0.005),
+            (-0.8, 0.2, 1.0, 0.005),
+            (1.55, 0.0, 0.01, 0.02),
+        ];
+        for (theta_o, delta, v, tol) in cases {
+            let (e, f) = (backscatter_form_energy(theta_o, delta, v), fine(theta_o, delta, v));
+            assert!(
+                (e - f).abs() < tol * f + 1e-4,
+                "θ_o {theta_o}, Δ {delta}, v {v}: {e} vs {f}"
+            );
+        }
+        assert!((backscatter_form_energy(0.0, 0.0, 1e-4) - 1.0).abs() < 1e-3);
     }
 }

@@ -34,7 +34,7 @@
 //! smaller) and gave front-lit hair half what it gets. The cosine keeps it smooth in φ (no seam in the
 //! real-time image as the light turns). Wider lobes lose energy to the cos²θ_i/cos²θ_d of the form and to the
 //! clipping at θ_i = ±90° (21–26 % at Chiang's default β = 0.3, about half at β = 0.6), so the form is divided
-//! by its own energy at the view, E(θ_o) ([`form_energy::form_energy`], a table shared with the GPU). And A_b is a semi-infinite
+//! by its own energy at the view, E(θ_o) ([`intercept::backscatter_form_energy`]). And A_b is a semi-infinite
 //! volume's planar flux, which a fibre in finite hair does not receive: its energy is A_b Q(M)/R_∞, the share of
 //! the hair's backscatter a lit fibre with M fibres behind it (along the light, `behind`) intercepts
 //! ([`crate::dual::intercept`]). Divided by E alone, near-white hair was 32–57 % too bright; with Q(M)/R_∞ and
@@ -57,8 +57,8 @@
 use glam::Vec3;
 use std::f32::consts::PI;
 
+use super::intercept;
 use super::tables::{DualTables, lerp_theta, lerp_theta_phi};
-use super::{form_energy, intercept};
 use crate::fiber::cross_section::N_LOBES;
 use crate::fiber::frame::FiberAngles;
 use crate::fiber::marschner::gaussian;
@@ -258,7 +258,7 @@ pub enum BackscatterNorm {
 
 /// f_back with extra variance `spread`, per channel (table look-ups at θ_d), in the given form, at a fibre with
 /// `behind` fibres of hair behind it along the light (∞ where unknown). The derived form is divided by its own
-/// energy at the view (`form_energy::form_energy`) and scaled by the share Q(M)/R_∞ of the hair's
+/// energy at the view (`intercept::backscatter_form_energy`) and scaled by the share Q(M)/R_∞ of the hair's
 /// backscatter such a fibre intercepts (`intercept::intercept`), so its energy is A_b Q(M)/R_∞.
 fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32, norm: BackscatterNorm, behind: f32) -> Vec3 {
     let theta_d = a.theta_d();
@@ -279,7 +279,7 @@ fn backscatter(t: &DualTables, terms: Terms, a: FiberAngles, spread: f32, norm: 
     match norm {
         BackscatterNorm::Derived => {
             let energy = Vec3::from_array(std::array::from_fn(|c| {
-                form_energy::form_energy(a.theta_o, delta[c], variance[c]).max(MIN_FORM_ENERGY)
+                intercept::backscatter_form_energy(a.theta_o, delta[c], variance[c]).max(MIN_FORM_ENERGY)
             }));
             let share = intercept::intercept(&t.dims, &t.intercept, a.theta_i, behind);
             ab * share * g * (1.0 + a.phi.cos()) / (4.0 * PI * theta_d.cos().powi(2) * energy)

@@ -9,7 +9,6 @@ use bevy::prelude::*;
 use bevy::render::storage::ShaderBuffer;
 use bevy::tasks::{AsyncComputeTaskPool, Task, block_on, futures_lite::future};
 
-use crate::dual::form_energy::{FORM_CELLS, FORM_ENERGY};
 use crate::dual::{DualTables, TableDims, Terms, bake_tables};
 use crate::fiber::cross_section::N_LOBES;
 use crate::fiber::{Fiber, FiberParams};
@@ -18,13 +17,12 @@ use crate::fiber::{Fiber, FiberParams};
 /// the forward deflection density's mean, a_f over all orders, then the intercept at each baked depth.
 pub const THETA_ROWS: usize = 8 + crate::dual::intercept::INTERCEPT_DEPTHS.len();
 
-/// The packed buffer: `THETA_ROWS × n_θ` rows, then f_back's form energy ([`FORM_CELLS`] cells, each the vec4 of
-/// [`crate::dual::form_energy::FormEnergy::cells`]), then N_p and N^G_p as `[lobe][θ][φ]`, then the cone's w_k
-/// as `[k − 2][θ][φ]`, one vec4 (rgb, 0) each.
+/// The packed buffer: `THETA_ROWS × n_θ` rows, then N_p and N^G_p as `[lobe][θ][φ]`, then the cone's w_k as
+/// `[k − 2][θ][φ]`, one vec4 (rgb, 0) each.
 pub fn pack_tables(t: &DualTables) -> Vec<[f32; 4]> {
     let v = |x: Vec3| x.extend(0.0).to_array();
     let grids = 2 * N_LOBES + t.deflection_spread.len();
-    let mut out = Vec::with_capacity(THETA_ROWS * t.dims.theta + FORM_CELLS + grids * t.dims.theta * t.dims.phi);
+    let mut out = Vec::with_capacity(THETA_ROWS * t.dims.theta + grids * t.dims.theta * t.dims.phi);
     out.extend(t.a_f.iter().map(|x| v(*x)));
     out.extend(t.beta_f2.iter().map(|x| v(Vec3::splat(x.element_sum() / 3.0))));
     for row in [
@@ -40,7 +38,6 @@ pub fn pack_tables(t: &DualTables) -> Vec<[f32; 4]> {
     {
         out.extend(row.iter().map(|x| v(*x)));
     }
-    out.extend(FORM_ENERGY.cells());
     for table in t
         .azimuthal
         .iter()
@@ -188,21 +185,18 @@ mod tests {
         let t = bake_tables(&FiberParams::default(), dims);
         let packed = pack_tables(&t);
         let spreads = crate::dual::neighbours::SPREAD_CROSSINGS - 1;
-        assert_eq!(
-            packed.len(),
-            THETA_ROWS * 8 + FORM_CELLS + (2 * N_LOBES + spreads) * 8 * 6
-        );
+        assert_eq!(packed.len(), THETA_ROWS * 8 + (2 * N_LOBES + spreads) * 8 * 6);
         // a_f row first, σ_b² the sixth, a_f over all orders the eighth, then the intercept's depths (`ROW_*` in
         // shaders/hair/dual_scattering.wgsl), then N_1 (TT) at its [lobe][θ][φ] offset.
         assert_eq!(packed[3][..3], t.a_f[3].to_array());
         assert_eq!(packed[5 * 8 + 2][..3], t.sigma_b2[2].to_array());
         assert_eq!(packed[7 * 8 + 4][..3], t.a_f_all_orders[4].to_array());
         assert_eq!(packed[(8 + 3) * 8 + 6][..3], t.intercept[3][6].to_array());
-        // The form energy's cells (`FORM_BASE`), then N_1 (TT) at its [lobe][θ][φ] offset (`azimuthal_base`).
-        assert_eq!(packed[THETA_ROWS * 8 + 17], FORM_ENERGY.cells()[17]);
-        let a = THETA_ROWS * 8 + FORM_CELLS;
-        assert_eq!(packed[a + 8 * 6 + 2 * 6 + 1][..3], t.azimuthal[1][2 * 6 + 1].to_array());
-        let g = a + 4 * 8 * 6;
+        assert_eq!(
+            packed[THETA_ROWS * 8 + 8 * 6 + 2 * 6 + 1][..3],
+            t.azimuthal[1][2 * 6 + 1].to_array()
+        );
+        let g = THETA_ROWS * 8 + 4 * 8 * 6;
         assert_eq!(packed[g + 3 * 8 * 6 + 5][..3], t.azimuthal_global[3][5].to_array());
         // w_3 (the second spread table, `spread_base(3)` in shaders/hair/cone.wgsl) at θ node 4, φ node 2.
         let s = g + 4 * 8 * 6;
