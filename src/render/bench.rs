@@ -56,17 +56,29 @@ pub struct FrameCosts {
 /// Segments the small groom of the converged-frame comparison keeps (about).
 pub const SMALL_GROOM_SEGMENTS: usize = 10_000;
 
-/// Mean frame time once every progressive camera has converged (its target cut to the samples it holds).
-fn converged_frame_ms(app: &mut App, frames: usize) -> f32 {
-    let mut cameras = app.world_mut().query::<&mut Progressive>();
-    for mut p in cameras.iter_mut(app.world_mut()) {
-        p.target = p.samples.max(1);
-    }
-    for _ in 0..3 {
+/// Mean frame time of an idle view: timed once every progressive camera has converged and adds nothing (the
+/// hair hidden). The target is cut to one sample, so that a restart on the way there (a late compile, the maps'
+/// last rebuild) converges at once: cut to the samples held, as before, a restart left the timed frames
+/// accumulating that many samples again (27 at 5.1 s each in a 2-frame run, reported as the converged frame).
+fn converged_frame_ms(app: &mut App, frames: usize) -> Result<f32, RenderError> {
+    set_targets(app, 1);
+    let idle = |app: &mut App| {
+        let mut cameras = app.world_mut().query::<&Progressive>();
+        cameras.iter(app.world()).all(|p| p.converged() && !p.adding)
+    };
+    let mut waited = 0;
+    while !idle(app) {
+        if waited == MAX_SETTLE_FRAMES {
+            return Err(RenderError::NeverIdle(MAX_SETTLE_FRAMES));
+        }
         app.update();
+        waited += 1;
     }
-    mean_frame_ms(app, frames)
+    Ok(mean_frame_ms(app, frames))
 }
+
+/// Frames [`converged_frame_ms`] waits for the view to go idle.
+const MAX_SETTLE_FRAMES: u32 = 1000;
 
 /// The median of a non-empty list.
 fn median(mut values: Vec<f32>) -> f32 {
@@ -222,9 +234,9 @@ pub fn measure(request: RenderRequest, frames: usize, rounds: usize) -> Result<F
         let (depth_pass, rebuild) = pass_costs(&mut app, frames)?;
         rows.push([dual, single, depth_pass, rebuild, straight, every_deflection]);
     }
-    let converged_ms = converged_frame_ms(&mut app, frames);
+    let converged_ms = converged_frame_ms(&mut app, frames)?;
     drop(app);
-    let converged_small_ms = converged_frame_ms(&mut timed_app(small)?, frames);
+    let converged_small_ms = converged_frame_ms(&mut timed_app(small)?, frames)?;
     let column = |k: usize| median(rows.iter().map(|r| r[k]).collect());
     Ok(FrameCosts {
         dual_ms: column(0),

@@ -59,6 +59,10 @@ pub enum RenderError {
     /// Writing an output image (the error names the file).
     #[error(transparent)]
     Write(#[from] crate::linear_image::ImageError),
+    /// A view that kept accumulating (restarted every frame) for this many frames after its target was cut to one
+    /// sample.
+    #[error("the view never went idle within {0} frames: something restarts its accumulation every frame")]
+    NeverIdle(u32),
     /// Deep opacity maps larger than the GPU path draws.
     #[error("deep-opacity map resolution {0} is above the GPU's {MAX_GPU_RESOLUTION} texels a side")]
     MapResolution(u32),
