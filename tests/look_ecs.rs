@@ -408,6 +408,38 @@ fn any_change_restarts_accumulation() {
     }
 }
 
+/// No image counts as converged without its look's tables: none before the first tables land, and new tables
+/// restart the image in the frame they land (the material's own event arrives a frame later, when the image of
+/// the old look would already read as converged: the chart and the Reference view would take it).
+#[test]
+fn no_converged_image_without_the_looks_tables() {
+    let mut app = app_with_camera(4);
+    for edit in 0..2 {
+        let before = bakes(&app).finished;
+        let deadline = std::time::Instant::now() + Duration::from_secs(30);
+        loop {
+            assert!(std::time::Instant::now() < deadline, "bake {edit} did not land");
+            app.update();
+            let p = camera(&mut app).0;
+            if bakes(&app).finished > before {
+                assert_eq!(
+                    (p.samples, p.adding),
+                    (1, true),
+                    "bake {edit}: its frame restarts the image"
+                );
+                break;
+            }
+            assert!(edit > 0 || !p.converged(), "converged before the first tables: {p:?}");
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        converge(&mut app);
+        let mut look = app.world_mut().resource_mut::<HairLook>();
+        if let FiberModel::Marschner(m) = &mut look.fiber.model {
+            m.alpha_r_deg = -8.0;
+        }
+    }
+}
+
 /// The lookdev app with a window-sized camera (as the render world would size its sums), the Reference view on
 /// and the groom as its source.
 fn app_with_reference() -> App {

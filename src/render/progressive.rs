@@ -33,6 +33,7 @@ use bevy::render::{RenderApp, RenderStartup};
 
 use super::deep_opacity::{DeepOpacityMaps, PipelinesSettled};
 use super::hair::HairGroom;
+use super::luts::CurrentTables;
 use super::material::HairMaterial;
 use super::shaders;
 use crate::dual::neighbours::CONE_DEFLECTIONS;
@@ -126,11 +127,14 @@ fn radical_inverse(mut k: u32, base: u32) -> f32 {
 
 /// Restarts, advances or holds every progressive camera, sets its jitter, and hides the hair once all have
 /// converged. A restart comes from a modified hair material (tables, lights, maps, settings, terms), a modified
-/// mesh, a moved or re-projected camera, maps being drawn, or pipelines still compiling.
+/// mesh, a moved or re-projected camera, maps being drawn, or pipelines still compiling; and from new tables in
+/// the frame they land (the material's event reaches this system a frame later, when an image of the old look
+/// could already count as converged) or hair waiting for its first tables (an image without its look).
 #[allow(clippy::type_complexity)]
 pub fn advance_samples(
     mut material_events: MessageReader<AssetEvent<HairMaterial>>,
     mut mesh_events: MessageReader<AssetEvent<Mesh>>,
+    tables: Option<Res<CurrentTables>>,
     settled: Option<Res<PipelinesSettled>>,
     maps: Query<&DeepOpacityMaps>,
     mut cameras: Query<(
@@ -141,7 +145,8 @@ pub fn advance_samples(
     )>,
     mut hair: Query<&mut Visibility, With<HairGroom>>,
 ) {
-    let edited = material_events.read().count() > 0 || mesh_events.read().count() > 0;
+    let new_tables = tables.map_or(!hair.is_empty(), |t| t.is_changed());
+    let edited = material_events.read().count() > 0 || mesh_events.read().count() > 0 || new_tables;
     let compiling = settled.is_some_and(|s| !s.0.load(std::sync::atomic::Ordering::Relaxed));
     let drawing_maps = maps.iter().any(|m| m.frames_left > 0);
     let mut any_adding = false;
