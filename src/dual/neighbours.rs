@@ -28,6 +28,12 @@
 //!
 //! A lone fibre at distance ℓ and width w is met over an angle w/ℓ, so it lights x by a_f w/(π ℓ) (uniform N):
 //! the fan of its forward light, thinning as 1/ℓ, where the straight ray gives d_f a_f whatever ℓ is.
+//!
+//! The deflections add, so light that crossed several fibres has partly turned by more than π/2 and reaches
+//! x from the far side: k then lies on the far side, on ω(δ) with |δ| > π/2. The traced estimator keeps it
+//! there (δ over the whole circle, weighted by w°_{n+1}: [`arrival_weight`]); the maps' quadrature folds it
+//! onto the forward half (w_{n+1}, [`spread_weight`]), which lit the far side of side-lit hair 16 % too dark
+//! (README, "Accuracy"). The maps' twin of the whole circle is still to come.
 
 use glam::Vec3;
 use std::f32::consts::{FRAC_PI_2, PI};
@@ -86,14 +92,16 @@ const SPREAD_HARMONICS: usize = 64;
 /// Midpoints on |δ| < π/2 for the harmonics' quadrature.
 const SPREAD_NODES: usize = 256;
 
-/// w_k(δ) for k = 2 … [`SPREAD_CROSSINGS`] on the tables' (θ, φ) grid with φ read as |δ| (held at π/2 beyond):
-/// [`DualTables::deflection_spread`]. Forward light that crossed k fibres was deflected at each, and the
-/// deflections about locally parallel tangents add, so its arrival azimuth is the sum of k draws of one
-/// crossing's forward density p(δ) (normalised on |δ| < π/2): the k-fold circular convolution, whose cosine
-/// coefficients are c_m^k with c_m = ∫ p(δ) cos mδ dδ. So p_k(δ) = (1/2π)(1 + 2 Σ_m c_m^k cos mδ), and
-/// w_k = π p_k / ∫_{|δ|<π/2} p_k, with ∫_{|δ|<π/2} cos mδ dδ = 2 sin(mπ/2)/m (the forward light that T_f
-/// counts, kept on the forward half circle).
-pub(super) fn deflection_spreads(t: &DualTables) -> Vec<Vec<Vec3>> {
+/// w_k(δ) and w°_k(δ) for k = 2 … [`SPREAD_CROSSINGS`] on the tables' (θ, φ) grid with φ read as |δ|:
+/// [`DualTables::deflection_spread`] and [`DualTables::arrival_spread`]. Forward light that crossed k fibres
+/// was deflected at each, and the deflections about locally parallel tangents add, so its arrival azimuth is
+/// the sum of k draws of one crossing's forward density p(δ) (normalised on |δ| < π/2): the k-fold circular
+/// convolution, whose cosine coefficients are c_m^k with c_m = ∫ p(δ) cos mδ dδ. So
+/// p_k(δ) = (1/2π)(1 + 2 Σ_m c_m^k cos mδ). w°_k = 2π p_k over the whole circle (mean 1 there): deflections
+/// that add up past ±π/2 bring the light from the far side. w_k = π p_k / ∫_{|δ|<π/2} p_k, with
+/// ∫_{|δ|<π/2} cos mδ dδ = 2 sin(mπ/2)/m, folds it onto the forward half circle (held at π/2 beyond), as the
+/// deep opacity maps' quadrature takes it.
+pub(super) fn deflection_spreads(t: &DualTables) -> (Vec<Vec<Vec3>>, Vec<Vec<Vec3>>) {
     let nodes: Vec<f32> = (0..SPREAD_NODES)
         .map(|j| midpoint_deflection(j, SPREAD_NODES))
         .collect();
@@ -105,9 +113,13 @@ pub(super) fn deflection_spreads(t: &DualTables) -> Vec<Vec<Vec3>> {
     let cosines: Vec<Vec<f32>> = (0..t.dims.phi)
         .map(|j| harmonics_at(t.dims.phi_at(j).min(FRAC_PI_2)))
         .collect();
-    let mut spreads: Vec<Vec<Vec3>> = (2..=SPREAD_CROSSINGS)
-        .map(|_| Vec::with_capacity(t.dims.theta * t.dims.phi))
-        .collect();
+    let whole_circle: Vec<Vec<f32>> = (0..t.dims.phi).map(|j| harmonics_at(t.dims.phi_at(j))).collect();
+    let grids = || -> Vec<Vec<Vec3>> {
+        (2..=SPREAD_CROSSINGS)
+            .map(|_| Vec::with_capacity(t.dims.theta * t.dims.phi))
+            .collect()
+    };
+    let (mut spreads, mut arrivals) = (grids(), grids());
     for node in 0..t.dims.theta {
         let theta = t.dims.theta_at(node);
         let density: Vec<f32> = nodes.iter().map(|&d| forward_density(t, theta, d)).collect();
@@ -123,28 +135,49 @@ pub(super) fn deflection_spreads(t: &DualTables) -> Vec<Vec<Vec3>> {
             })
             .collect();
         let mut power = first.clone();
-        for spread in spreads.iter_mut() {
+        for (spread, arrival) in spreads.iter_mut().zip(arrivals.iter_mut()) {
             power.iter_mut().zip(&first).for_each(|(c, c1)| *c *= c1);
             let mass = PI + 2.0 * power.iter().zip(&harmonic_mass).map(|(c, h)| c * h).sum::<f32>();
-            spread.extend(cosines.iter().map(|cos| {
-                let value = 1.0 + 2.0 * power.iter().zip(cos).map(|(c, x)| c * x).sum::<f32>();
-                Vec3::splat((value * PI / mass).max(0.0))
-            }));
+            let density = |cos: &Vec<f32>| 1.0 + 2.0 * power.iter().zip(cos).map(|(c, x)| c * x).sum::<f32>();
+            spread.extend(
+                cosines
+                    .iter()
+                    .map(|cos| Vec3::splat((density(cos) * PI / mass).max(0.0))),
+            );
+            arrival.extend(whole_circle.iter().map(|cos| Vec3::splat(density(cos).max(0.0))));
         }
     }
-    spreads
+    (spreads, arrivals)
 }
 
 /// w_k(δ) at `crossings` = k (≥ 1, fractional counts interpolated between whole ones, more than
 /// [`SPREAD_CROSSINGS`] held there): the forward deflection density of light that crossed k fibres, over its
 /// mean on |δ| < π/2 ([`deflection_spreads`]); `single` is w_1 = [`deflection_weight`] at the same θ and δ.
 pub fn spread_weight(t: &DualTables, theta: f32, delta: f32, crossings: f32, single: f32) -> f32 {
-    let c = crossings.clamp(1.0, SPREAD_CROSSINGS as f32);
-    let k = (c.floor() as usize).min(SPREAD_CROSSINGS - 1);
-    let at = |k: usize| match k {
+    between_crossings(crossings, |k| match k {
         1 => single,
         _ => lerp_theta_phi(&t.dims, &t.deflection_spread[k - 2], theta, delta).x,
-    };
+    })
+}
+
+/// w°_k(δ) at `crossings` = k, δ anywhere on the circle: the arrival azimuth density over the whole circle
+/// (mean 1 there) of forward light that crossed k fibres ([`deflection_spreads`]), for the traced cone. One
+/// crossing's light arrives from the light's side only (2 w_1 there, 0 beyond ±π/2); after many it arrives
+/// from every azimuth, about half of it from the far side.
+pub fn arrival_weight(t: &DualTables, theta: f32, delta: f32, crossings: f32) -> f32 {
+    let delta = crate::fiber::frame::wrap_angle(delta).abs();
+    between_crossings(crossings, |k| match k {
+        1 if delta < FRAC_PI_2 => 2.0 * deflection_weight(t, theta, delta),
+        1 => 0.0,
+        _ => lerp_theta_phi(&t.dims, &t.arrival_spread[k - 2], theta, delta).x,
+    })
+}
+
+/// A table of whole crossing counts `at(k)` (k = 1 … [`SPREAD_CROSSINGS`]) read at a fractional count:
+/// linear between whole ones, at least one, held at the last.
+fn between_crossings(crossings: f32, at: impl Fn(usize) -> f32) -> f32 {
+    let c = crossings.clamp(1.0, SPREAD_CROSSINGS as f32);
+    let k = (c.floor() as usize).min(SPREAD_CROSSINGS - 1);
     let f = c - k as f32;
     at(k) * (1.0 - f) + at(k + 1) * f
 }
@@ -502,5 +535,52 @@ mod tests {
         );
         assert_eq!(w(0.4, 0.3), w(0.4, 1.0), "at least the one crossing");
         assert_eq!(w(0.4, 40.0), w(0.4, SPREAD_CROSSINGS as f32), "held beyond the table");
+    }
+
+    /// w°_k is the same convolution power over the whole circle: mean 1 there for every k, the forward half's
+    /// w_k times twice that half's share of the light on |δ| < π/2, nothing past ±π/2 after one crossing and
+    /// about half the light from the far side after many (where w_k folds it onto the forward half).
+    #[test]
+    fn arrival_spread_keeps_the_light_deflected_past_the_forward_half() {
+        let t = light_fibre_tables();
+        let theta = 0.3;
+        let m = 2000;
+        let whole = |j: usize| 2.0 * midpoint_deflection(j, m);
+        let far_share = |k: f32| {
+            let far = (0..m)
+                .filter(|&j| whole(j).abs() > FRAC_PI_2)
+                .map(|j| arrival_weight(&t, theta, whole(j), k))
+                .sum::<f32>();
+            far / m as f32
+        };
+        for k in [1.0, 2.0, 3.5, 6.0, SPREAD_CROSSINGS as f32] {
+            let mean = (0..m).map(|j| arrival_weight(&t, theta, whole(j), k)).sum::<f32>() / m as f32;
+            assert!((mean - 1.0).abs() < 0.01, "mean of w°_{k} over the circle: {mean}");
+            let forward = 1.0 - far_share(k);
+            for delta in [0.0, 0.5, 1.2] {
+                let folded = spread_weight(&t, theta, delta, k, deflection_weight(&t, theta, delta));
+                let (got, want) = (arrival_weight(&t, theta, delta, k), 2.0 * forward * folded);
+                assert!(
+                    (got - want).abs() < 0.02 * want.max(0.1),
+                    "w°_{k}({delta}) = {got}, 2 F w = {want}"
+                );
+            }
+        }
+        assert_eq!(
+            far_share(1.0),
+            0.0,
+            "one crossing's forward light comes from the light's side"
+        );
+        let shares: Vec<f32> = (1..=SPREAD_CROSSINGS).map(|k| far_share(k as f32)).collect();
+        assert!(
+            shares.windows(2).all(|s| s[1] >= s[0] - 1e-4),
+            "grows with the crossings: {shares:?}"
+        );
+        assert!((shares[SPREAD_CROSSINGS - 1] - 0.5).abs() < 0.05, "{shares:?}");
+        assert_eq!(
+            arrival_weight(&t, theta, 2.5, 8.0),
+            arrival_weight(&t, theta, -2.5, 8.0),
+            "symmetric"
+        );
     }
 }

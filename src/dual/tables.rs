@@ -117,6 +117,9 @@ pub struct DualTables {
     /// φ read as |δ| (splatted over RGB): the cone's deflection density widened by the crossings before
     /// ([`super::neighbours::spread_weight`]).
     pub deflection_spread: Vec<Vec<Vec3>>,
+    /// w°_k(θ, |δ|) for the same k on the same grid with |δ| over [0, π]: the arrival azimuth density of that
+    /// light over the whole circle, mean 1 there, for the traced cone ([`super::neighbours::arrival_weight`]).
+    pub arrival_spread: Vec<Vec<Vec3>>,
     /// Q(M)/R_∞ per depth of [`super::intercept::INTERCEPT_DEPTHS`], each over θ_i: the share of the hair's
     /// backscatter a lit fibre with M fibres behind it intercepts, against the semi-infinite A_b
     /// ([`super::intercept`]).
@@ -308,6 +311,7 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
         azimuthal: [Vec::new(), Vec::new(), Vec::new(), Vec::new()],
         forward_density_mean: Vec::new(),
         deflection_spread: Vec::new(),
+        arrival_spread: Vec::new(),
         intercept: super::intercept::bake_intercept(&dims, &azimuthal),
     };
     for k in 0..n {
@@ -382,6 +386,6 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
     }
     t.azimuthal = azimuthal;
     t.forward_density_mean = super::neighbours::forward_density_means(&t);
-    t.deflection_spread = super::neighbours::deflection_spreads(&t);
+    (t.deflection_spread, t.arrival_spread) = super::neighbours::deflection_spreads(&t);
     t
 }

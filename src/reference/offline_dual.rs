@@ -6,8 +6,9 @@
 //! no deep-opacity-map discretisation — then shades term by term with
 //! [`crate::dual::shading::shade_terms_with`] (`ShadowPath::Accumulated`): `L = Σ_lights F(ω_i, ω_o) cos θ_i E`. Single scattering is [`Terms::SINGLE`] of the same shading: the fibre
 //! alone (far field from the tables) where the shadow ray is clear, nothing behind hair. The local backscatter
-//! takes the depth of hair behind the fibre (`dual::intercept`) from one more ray, traced away from the light
-//! (the maps: the texel's count past the point). Background radiance
+//! takes the depth of hair behind the fibre (`dual::intercept`) from one more ray, traced away from the light,
+//! turned over the far half circle at a shadowed fibre (`OfflineDual::hair_behind`; the maps: the texel's
+//! count past the point). Background radiance
 //! is seen by camera rays only (neither method models environment light on the hair).
 //!
 //! With [`OfflineDual::voxel_grid`] the shadow paths come from the paper's precomputed grid instead
@@ -97,9 +98,10 @@ impl OfflineDual {
 
     /// One sample of the forward light reaching a fibre at `p` (tangent, unit view `wo`) from light direction `wi`
     /// at distance `dist` along the specular cone ([`crate::dual::neighbours`]): the fibre's own response to it,
-    /// F-like (1/sr, RGB): δ uniform on (−π/2, π/2), the first fibre k on the turned ray, weighted by
-    /// w_{n+1}(δ) for the n fibres on k's shadow ray (its light crossed n + 1), and k's field: none in the
-    /// head's shadow, 1 if its own shadow ray is clear, else dual's T_f along it. Also the rays it traced.
+    /// F-like (1/sr, RGB): δ uniform on the whole circle, the first fibre k on the turned ray, weighted by
+    /// w°_{n+1}(δ) for the n fibres on k's shadow ray (its light crossed n + 1; deflections that add up past
+    /// ±π/2 arrive from the far side, `neighbours::arrival_weight`), and k's field: none in the head's
+    /// shadow, 1 if its own shadow ray is clear, else dual's T_f along it. Also the rays it traced.
     #[allow(clippy::too_many_arguments)]
     fn cone_sample(
         &self,
@@ -110,7 +112,7 @@ impl OfflineDual {
         skip: u32,
         rng: &mut SplitMix64,
     ) -> (Vec3, u64) {
-        let delta = (rng.f32() - 0.5) * std::f32::consts::PI;
+        let delta = (rng.f32() - 0.5) * std::f32::consts::TAU;
         let dir = neighbours::turned(wi, tangent, delta).normalize();
         let Some(hit) = scene.bvh.intersect(&Ray { origin: p, dir }, dist, skip) else {
             return (Vec3::ZERO, 1);
@@ -136,9 +138,39 @@ impl OfflineDual {
         let a = FiberAngles::from_world(tangent, dir, wo);
         let own = neighbours::cone_response(&self.tables, a, crossing, upstream.sigma_f2);
         let theta_i = wi.dot(tangent).clamp(-1.0, 1.0).asin();
-        let single = neighbours::deflection_weight(&self.tables, theta_i, delta);
-        let w = neighbours::spread_weight(&self.tables, theta_i, delta, upstream.n + 1.0, single);
+        let w = neighbours::arrival_weight(&self.tables, theta_i, delta, upstream.n + 1.0);
         (own * w * field, 2)
+    }
+
+    /// One sample of M, the depth of hair behind a fibre at `p` (unit `tangent`, on segment `skip`) that returns
+    /// its local backscatter (`dual::intercept`), in fibres crossed. Lit, the light entering the hair there is
+    /// the direct beam, which goes on along −ω_i: M is the count along −ω_i. Shadowed, its light has crossed
+    /// fibres and been deflected about the strands at each, so it goes on over the far half circle: M is the
+    /// count along −ω_i turned about the tangent by δ uniform on (−π/2, π/2), times cos δ, the depth a slab
+    /// facing the light has along that slant. Where the light runs through a layer of hair edge-on, the
+    /// turned rays leave it through its faces and M is the layer's depth, not its length.
+    fn hair_behind(
+        &self,
+        scene: &ReferenceScene,
+        (p, tangent, skip): (Vec3, Vec3, u32),
+        wi: Vec3,
+        path: ShadowPath,
+        rng: &mut SplitMix64,
+    ) -> f32 {
+        let delta = if path.shadowed() > 0.0 {
+            (rng.f32() - 0.5) * std::f32::consts::PI
+        } else {
+            0.0
+        };
+        let away = Ray {
+            origin: p,
+            dir: neighbours::turned(-wi, tangent, delta).normalize(),
+        };
+        let mut behind = 0.0;
+        scene
+            .bvh
+            .for_each_crossing(&away, f32::INFINITY, skip, |_| behind += 1.0);
+        behind * delta.cos()
     }
 
     /// What lies between `p` (on segment `skip`) and light `light`: traced, or from the grid or the maps.
@@ -207,9 +239,7 @@ impl Integrator for OfflineDual {
                 None => {
                     let behind = if self.terms.local_backscatter && self.norm == BackscatterNorm::Derived {
                         rays += 1;
-                        let (away, mut behind) = (Ray { origin: p, dir: -wi }, 0.0);
-                        bvh.for_each_crossing(&away, f32::INFINITY, hit.segment, |_| behind += 1.0);
-                        behind
+                        self.hair_behind(scene, (p, tangent, hit.segment), wi, path, rng)
                     } else {
                         f32::INFINITY
                     };
@@ -244,5 +274,71 @@ impl Integrator for OfflineDual {
                 n.x, n.y, n.z
             )
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Scene;
+    use crate::strands::Strands;
+    use std::path::Path;
+
+    /// Spacing of the sheet's fibres, metres: their diameter, so that they touch.
+    const PITCH: f32 = 4e-4;
+
+    /// A block of straight touching fibres along x, `columns` across y by `rows` deep in z.
+    fn sheet(columns: usize, rows: usize) -> ReferenceScene {
+        let lines: Vec<[Vec3; 2]> = (0..columns)
+            .flat_map(|i| (0..rows).map(move |j| (PITCH * i as f32, PITCH * j as f32)))
+            .map(|(y, z)| [Vec3::new(-0.05, y, z), Vec3::new(0.05, y, z)])
+            .collect();
+        let strands = Strands::from_polylines(lines.iter().map(|l| l.as_slice()), PITCH / 2.0);
+        let ron = "(groom: Procedural((seed: 1, style: Straight, strands: 1, points_per_strand: 2, length: 0.1,
+              radius: 2e-4, scalp: (center: (0, 0, 0), radius: 0.02, axis: (0, 1, 0), cap_angle_deg: 80))),
+            fiber: Inline((model: Chiang((beta_m: 0.3, beta_n: 0.3, alpha_deg: 2.0)), absorption: SigmaA((0.2, 0.3, 0.5)))),
+            camera: (position: (0, 0, -0.3), target: (0, 0, 0), fov_y_deg: 35, resolution: (8, 8)),
+            lights: [Directional(direction: (0, 0, 1), irradiance: (1, 1, 1))])";
+        let path = Path::new("sheet.scene.ron");
+        let scene = Scene::from_ron(ron.as_bytes(), path).unwrap();
+        ReferenceScene::new(&scene, &strands, scene.fiber_params(path).unwrap())
+    }
+
+    /// The mean of `hair_behind` over many samples at the middle of the fibre in `column`, `row` of a sheet
+    /// `rows` deep, lit from `wi`.
+    fn mean_behind(scene: &ReferenceScene, (column, row): (usize, usize), rows: usize, wi: Vec3) -> f32 {
+        let dual = OfflineDual::new(scene, Terms::DUAL);
+        let p = Vec3::new(0.0, PITCH * column as f32, PITCH * row as f32);
+        let bvh = &scene.bvh;
+        let skip = (0..bvh.segments.len() as u32)
+            .find(|&i| bvh.strand[i as usize] as usize == column * rows + row)
+            .unwrap();
+        let path = trace_sums(bvh, &dual.tables, dual.terms, &Ray { origin: p, dir: wi }, 1.0, skip).into();
+        let mut rng = SplitMix64::new(7);
+        let n = 4000;
+        (0..n)
+            .map(|_| dual.hair_behind(scene, (p, Vec3::X, skip), wi, path, &mut rng))
+            .sum::<f32>()
+            / n as f32
+    }
+
+    /// A shadowed fibre's hair behind is the depth of the hair its light goes on into: in a block the light
+    /// crosses face-on, about the rows behind the fibre (a slab keeps its depth along any slant); in one the
+    /// light runs along edge-on, a few fibres (the turned rays leave through its faces), not the 50 columns
+    /// behind the fibre along the light. A lit fibre counts the fibres behind it along the light.
+    #[test]
+    fn a_shadowed_fibres_hair_behind_is_the_depth_of_the_hair_not_its_length() {
+        let (columns, rows) = (101, 5);
+        let scene = sheet(columns, rows);
+        let face_on = mean_behind(&scene, (50, 2), rows, Vec3::Z);
+        assert!((1.5..=3.5).contains(&face_on), "face-on: {face_on} (2 rows behind)");
+        let edge_on = mean_behind(&scene, (50, 2), rows, -Vec3::Y);
+        assert!(
+            (1.0..=15.0).contains(&edge_on),
+            "edge-on: {edge_on}, not the 50 columns behind along the light"
+        );
+        let lit = mean_behind(&scene, (50, rows - 1), rows, Vec3::Z);
+        eprintln!("hair behind a shadowed fibre: face-on {face_on:.2}, edge-on {edge_on:.2}; lit {lit}");
+        assert_eq!(lit, (rows - 1) as f32, "lit: the rows behind along the light");
     }
 }
