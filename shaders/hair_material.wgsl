@@ -48,7 +48,7 @@ fn fragment(in: RibbonOut) -> @location(0) vec4<f32> {
         var f = shade(a, count.x, count.y, count.z);
 #ifdef DUAL_CONE_FORWARD
         if light.power.w > 0.5 {
-            f += cone_light(l, in.world_position, in.tangent, wo, wi, in.width, count.y, deflections.x, deflections.y);
+            f += cone_light(l, in.world_position, in.tangent, wo, wi, in.width, count, deflections.x, deflections.y);
         }
 #endif
         radiance += f * cos(a.theta_i) * irradiance;

@@ -370,7 +370,8 @@ fn image_difference(a: &Capture, b: &Capture) -> (f32, f32) {
 
 /// One cone deflection a sample (a camera averaging 64 samples, `Progressive::interleaves_cone`) converges to
 /// every deflection in every sample: against 63 such samples (the same sub-pixel offsets but the last) its mean
-/// differs by under 0.5 %, and its pixels less than 16 such samples' do, which march as much as it does.
+/// differs by under 0.5 %, and its pixels less than 8 such samples' do, which march as much as it does (8 deflections
+/// each).
 #[test]
 fn interleaved_cone_converges_to_every_deflection_a_sample() {
     if !have_adapter("interleaved_cone_converges_to_every_deflection_a_sample") {
@@ -385,14 +386,14 @@ fn interleaved_cone_converges_to_every_deflection_a_sample() {
     };
     let (interleaved, every) = (go(Terms::DUAL, 64), go(Terms::DUAL, 63));
     let (pixels, mean) = image_difference(&interleaved, &every);
-    let (same_march, _) = image_difference(&go(Terms::DUAL, 15), &every);
+    let (same_march, _) = image_difference(&go(Terms::DUAL, 8), &every);
     let (cone, _) = image_difference(&every, &go(Terms::STRAIGHT, 63));
     eprintln!(
-        "interleaved vs every deflection: pixels {pixels:.4}, mean {mean:+.4}; 15 samples of every deflection: \
+        "interleaved vs every deflection: pixels {pixels:.4}, mean {mean:+.4}; 8 samples of every deflection: \
          {same_march:.4}; the cone's share: {cone:.4}"
     );
     assert!(mean.abs() < 0.005, "mean {mean}");
-    assert!(pixels < same_march, "pixels {pixels} against 15 samples' {same_march}");
+    assert!(pixels < same_march, "pixels {pixels} against 8 samples' {same_march}");
     assert!(
         cone > 3.0 * pixels,
         "the cone's light is what is compared: {cone} vs {pixels}"

@@ -34,7 +34,7 @@ fn main(@location(0) p: vec3<f32>, @location(1) t: vec3<f32>, @location(2) w: f3
     var f = shade(a, count.x, count.y, count.z);
 #ifdef DUAL_CONE_FORWARD
     let d = cone_deflections(vec2<u32>(p.xy), 7u);
-    f += cone_light(0u, p, t, normalize(p), wi, w, count.y, d.x, d.y);
+    f += cone_light(0u, p, t, normalize(p), wi, w, count, d.x, d.y);
 #endif
     return vec4<f32>(f * lit, 1.0);
 }

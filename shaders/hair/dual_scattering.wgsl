@@ -202,8 +202,8 @@ fn widened_lobes(a: Angles, sigma_f_sq: f32, global: bool) -> vec3<f32> {
 
 // shading::shade_terms_with with ShadowPath::Count { n, coverage } and `behind` fibres behind the point along the
 // light, summed: F = F_direct + F_scatter, RGB, 1/sr.
-// With DUAL_CONE_FORWARD the fibre's own response to the global forward light is left out here (`hair::cone`
-// adds it from the maps); its local backscatter s T_f d_b f_back^sc stays.
+// With DUAL_CONE_FORWARD the global terms are left out here: `hair::cone` adds the fibre's own response to the
+// forward light and its local backscatter s T_f d_b f_back^sc, with the depth of hair behind from the maps.
 fn shade(a: Angles, n: f32, coverage: f32, behind: f32) -> vec3<f32> {
     let r = resolve(a.theta_i, n, coverage);
     var local_back = vec3<f32>(0.0);
@@ -212,16 +212,15 @@ fn shade(a: Angles, n: f32, coverage: f32, behind: f32) -> vec3<f32> {
 #endif
     var f = (1.0 - r.s) * (fiber_direct(a) + local_back);
 #ifdef DUAL_GLOBAL_FORWARD
-    if r.s > 0.0 {
-        var scattered = vec3<f32>(0.0);
-#ifdef DUAL_LOCAL_BACKSCATTER
-        scattered = hair.d_b * backscatter(a, r.sigma_f_sq, behind);
-#endif
 #ifndef DUAL_CONE_FORWARD
-        scattered += widened_lobes(a, r.sigma_f_sq, true);
+    if r.s > 0.0 {
+        var scattered = widened_lobes(a, r.sigma_f_sq, true);
+#ifdef DUAL_LOCAL_BACKSCATTER
+        scattered += hair.d_b * backscatter(a, r.sigma_f_sq, behind);
 #endif
         f += r.s * r.tf * scattered;
     }
+#endif
 #endif
     return f;
 }

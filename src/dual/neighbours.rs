@@ -14,7 +14,7 @@
 //! ```
 //!
 //! and k is the first fibre on that ray. Weighted by how much forward light arrives at that deflection,
-//! w_{n+1}(δ) for the n fibres on k's shadow ray ([`spread_weight`]: one crossing's forward density
+//! w°_{n+1}(δ) for the n fibres on k's shadow ray ([`arrival_weight`]: one crossing's forward density
 //! w_1(δ) = Σ_p N_p(θ_i, π + δ) / mean_{|δ|<π/2} Σ_p N_p(θ_i, π + δ) convolved with itself once per crossing the
 //! light made, since the deflections add), the light arriving along ω(δ) is nothing if
 //! the ray meets no fibre; otherwise k's forward albedo a_f(θ_k) times the light k receives, dual's own answer
@@ -30,15 +30,18 @@
 //! the fan of its forward light, thinning as 1/ℓ, where the straight ray gives d_f a_f whatever ℓ is.
 //!
 //! The deflections add, so light that crossed several fibres has partly turned by more than π/2 and reaches
-//! x from the far side: k then lies on the far side, on ω(δ) with |δ| > π/2. The traced estimator keeps it
-//! there (δ over the whole circle, weighted by w°_{n+1}: [`arrival_weight`]); the maps' quadrature folds it
-//! onto the forward half (w_{n+1}, [`spread_weight`]), which lit the far side of side-lit hair 16 % too dark
-//! (README, "Accuracy"). The maps' twin of the whole circle is still to come.
+//! x from the far side: k then lies on the far side, on ω(δ) with |δ| > π/2, so δ runs over the whole circle
+//! (w° has unit mean there). Folded onto the forward half instead, that light came from the light's side,
+//! where x's lobes answer it differently: the far side of side-lit hair was 16 % too dark (README, "Accuracy").
+//! The same far-side rays cross the hair a shadowed fibre's light goes on into, which returns its local
+//! backscatter: their counts give its depth ([`ConeLight::behind`]).
 
 use glam::Vec3;
 use std::f32::consts::{FRAC_PI_2, PI};
 
-use super::shading::{BackscatterNorm, ShadeTerms, ShadowPath, Terms, received, shade_terms_with, widened_lobes};
+use super::shading::{
+    BackscatterNorm, ShadeTerms, ShadowPath, Terms, received, shade_terms_with, shadowed_back, widened_lobes,
+};
 use super::tables::{DualTables, lerp_theta, lerp_theta_phi};
 use crate::fiber::cross_section::N_LOBES;
 use crate::fiber::frame::FiberAngles;
@@ -84,42 +87,30 @@ pub fn deflection_weight(t: &DualTables, theta: f32, delta: f32) -> f32 {
     }
 }
 
-/// Crossings up to which [`DualTables::deflection_spread`] holds w_k; more count as this many (by then a blond
-/// Chiang fibre's w_k(0) is within 5 % of w_k(80°): `deflection_spread_is_the_convolution_power_of_one_crossing`).
+/// Crossings up to which [`DualTables::arrival_spread`] holds w°_k; more count as this many (by then a blond
+/// Chiang fibre's w°_k is within 5 % of uniform: `arrival_spread_is_the_convolution_power_of_one_crossing`).
 pub const SPREAD_CROSSINGS: usize = 32;
 /// Harmonics of the forward deflection density kept for its convolution powers.
 const SPREAD_HARMONICS: usize = 64;
 /// Midpoints on |δ| < π/2 for the harmonics' quadrature.
 const SPREAD_NODES: usize = 256;
 
-/// w_k(δ) and w°_k(δ) for k = 2 … [`SPREAD_CROSSINGS`] on the tables' (θ, φ) grid with φ read as |δ|:
-/// [`DualTables::deflection_spread`] and [`DualTables::arrival_spread`]. Forward light that crossed k fibres
-/// was deflected at each, and the deflections about locally parallel tangents add, so its arrival azimuth is
-/// the sum of k draws of one crossing's forward density p(δ) (normalised on |δ| < π/2): the k-fold circular
-/// convolution, whose cosine coefficients are c_m^k with c_m = ∫ p(δ) cos mδ dδ. So
-/// p_k(δ) = (1/2π)(1 + 2 Σ_m c_m^k cos mδ). w°_k = 2π p_k over the whole circle (mean 1 there): deflections
-/// that add up past ±π/2 bring the light from the far side. w_k = π p_k / ∫_{|δ|<π/2} p_k, with
-/// ∫_{|δ|<π/2} cos mδ dδ = 2 sin(mπ/2)/m, folds it onto the forward half circle (held at π/2 beyond), as the
-/// deep opacity maps' quadrature takes it.
-pub(super) fn deflection_spreads(t: &DualTables) -> (Vec<Vec<Vec3>>, Vec<Vec<Vec3>>) {
+/// w°_k(δ) for k = 2 … [`SPREAD_CROSSINGS`] on the tables' (θ, φ) grid with φ read as |δ| ∈ [0, π]
+/// ([`DualTables::arrival_spread`]). Forward light that crossed k fibres was deflected at each, and the
+/// deflections about locally parallel tangents add, so its arrival azimuth is the sum of k draws of one
+/// crossing's forward density p(δ) (normalised on |δ| < π/2): the k-fold circular convolution, whose cosine
+/// coefficients are c_m^k with c_m = ∫ p(δ) cos mδ dδ. So p_k(δ) = (1/2π)(1 + 2 Σ_m c_m^k cos mδ), and
+/// w°_k = 2π p_k has unit mean over the whole circle.
+pub(super) fn arrival_spreads(t: &DualTables) -> Vec<Vec<Vec3>> {
     let nodes: Vec<f32> = (0..SPREAD_NODES)
         .map(|j| midpoint_deflection(j, SPREAD_NODES))
         .collect();
-    let harmonic_mass: Vec<f32> = (1..=SPREAD_HARMONICS)
-        .map(|m| 2.0 * (m as f32 * FRAC_PI_2).sin() / m as f32)
-        .collect();
     let harmonics_at = |delta: f32| -> Vec<f32> { (1..=SPREAD_HARMONICS).map(|m| (m as f32 * delta).cos()).collect() };
     let node_cosines: Vec<Vec<f32>> = nodes.iter().map(|&d| harmonics_at(d)).collect();
-    let cosines: Vec<Vec<f32>> = (0..t.dims.phi)
-        .map(|j| harmonics_at(t.dims.phi_at(j).min(FRAC_PI_2)))
+    let grid_cosines: Vec<Vec<f32>> = (0..t.dims.phi).map(|j| harmonics_at(t.dims.phi_at(j))).collect();
+    let mut arrivals: Vec<Vec<Vec3>> = (2..=SPREAD_CROSSINGS)
+        .map(|_| Vec::with_capacity(t.dims.theta * t.dims.phi))
         .collect();
-    let whole_circle: Vec<Vec<f32>> = (0..t.dims.phi).map(|j| harmonics_at(t.dims.phi_at(j))).collect();
-    let grids = || -> Vec<Vec<Vec3>> {
-        (2..=SPREAD_CROSSINGS)
-            .map(|_| Vec::with_capacity(t.dims.theta * t.dims.phi))
-            .collect()
-    };
-    let (mut spreads, mut arrivals) = (grids(), grids());
     for node in 0..t.dims.theta {
         let theta = t.dims.theta_at(node);
         let density: Vec<f32> = nodes.iter().map(|&d| forward_density(t, theta, d)).collect();
@@ -135,35 +126,22 @@ pub(super) fn deflection_spreads(t: &DualTables) -> (Vec<Vec<Vec3>>, Vec<Vec<Vec
             })
             .collect();
         let mut power = first.clone();
-        for (spread, arrival) in spreads.iter_mut().zip(arrivals.iter_mut()) {
+        for arrival in arrivals.iter_mut() {
             power.iter_mut().zip(&first).for_each(|(c, c1)| *c *= c1);
-            let mass = PI + 2.0 * power.iter().zip(&harmonic_mass).map(|(c, h)| c * h).sum::<f32>();
-            let density = |cos: &Vec<f32>| 1.0 + 2.0 * power.iter().zip(cos).map(|(c, x)| c * x).sum::<f32>();
-            spread.extend(
-                cosines
-                    .iter()
-                    .map(|cos| Vec3::splat((density(cos) * PI / mass).max(0.0))),
-            );
-            arrival.extend(whole_circle.iter().map(|cos| Vec3::splat(density(cos).max(0.0))));
+            arrival.extend(grid_cosines.iter().map(|cos| {
+                let density = 1.0 + 2.0 * power.iter().zip(cos).map(|(c, x)| c * x).sum::<f32>();
+                Vec3::splat(density.max(0.0))
+            }));
         }
     }
-    (spreads, arrivals)
+    arrivals
 }
 
-/// w_k(δ) at `crossings` = k (≥ 1, fractional counts interpolated between whole ones, more than
-/// [`SPREAD_CROSSINGS`] held there): the forward deflection density of light that crossed k fibres, over its
-/// mean on |δ| < π/2 ([`deflection_spreads`]); `single` is w_1 = [`deflection_weight`] at the same θ and δ.
-pub fn spread_weight(t: &DualTables, theta: f32, delta: f32, crossings: f32, single: f32) -> f32 {
-    between_crossings(crossings, |k| match k {
-        1 => single,
-        _ => lerp_theta_phi(&t.dims, &t.deflection_spread[k - 2], theta, delta).x,
-    })
-}
-
-/// w°_k(δ) at `crossings` = k, δ anywhere on the circle: the arrival azimuth density over the whole circle
-/// (mean 1 there) of forward light that crossed k fibres ([`deflection_spreads`]), for the traced cone. One
-/// crossing's light arrives from the light's side only (2 w_1 there, 0 beyond ±π/2); after many it arrives
-/// from every azimuth, about half of it from the far side.
+/// w°_k(δ) at `crossings` = k (≥ 1, fractional counts interpolated between whole ones, more than
+/// [`SPREAD_CROSSINGS`] held there), δ anywhere on the circle: the arrival azimuth density over the whole circle
+/// (mean 1 there) of forward light that crossed k fibres ([`arrival_spreads`]). One crossing's light arrives
+/// from the light's side only (2 w_1 there, [`deflection_weight`]; 0 beyond ±π/2); after many it arrives from
+/// every azimuth, about half of it from the far side.
 pub fn arrival_weight(t: &DualTables, theta: f32, delta: f32, crossings: f32) -> f32 {
     let delta = crate::fiber::frame::wrap_angle(delta).abs();
     between_crossings(crossings, |k| match k {
@@ -206,30 +184,32 @@ impl Crossing {
 /// (`a`: the angles of that direction and the view), per unit of the light `crossing` received, whose own path
 /// spread it by `upstream_sigma_f2` (Σ β_f², radians²): a_f Σ_p M_p(β_p² + σ²) N_p(φ) × cos factor with
 /// σ² = β_f²(θ_k) + `upstream_sigma_f2`. (Its local backscatter is the shading's s T_f d_b f_back^sc: f_back
-/// answers the flux, not its direction; `dual::shading`.) Multiply by w_{n+1}(δ), cos θ_i and E.
+/// answers the flux, not its direction; `dual::shading`.) Multiply by w°_{n+1}(δ), cos θ_i and E.
 pub fn cone_response(t: &DualTables, a: FiberAngles, crossing: Crossing, upstream_sigma_f2: f32) -> Vec3 {
     let sigma_f2 = crossing.beta_f2 + upstream_sigma_f2.max(0.0);
     crossing.a_f * widened_lobes(t, &t.azimuthal, a, sigma_f2)
 }
 
-/// Deflections of the quadrature over δ in [`cone_through_medium`]: the midpoint rule on |δ| < π/2, each
-/// point weighted by w_{n+1}(δ).
-pub const CONE_DEFLECTIONS: usize = 4;
-/// The `k`-th of `n` midpoints on |δ| < π/2, radians (symmetric about 0): the quadrature over deflections.
+/// Deflections of the quadrature over δ in [`cone_through_medium`]: the midpoint rule over the whole circle,
+/// each point weighted by w°_{n+1}(δ); half of them on the far side (|δ| > π/2).
+pub const CONE_DEFLECTIONS: usize = 8;
+/// The `k`-th of `n` midpoints on |δ| < π/2, radians (symmetric about 0).
 pub fn midpoint_deflection(k: usize, n: usize) -> f32 {
     ((k as f32 + 0.5) / n as f32 - 0.5) * PI
 }
 
-/// The `k`-th deflection of the quadrature in [`cone_through_medium`] (`deflection` in `shaders/hair/cone.wgsl`).
+/// The `k`-th deflection of the quadrature in [`cone_through_medium`], on (−π, π) (`deflection` in
+/// `shaders/hair/cone.wgsl`).
 pub fn deflection(k: usize) -> f32 {
-    midpoint_deflection(k, CONE_DEFLECTIONS)
+    2.0 * midpoint_deflection(k, CONE_DEFLECTIONS)
 }
 
 /// Steps of the march along each turned ray in [`cone_through_medium`], geometric in distance.
 pub const CONE_STEPS: usize = 6;
 
-/// Optical depth along a turned ray past which [`cone_through_medium`] stops marching: the ray has met its
-/// fibre (e^{−9} ≈ 1.2·10⁻⁴ of its light is left for the steps beyond).
+/// Optical depth along a turned ray on the light's side past which [`cone_through_medium`] stops marching: the
+/// ray has met its fibre (e^{−9} ≈ 1.2·10⁻⁴ of its light is left for the steps beyond). A far-side ray marches
+/// on, since its whole count is the depth of hair behind the fibre.
 pub const CONE_OPAQUE_DEPTH: f32 = 9.0;
 
 /// The hair around a point as a density, not as fibres (the deep opacity maps): what a turned ray meets there.
@@ -261,16 +241,29 @@ pub struct ConeMarch {
     pub last: f32,
 }
 
+/// What the march along the cone's turned rays gives at a fibre ([`cone_through_medium`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConeLight {
+    /// The fibre's own response to the forward light along the cone (1/sr, RGB; T_f per the terms; multiply
+    /// by cos θ_i and E).
+    pub own: Vec3,
+    /// Along each far-side deflection δ of the quadrature, in order, the fibres the turned ray crosses times
+    /// cos(π − |δ|): the depth, in fibres, of the hair behind the fibre that the light it got through hair goes
+    /// on into and that returns its local backscatter (a slab facing the light has the same depth along every
+    /// slant; a layer the light runs through edge-on gives its depth, not its length).
+    pub behind: [f32; CONE_DEFLECTIONS / 2],
+}
+
 /// The forward light along the specular cone at a fibre at `p` (unit `tangent`, unit view `wo`) lit from unit
-/// `wi`, with the hair as a density (`medium`): the module's estimator with δ by quadrature and the first fibre
-/// met by a march instead of a ray. Along each turned ray the fibre is met between t_j and t_{j+1} with
-/// probability e^{−τ_j}(1 − e^{−Δτ_j}) (τ_j the crossings before t_j; the march ends once τ_j reaches
-/// [`CONE_OPAQUE_DEPTH`]), weighted by w_{n+1}(δ) for the count n there ([`spread_weight`]), and the light it
-/// received is dual's own answer for that count of the fibres between it and the light ([`received`], every
-/// fibre at θ_i as the maps' count model takes them; none in the head's shadow), at the texel `coverage` of
-/// the shaded fibre's own shadow path (the hair around a point covers its texels alike, and the
-/// march then reads no more of the maps than the counts it needs). The fibre's response is taken once per δ, at
-/// the met light's mean variance. The fibre's own response (1/sr, RGB; T_f per `terms`); multiply by cos θ_i and E.
+/// `wi`, with the hair as a density (`medium`): the module's estimator with δ by quadrature over the whole
+/// circle and the first fibre met by a march instead of a ray. Along each turned ray the fibre is met between
+/// t_j and t_{j+1} with probability e^{−τ_j}(1 − e^{−Δτ_j}) (τ_j the crossings before t_j; on the light's side
+/// the march ends once τ_j reaches [`CONE_OPAQUE_DEPTH`]), weighted by w°_{n+1}(δ) for the count n there
+/// ([`arrival_weight`]), and the light it received is dual's own answer for that count of the fibres between it
+/// and the light ([`received`], every fibre at θ_i as the maps' count model takes them; none in the head's
+/// shadow), at the texel `coverage` of the shaded fibre's own shadow path (the hair around a point covers its
+/// texels alike, and the march then reads no more of the maps than the counts it needs). The fibre's response
+/// is taken once per δ, at the met light's mean variance.
 pub fn cone_through_medium(
     t: &DualTables,
     (p, tangent, wo): (Vec3, Vec3, Vec3),
@@ -279,49 +272,58 @@ pub fn cone_through_medium(
     march: ConeMarch,
     medium: &impl HairMedium,
     terms: Terms,
-) -> Vec3 {
+) -> ConeLight {
     let tangent = tangent.normalize();
     let theta_i = wi.dot(tangent).clamp(-1.0, 1.0).asin();
     let crossing = Crossing::of(t, theta_i);
     let ratio = (march.last / march.first).max(1.0).powf(1.0 / CONE_STEPS as f32);
-    let mut own_sum = Vec3::ZERO;
+    let mut out = ConeLight {
+        own: Vec3::ZERO,
+        behind: [0.0; CONE_DEFLECTIONS / 2],
+    };
+    let mut far_side = out.behind.iter_mut();
     for k in 0..CONE_DEFLECTIONS {
         let delta = deflection(k);
-        let single = deflection_weight(t, theta_i, delta);
+        let far = delta.abs() > FRAC_PI_2;
         let dir = turned(wi, tangent, delta).normalize();
         let (mut tau, mut light, mut spread, mut near) = (0.0f32, Vec3::ZERO, 0.0, march.first);
         for _ in 0..CONE_STEPS {
-            if tau >= CONE_OPAQUE_DEPTH {
+            if tau >= CONE_OPAQUE_DEPTH && !far {
                 break;
             }
-            let far = near * ratio;
-            let MediumAt { n, crossings, lit } = medium.at(p + dir * (0.5 * (near + far)), far - near);
+            let end = near * ratio;
+            let MediumAt { n, crossings, lit } = medium.at(p + dir * (0.5 * (near + end)), end - near);
             if crossings > 0.0 {
                 if lit {
-                    let w = spread_weight(t, theta_i, delta, n + 1.0, single);
+                    let w = arrival_weight(t, theta_i, delta, n + 1.0);
                     let meet = (-tau).exp() * -(-crossings).exp_m1() * w;
                     let (e, e_spread) = received(t, ShadowPath::Count { n, coverage }, theta_i, terms);
                     (light, spread) = (light + meet * e, spread + meet * e_spread);
                 }
                 tau += crossings;
             }
-            near = far;
+            near = end;
+        }
+        if far && let Some(behind) = far_side.next() {
+            *behind = -tau * delta.cos();
         }
         let mean = light.element_sum() / 3.0;
         if mean <= 0.0 {
             continue;
         }
         let a = FiberAngles::from_world(tangent, dir, wo);
-        own_sum += cone_response(t, a, crossing, spread / mean) * light / CONE_DEFLECTIONS as f32;
+        out.own += cone_response(t, a, crossing, spread / mean) * light / CONE_DEFLECTIONS as f32;
     }
-    own_sum
+    out
 }
 
 /// Dual's F term by term at a fibre at `p` (unit `tangent`, unit view `wo`) lit from unit `wi` through
 /// `path`, with `behind` fibres of hair behind it along the light, in the hair `medium`: [`shade_terms_with`],
-/// and with [`Terms::along_cone`] the forward light along
-/// the cone through the medium ([`cone_through_medium`]). What the real-time renderer shades per light, with
-/// the deep opacity maps as the medium (the CPU twin of `shade` plus `cone_light` in `shaders/hair/`).
+/// and with [`Terms::along_cone`] the forward light along the cone through the medium
+/// ([`cone_through_medium`]), whose far-side rays give the depth of hair behind for the shadowed share's local
+/// backscatter, s T_f d_b f_back^sc averaged over them ([`ConeLight::behind`]; `behind` stays the lit share's).
+/// What the real-time renderer shades per light, with the deep opacity maps as the medium (the CPU twin of
+/// `shade` plus `cone_light` in `shaders/hair/`).
 #[allow(clippy::too_many_arguments)]
 pub fn shade_in_medium(
     t: &DualTables,
@@ -334,12 +336,20 @@ pub fn shade_in_medium(
     norm: BackscatterNorm,
     behind: f32,
 ) -> ShadeTerms {
-    let own = shade_terms_with(t, FiberAngles::from_world(tangent, wi, wo), path, terms, norm, behind);
+    let a = FiberAngles::from_world(tangent, wi, wo);
+    let own = shade_terms_with(t, a, path, terms, norm, behind);
     if !terms.along_cone() {
         return own;
     }
-    let light = cone_through_medium(t, (p, tangent, wo), wi, path.coverage(), march, medium, terms);
-    own.with_cone_light(path.shadowed(), light)
+    let cone = cone_through_medium(t, (p, tangent, wo), wi, path.coverage(), march, medium, terms);
+    let mut out = own.with_cone_light(path.shadowed(), cone.own);
+    let share = 1.0 / cone.behind.len() as f32;
+    out.shadowed_back = cone
+        .behind
+        .iter()
+        .map(|&m| share * shadowed_back(t, a, path, terms, norm, m))
+        .sum();
+    out
 }
 
 #[cfg(test)]
@@ -412,15 +422,16 @@ mod tests {
 
     /// The march meets a fibre on a turned ray with the probability the density gives, 1 − e^{−ρ(last − first)}:
     /// an empty medium sends no cone light, and a lit medium's light grows with its density towards the
-    /// quadrature of a_f w(δ) × the fibre's own response (every turned ray meeting a lit fibre); fibres in the
+    /// quadrature of a_f w°_1(δ) × the fibre's own response (every turned ray meeting a lit fibre); fibres in the
     /// head's shadow send none, however dense.
     #[test]
     fn the_march_meets_fibres_as_the_density_says() {
         let t = bake_tables(&FiberParams::default(), TableDims::default());
         let (p, u, wo, wi) = (Vec3::ZERO, Vec3::Y, Vec3::Z, Vec3::new(0.6, 0.3, -0.74).normalize());
         let march = ConeMarch { first: 1e-4, last: 0.1 };
-        let light_with =
-            |density, lit| cone_through_medium(&t, (p, u, wo), wi, 0.0, march, &Uniform { density, lit }, Terms::DUAL);
+        let light_with = |density, lit| {
+            cone_through_medium(&t, (p, u, wo), wi, 0.0, march, &Uniform { density, lit }, Terms::DUAL).own
+        };
         let light = |density| light_with(density, true);
         assert_eq!(light(0.0), Vec3::ZERO, "no hair, no cone light");
         assert_eq!(light_with(30.0, false), Vec3::ZERO, "no light behind the head");
@@ -430,7 +441,7 @@ mod tests {
             .map(|k| {
                 let delta = deflection(k);
                 let a = FiberAngles::from_world(u, turned(wi, u, delta), wo);
-                cone_response(&t, a, crossing, 0.0) * deflection_weight(&t, theta, delta) / CONE_DEFLECTIONS as f32
+                cone_response(&t, a, crossing, 0.0) * arrival_weight(&t, theta, delta, 1.0) / CONE_DEFLECTIONS as f32
             })
             .sum();
         let met = |density: f32| 1.0 - (-density * (march.last - march.first)).exp();
@@ -480,45 +491,33 @@ mod tests {
         }
     }
 
-    /// w_k is one crossing's forward density convolved with itself k times: w_2 against the convolution done by
-    /// quadrature on the circle (each draw restricted to |δ| < π/2), unit mean over the forward half circle for
-    /// every k, whole k at whole crossings and in between at fractional ones, flattening as k grows (the light
-    /// of dense hair arrives from every forward azimuth: N^G's uniform spread).
+    /// w°_k is one crossing's forward density convolved with itself k times: w°_2 against the convolution done
+    /// by quadrature on the circle (each draw restricted to |δ| < π/2), unit mean over the circle for every k,
+    /// whole k at whole crossings and in between at fractional ones, flattening as k grows (the light of dense
+    /// hair arrives from every azimuth: N^G's uniform spread).
     #[test]
-    fn deflection_spread_is_the_convolution_power_of_one_crossing() {
+    fn arrival_spread_is_the_convolution_power_of_one_crossing() {
         let t = light_fibre_tables();
         let theta = 0.3;
-        let w = |delta: f32, crossings: f32| {
-            spread_weight(&t, theta, delta, crossings, deflection_weight(&t, theta, delta))
-        };
+        let w = |delta: f32, crossings: f32| arrival_weight(&t, theta, delta, crossings);
         let n = 720;
         // δ_j = 2πj/n wrapped to (−π, π], so that δ_i − δ_j is δ_{(i − j) mod n}.
         let grid: Vec<f32> = (0..n)
             .map(|j| crate::fiber::frame::wrap_angle(2.0 * PI * j as f32 / n as f32))
             .collect();
-        let one: Vec<f32> = grid
-            .iter()
-            .map(|&d| {
-                if d.abs() < FRAC_PI_2 {
-                    deflection_weight(&t, theta, d)
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        let one: Vec<f32> = grid.iter().map(|&d| w(d, 1.0)).collect();
         let two: Vec<f32> = (0..n)
             .map(|i| (0..n).map(|j| one[j] * one[(i + n - j) % n]).sum::<f32>())
             .collect();
-        let forward: Vec<usize> = (0..n).filter(|&i| grid[i].abs() < FRAC_PI_2).collect();
-        let mean = forward.iter().map(|&i| two[i]).sum::<f32>() / forward.len() as f32;
-        for &i in forward.iter().step_by(40) {
+        let mean = two.iter().sum::<f32>() / n as f32;
+        for i in (0..n).step_by(40) {
             let (want, got) = (two[i] / mean, w(grid[i], 2.0));
-            assert!((got - want).abs() < 0.02, "w_2({}) = {got}, convolved {want}", grid[i]);
+            assert!((got - want).abs() < 0.02, "w°_2({}) = {got}, convolved {want}", grid[i]);
         }
         let m = 2000;
         for k in [1.0, 2.0, 3.5, 6.0, SPREAD_CROSSINGS as f32] {
-            let mean = (0..m).map(|j| w(midpoint_deflection(j, m), k)).sum::<f32>() / m as f32;
-            assert!((mean - 1.0).abs() < 0.01, "mean of w_{k}: {mean}");
+            let mean = (0..m).map(|j| w(2.0 * midpoint_deflection(j, m), k)).sum::<f32>() / m as f32;
+            assert!((mean - 1.0).abs() < 0.01, "mean of w°_{k} over the circle: {mean}");
         }
         let peak: Vec<f32> = (1..=SPREAD_CROSSINGS)
             .map(|k| w(0.0, k as f32) / w(1.4, k as f32))
@@ -537,9 +536,8 @@ mod tests {
         assert_eq!(w(0.4, 40.0), w(0.4, SPREAD_CROSSINGS as f32), "held beyond the table");
     }
 
-    /// w°_k is the same convolution power over the whole circle: mean 1 there for every k, the forward half's
-    /// w_k times twice that half's share of the light on |δ| < π/2, nothing past ±π/2 after one crossing and
-    /// about half the light from the far side after many (where w_k folds it onto the forward half).
+    /// After one crossing the forward light arrives from the light's side only; after many about half of it
+    /// comes from past ±π/2 (where a forward-half quadrature would fold it back onto the light's side).
     #[test]
     fn arrival_spread_keeps_the_light_deflected_past_the_forward_half() {
         let t = light_fibre_tables();
@@ -553,19 +551,6 @@ mod tests {
                 .sum::<f32>();
             far / m as f32
         };
-        for k in [1.0, 2.0, 3.5, 6.0, SPREAD_CROSSINGS as f32] {
-            let mean = (0..m).map(|j| arrival_weight(&t, theta, whole(j), k)).sum::<f32>() / m as f32;
-            assert!((mean - 1.0).abs() < 0.01, "mean of w°_{k} over the circle: {mean}");
-            let forward = 1.0 - far_share(k);
-            for delta in [0.0, 0.5, 1.2] {
-                let folded = spread_weight(&t, theta, delta, k, deflection_weight(&t, theta, delta));
-                let (got, want) = (arrival_weight(&t, theta, delta, k), 2.0 * forward * folded);
-                assert!(
-                    (got - want).abs() < 0.02 * want.max(0.1),
-                    "w°_{k}({delta}) = {got}, 2 F w = {want}"
-                );
-            }
-        }
         assert_eq!(
             far_share(1.0),
             0.0,
@@ -581,6 +566,61 @@ mod tests {
             arrival_weight(&t, theta, 2.5, 8.0),
             arrival_weight(&t, theta, -2.5, 8.0),
             "symmetric"
+        );
+    }
+
+    /// Hair filling z < 0 beside the shaded fibre (at the origin, tangent x), up to `depth` along the light
+    /// (which shines along −y from the light at +y), `density` fibres per unit length.
+    struct Layer {
+        density: f32,
+        face_on: bool,
+        depth: f32,
+    }
+
+    impl HairMedium for Layer {
+        fn at(&self, q: Vec3, len: f32) -> MediumAt {
+            // Face on: the slab −depth < y < 0 behind the fibre. Edge on: a thin layer |z| < depth along y.
+            let inside = if self.face_on {
+                (-self.depth..0.0).contains(&q.y)
+            } else {
+                q.z.abs() < self.depth && q.y < 0.0
+            };
+            MediumAt {
+                n: 3.0,
+                crossings: if inside { self.density * len } else { 0.0 },
+                lit: true,
+            }
+        }
+    }
+
+    /// The far-side rays give the depth of the hair behind a fibre: about a face-on slab's depth along every
+    /// slant (the march's steps resolve its back face to within a step), and, where the light runs through a
+    /// thin layer edge-on, about the layer's depth, not the many fibres along its length.
+    #[test]
+    fn the_far_side_rays_measure_the_depth_of_the_hair_behind() {
+        let t = bake_tables(&FiberParams::default(), TableDims::default());
+        let (p, u, wo, wi) = (Vec3::ZERO, Vec3::X, Vec3::Z, Vec3::Y);
+        let march = ConeMarch { first: 1e-3, last: 1.0 };
+        let behind = |layer: Layer| cone_through_medium(&t, (p, u, wo), wi, 1.0, march, &layer, Terms::DUAL).behind;
+        let slab = behind(Layer {
+            density: 100.0,
+            face_on: true,
+            depth: 0.3,
+        });
+        assert!(
+            slab.iter().all(|&m| (20.0..45.0).contains(&m)),
+            "slab 30 fibres deep: {slab:?}"
+        );
+        let edge_on = behind(Layer {
+            density: 100.0,
+            face_on: false,
+            depth: 0.05,
+        });
+        let mean = edge_on.iter().sum::<f32>() / edge_on.len() as f32;
+        eprintln!("hair behind through the medium: slab {slab:?}, edge-on layer {edge_on:?}");
+        assert!(
+            (2.0..20.0).contains(&mean),
+            "edge-on layer 5 fibres deep, 100 long: {edge_on:?}"
         );
     }
 }

@@ -377,12 +377,27 @@ pub fn shade_terms_with(
         if !terms.along_cone() {
             out.shadowed_forward = s * tf * widened_lobes(t, &t.azimuthal_global, a, sigma_f2);
         }
-        if local {
-            let pi = if norm == BackscatterNorm::Printed { PI } else { 1.0 };
-            out.shadowed_back = s * tf * t.d_b * pi * backscatter(t, terms, a, sigma_f2, norm, behind);
-        }
+        out.shadowed_back = shadowed_back(t, a, path, terms, norm, behind);
     }
     out
+}
+
+/// s T_f d_b f_back^sc (× π printed): the local backscatter of the light that crossed hair before reaching the
+/// fibre, with `behind` fibres of hair behind it ([`ShadeTerms::shadowed_back`]); 0 without the terms.
+pub fn shadowed_back(
+    t: &DualTables,
+    a: FiberAngles,
+    path: ShadowPath,
+    terms: Terms,
+    norm: BackscatterNorm,
+    behind: f32,
+) -> Vec3 {
+    let (s, tf, sigma_f2) = resolve(t, path, a.theta_i, terms);
+    if !(terms.global_forward && terms.local_backscatter && s > 0.0) {
+        return Vec3::ZERO;
+    }
+    let pi = if norm == BackscatterNorm::Printed { PI } else { 1.0 };
+    s * tf * t.d_b * pi * backscatter(t, terms, a, sigma_f2, norm, behind)
 }
 
 #[cfg(test)]

@@ -113,12 +113,9 @@ pub struct DualTables {
     /// Per θ, the mean over |δ| < π/2 of the forward deflection density Σ_p N_p(θ, π + δ) (channels summed,
     /// splatted over RGB): the normaliser of the cone's w_1(δ) ([`super::neighbours::deflection_weight`]).
     pub forward_density_mean: Vec<Vec3>,
-    /// w_k(θ, |δ|) for k = 2 … [`super::neighbours::SPREAD_CROSSINGS`] crossings, each on the (θ, φ) grid with
-    /// φ read as |δ| (splatted over RGB): the cone's deflection density widened by the crossings before
-    /// ([`super::neighbours::spread_weight`]).
-    pub deflection_spread: Vec<Vec<Vec3>>,
-    /// w°_k(θ, |δ|) for the same k on the same grid with |δ| over [0, π]: the arrival azimuth density of that
-    /// light over the whole circle, mean 1 there, for the traced cone ([`super::neighbours::arrival_weight`]).
+    /// w°_k(θ, |δ|) for k = 2 … [`super::neighbours::SPREAD_CROSSINGS`] crossings, each on the (θ, φ) grid with
+    /// φ read as |δ| ∈ [0, π] (splatted over RGB): the arrival azimuth density over the whole circle, mean 1
+    /// there, of forward light that crossed k fibres ([`super::neighbours::arrival_weight`]).
     pub arrival_spread: Vec<Vec<Vec3>>,
     /// Q(M)/R_∞ per depth of [`super::intercept::INTERCEPT_DEPTHS`], each over θ_i: the share of the hair's
     /// backscatter a lit fibre with M fibres behind it intercepts, against the semi-infinite A_b
@@ -310,7 +307,6 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
         azimuthal_global: std::array::from_fn(|_| Vec::with_capacity(n * dims.phi)),
         azimuthal: [Vec::new(), Vec::new(), Vec::new(), Vec::new()],
         forward_density_mean: Vec::new(),
-        deflection_spread: Vec::new(),
         arrival_spread: Vec::new(),
         intercept: super::intercept::bake_intercept(&dims, &azimuthal),
     };
@@ -386,6 +382,6 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
     }
     t.azimuthal = azimuthal;
     t.forward_density_mean = super::neighbours::forward_density_means(&t);
-    (t.deflection_spread, t.arrival_spread) = super::neighbours::deflection_spreads(&t);
+    t.arrival_spread = super::neighbours::arrival_spreads(&t);
     t
 }

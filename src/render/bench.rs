@@ -27,7 +27,7 @@ pub struct FrameCosts {
     pub single_ms: f32,
     /// Dual with the paper's straight-ray global term ([`Terms::STRAIGHT`]), the panel's cheaper alternative.
     pub straight_ms: f32,
-    /// The default with every cone deflection in every sample (a camera whose target is not a multiple of 16).
+    /// The default with every cone deflection in every sample (a camera whose target is not a multiple of 64).
     pub every_deflection_ms: f32,
     /// Every light's depth pass (pass 1) alone, per frame, main view off, minus the empty frame.
     pub depth_pass_ms: f32,

@@ -17,11 +17,11 @@ use crate::fiber::{Fiber, FiberParams};
 /// the forward deflection density's mean, a_f over all orders, then the intercept at each baked depth.
 pub const THETA_ROWS: usize = 8 + crate::dual::intercept::INTERCEPT_DEPTHS.len();
 
-/// The packed buffer: `THETA_ROWS × n_θ` rows, then N_p and N^G_p as `[lobe][θ][φ]`, then the cone's w_k as
+/// The packed buffer: `THETA_ROWS × n_θ` rows, then N_p and N^G_p as `[lobe][θ][φ]`, then the cone's w°_k as
 /// `[k − 2][θ][φ]`, one vec4 (rgb, 0) each.
 pub fn pack_tables(t: &DualTables) -> Vec<[f32; 4]> {
     let v = |x: Vec3| x.extend(0.0).to_array();
-    let grids = 2 * N_LOBES + t.deflection_spread.len();
+    let grids = 2 * N_LOBES + t.arrival_spread.len();
     let mut out = Vec::with_capacity(THETA_ROWS * t.dims.theta + grids * t.dims.theta * t.dims.phi);
     out.extend(t.a_f.iter().map(|x| v(*x)));
     out.extend(t.beta_f2.iter().map(|x| v(Vec3::splat(x.element_sum() / 3.0))));
@@ -38,12 +38,7 @@ pub fn pack_tables(t: &DualTables) -> Vec<[f32; 4]> {
     {
         out.extend(row.iter().map(|x| v(*x)));
     }
-    for table in t
-        .azimuthal
-        .iter()
-        .chain(&t.azimuthal_global)
-        .chain(&t.deflection_spread)
-    {
+    for table in t.azimuthal.iter().chain(&t.azimuthal_global).chain(&t.arrival_spread) {
         out.extend(table.iter().map(|x| v(*x)));
     }
     out
@@ -198,11 +193,11 @@ mod tests {
         );
         let g = THETA_ROWS * 8 + 4 * 8 * 6;
         assert_eq!(packed[g + 3 * 8 * 6 + 5][..3], t.azimuthal_global[3][5].to_array());
-        // w_3 (the second spread table, `spread_base(3)` in shaders/hair/cone.wgsl) at θ node 4, φ node 2.
+        // w°_3 (the second arrival table, `arrival_base(3)` in shaders/hair/cone.wgsl) at θ node 4, φ node 2.
         let s = g + 4 * 8 * 6;
         assert_eq!(
             packed[s + 8 * 6 + 4 * 6 + 2][..3],
-            t.deflection_spread[1][4 * 6 + 2].to_array()
+            t.arrival_spread[1][4 * 6 + 2].to_array()
         );
     }
 }

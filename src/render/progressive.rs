@@ -70,7 +70,7 @@ impl Progressive {
     /// Whether the image's samples take the cone's deflections one a sample (`DUAL_CONE_INTERLEAVED`): when a
     /// converged image holds each of the [`CONE_DEFLECTIONS`] equally often, each over sub-pixel offsets that
     /// cover the pixel (a deflection is held for [`CONE_DEFLECTIONS`] consecutive frames and all have come round
-    /// after their square: the target a multiple of that), so it equals the full quadrature's at a quarter of the
+    /// after their square: the target a multiple of that), so it equals the full quadrature's at one deflection's
     /// march per sample. A frame in between gives the four pixels of each 2×2 block a different deflection.
     pub fn interleaves_cone(&self) -> bool {
         self.target.is_multiple_of((CONE_DEFLECTIONS * CONE_DEFLECTIONS) as u32)
@@ -88,10 +88,11 @@ impl Progressive {
 
 /// The cone deflection a fragment at `pixel` takes in frame `frame` when samples interleave them
 /// ([`Progressive::interleaves_cone`]; twin of `cone_deflections` in `shaders/hair/cone.wgsl`): held for
-/// [`CONE_DEFLECTIONS`] frames, cycling through all over their square, and different in each pixel of a 2×2 block.
+/// [`CONE_DEFLECTIONS`] frames, cycling through all over their square, and in a 2×2 block every other one of
+/// the quadrature, so that each frame's block takes two on the light's side and two on the far side.
 pub fn interleaved_deflection(pixel: UVec2, frame: u32) -> usize {
     let n = CONE_DEFLECTIONS as u32;
-    ((frame / n + (pixel.x & 1) + 2 * (pixel.y & 1)) % n) as usize
+    ((frame / n + 2 * ((pixel.x & 1) + 2 * (pixel.y & 1))) % n) as usize
 }
 
 /// A progressive camera's running sum of its samples: RGBA f32 per pixel of its target, row-major from the top
@@ -309,9 +310,12 @@ fn accumulate_samples(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dual::neighbours::deflection;
+    use std::f32::consts::FRAC_PI_2;
 
     /// Over a converged image's samples, from any first frame, each pixel takes every deflection equally often
-    /// and each over offsets in all four quarters of the pixel's width; within a frame a 2×2 block takes all.
+    /// and each over offsets in all four quarters of the pixel's width; within a frame a 2×2 block takes four
+    /// different ones, two from each side of the circle.
     #[test]
     fn interleaved_deflections_share_the_samples_evenly() {
         let p = Progressive::new(64);
@@ -327,16 +331,20 @@ mod tests {
                     quarters[d][quarter] += 1;
                 }
                 for (d, q) in quarters.iter().enumerate() {
-                    assert_eq!(q.iter().sum::<u32>(), p.target / 4, "deflection {d} from frame {first}");
+                    let share = p.target / CONE_DEFLECTIONS as u32;
+                    assert_eq!(q.iter().sum::<u32>(), share, "deflection {d} from frame {first}");
                     assert!(q.iter().all(|&n| n > 0), "deflection {d} from frame {first}: {q:?}");
                 }
             }
-            let block: Vec<usize> = [(0, 0), (1, 0), (0, 1), (1, 1)]
+            let mut block: Vec<usize> = [(0, 0), (1, 0), (0, 1), (1, 1)]
                 .map(|(x, y)| interleaved_deflection(UVec2::new(x, y), first))
                 .into();
+            let far = block.iter().filter(|&&d| deflection(d).abs() > FRAC_PI_2).count();
+            block.sort();
+            block.dedup();
             assert!(
-                (0..CONE_DEFLECTIONS).all(|d| block.contains(&d)),
-                "a 2×2 block takes every deflection"
+                block.len() == 4 && far == 2,
+                "a 2×2 block: {block:?}, {far} on the far side"
             );
         }
     }
