@@ -83,7 +83,7 @@ fn arrival_weight(theta: f32, delta: f32, crossings: f32) -> f32 {
 // light `l` at a fibre at `p` (tangent `tangent`, unit view `wo`, `width` wide) lit from unit `wi`, whose own
 // shadow look-up gave `count` (n, coverage, behind): RGB, 1/sr; multiply by cos θ_i and E. The march runs from
 // one fibre width to the maps' depth span (neighbours::ConeMarch). The quadrature's deflections `first` …
-// `first + count − 1` (mod CONE_DEFLECTIONS), each weighted 1/count: all of them, or one a sample when samples
+// `first + deflections − 1` (mod CONE_DEFLECTIONS), each weighted 1/deflections: all, or one a sample when samples
 // interleave them (`cone_deflections`); a far-side one's depth of hair behind weighs twice that in the mean over
 // the far side.
 fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, width: f32, count: vec3<f32>, first: u32, deflections: u32) -> vec3<f32> {

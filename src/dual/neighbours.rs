@@ -6,8 +6,8 @@
 //!
 //! Light scattered by a fibre leaves on its specular cone: it keeps its component along the fibre and turns
 //! about it by an azimuthal deflection δ from straight on. Where strands run locally parallel, the forward
-//! light (|δ| < π/2) that reaches a point x therefore last left a fibre k lying along the light direction ω_i
-//! turned about x's tangent u by δ,
+//! light that reaches a point x therefore last left a fibre k lying along the light direction ω_i turned about
+//! x's tangent u by δ (|δ| < π/2 after one crossing; after several, anywhere on the circle: below),
 //!
 //! ```text
 //! ω(δ) = (ω_i·u) u + cos δ ω_⊥ + sin δ (u × ω_⊥),    ω_⊥ = ω_i − (ω_i·u) u,

@@ -2,7 +2,8 @@
 //!
 //! ```text
 //! s            = clamp(n, 0, 1)                 soft "behind hair" fraction (no popping as lights move)
-//! M            = the fibres behind the point along the light (traced away from it, or the maps' count past it)
+//! M            = the depth of hair behind the point, in fibres (along the light where lit; over the far half
+//!                circle where shadowed: `dual::neighbours::ConeLight::behind` through the maps)
 //! T_f          = d_f · exp(−Σ_k −ln a′_f(θ_k))  (or d_f a′_f(θ_i)^n for disciplined hair)
 //! σ_f²         = Σ_k β_f²(θ_k)                  (or n β_f²(θ_i))
 //! f_s^dir      = S(ω_i, ω_o), the fibre itself, N_p from the table
