@@ -3,7 +3,7 @@
 use glam::Vec3;
 use hair_lookdev::dual::intercept::{backscatter_form_energy, intercept};
 use hair_lookdev::dual::series;
-use hair_lookdev::dual::shading::{BackscatterNorm, PRINTED_FINITE_HAIR, shade_terms_with};
+use hair_lookdev::dual::shading::{BackscatterNorm, HairBehind, PRINTED_FINITE_HAIR, shade_terms_with};
 use hair_lookdev::dual::tables::{MAX_BACKSCATTER_SHIFT, MAX_BACKSCATTER_WIDTH, lerp_theta};
 use hair_lookdev::dual::{DualTables, ShadowPath, TableDims, Terms, bake_tables, shade};
 use hair_lookdev::fiber::frame::FiberAngles;
@@ -312,10 +312,26 @@ fn backscatter_lobe_carries_the_energy_a_b() {
                     phi,
                 };
                 let w = n.w * FRAC_PI_2 * 2.0 * PI / 90.0 * ti.cos().powi(2);
-                derived +=
-                    shade_terms_with(&t, a, clear, local, BackscatterNorm::Derived, f32::INFINITY).lit_multiple * w;
-                printed +=
-                    shade_terms_with(&t, a, clear, local, BackscatterNorm::Printed, f32::INFINITY).lit_multiple * w;
+                derived += shade_terms_with(
+                    &t,
+                    a,
+                    clear,
+                    local,
+                    BackscatterNorm::Derived,
+                    HairBehind::uniform(&[f32::INFINITY]),
+                )
+                .lit_multiple
+                    * w;
+                printed += shade_terms_with(
+                    &t,
+                    a,
+                    clear,
+                    local,
+                    BackscatterNorm::Printed,
+                    HairBehind::uniform(&[f32::INFINITY]),
+                )
+                .lit_multiple
+                    * w;
             }
         }
         let (delta, var) = (

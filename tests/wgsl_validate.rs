@@ -161,7 +161,8 @@ fn wgsl_const(source: &str, name: &str) -> f64 {
 /// The constants the shaders repeat from Rust (WGSL cannot import them) equal their Rust twins.
 #[test]
 fn shader_constants_equal_their_rust_twins() {
-    use hair_lookdev::dual::neighbours::{CONE_DEFLECTIONS, CONE_OPAQUE_DEPTH, CONE_STEPS, SPREAD_CROSSINGS};
+    use hair_lookdev::dual::deflection::SPREAD_CROSSINGS;
+    use hair_lookdev::dual::neighbours::{CONE_DEFLECTIONS, CONE_OPAQUE_DEPTH, CONE_STEPS};
     use hair_lookdev::render::deep_opacity::{COUNT_SCALE, HEAD_BIAS_TEXELS, NO_HAIR_DEPTH};
     use hair_lookdev::render::luts::THETA_ROWS;
     use hair_lookdev::render::material::MAX_LIGHTS;

@@ -13,7 +13,7 @@
 #import hair::deep_opacity::hair_medium
 
 // neighbours::CONE_DEFLECTIONS, neighbours::CONE_STEPS, neighbours::CONE_OPAQUE_DEPTH,
-// neighbours::SPREAD_CROSSINGS.
+// deflection::SPREAD_CROSSINGS.
 const CONE_DEFLECTIONS: u32 = 8u;
 const CONE_STEPS: u32 = 6u;
 const CONE_OPAQUE_DEPTH: f32 = 9.0;
@@ -44,7 +44,7 @@ fn deflection(k: u32) -> f32 {
     return ((f32(k) + 0.5) / f32(CONE_DEFLECTIONS) - 0.5) * 2.0 * PI;
 }
 
-// neighbours::deflection_weight: w_1(δ) = Σ_p N_p(θ, π + δ) (channels summed) over its mean on |δ| < π/2.
+// deflection::deflection_weight: w_1(δ) = Σ_p N_p(θ, π + δ) (channels summed) over its mean on |δ| < π/2.
 fn deflection_weight(theta: f32, delta: f32) -> f32 {
     let mean = lerp_theta(ROW_FORWARD_MEAN, theta).x;
     if mean <= 0.0 {
@@ -63,7 +63,7 @@ fn arrival_base(k: u32) -> u32 {
     return azimuthal_base(8u) + (k - 2u) * hair.n_theta * hair.n_phi;
 }
 
-// neighbours::arrival_weight: w°_k(δ) at `crossings` = k ≥ 1 (interpolated between whole k, held at
+// deflection::arrival_weight: w°_k(δ) at `crossings` = k ≥ 1 (interpolated between whole k, held at
 // SPREAD_CROSSINGS), δ on (−π, π); w°_1 = 2 deflection_weight on |δ| < π/2, 0 beyond.
 fn arrival_weight(theta: f32, delta: f32, crossings: f32) -> f32 {
     let d = abs(delta);

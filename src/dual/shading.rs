@@ -349,18 +349,43 @@ pub fn shade(t: &DualTables, a: FiberAngles, path: ShadowPath, terms: Terms) -> 
 
 /// [`shade`], term by term.
 pub fn shade_terms(t: &DualTables, a: FiberAngles, path: ShadowPath, terms: Terms) -> ShadeTerms {
-    shade_terms_with(t, a, path, terms, BackscatterNorm::Derived, f32::INFINITY)
+    shade_terms_with(
+        t,
+        a,
+        path,
+        terms,
+        BackscatterNorm::Derived,
+        HairBehind::uniform(&[f32::INFINITY]),
+    )
 }
 
-/// [`shade_terms`] with f_back in the given form, at a fibre with `behind` fibres of hair behind it along the
-/// light (∞: semi-infinite hair, as [`shade_terms`] takes it).
+/// The depth of hair behind a fibre, in fibres (∞: semi-infinite hair), as the two shares of its light see it.
+#[derive(Clone, Copy, Debug)]
+pub struct HairBehind<'a> {
+    /// Along the light, for the lit share's local backscatter d_b f_back^dir.
+    pub lit: f32,
+    /// Samples over the far half circle, for the shadowed share's s T_f d_b f_back^sc (their mean is taken).
+    pub shadowed: &'a [f32],
+}
+
+impl<'a> HairBehind<'a> {
+    /// One depth for both shares (`depth` holds one value).
+    pub fn uniform(depth: &'a [f32; 1]) -> Self {
+        Self {
+            lit: depth[0],
+            shadowed: depth,
+        }
+    }
+}
+
+/// [`shade_terms`] with f_back in the given form, at a fibre with the given hair `behind` it.
 pub fn shade_terms_with(
     t: &DualTables,
     a: FiberAngles,
     path: ShadowPath,
     terms: Terms,
     norm: BackscatterNorm,
-    behind: f32,
+    behind: HairBehind,
 ) -> ShadeTerms {
     let (s, tf, sigma_f2) = resolve(t, path, a.theta_i, terms);
     let direct = t.fiber_eval(a);
@@ -368,7 +393,7 @@ pub fn shade_terms_with(
     let mut out = ShadeTerms {
         direct: (1.0 - s) * direct,
         lit_multiple: if local {
-            (1.0 - s) * t.d_b * backscatter(t, terms, a, 0.0, norm, behind)
+            (1.0 - s) * t.d_b * backscatter(t, terms, a, 0.0, norm, behind.lit)
         } else {
             Vec3::ZERO
         },
@@ -378,27 +403,19 @@ pub fn shade_terms_with(
         if !terms.along_cone() {
             out.shadowed_forward = s * tf * widened_lobes(t, &t.azimuthal_global, a, sigma_f2);
         }
-        out.shadowed_back = shadowed_back(t, a, path, terms, norm, behind);
+        if local {
+            // × π in the printed form (8π× behind hair; module doc).
+            let pi = if norm == BackscatterNorm::Printed { PI } else { 1.0 };
+            let depths = behind.shadowed;
+            let mean = depths
+                .iter()
+                .map(|&m| backscatter(t, terms, a, sigma_f2, norm, m))
+                .sum::<Vec3>()
+                / depths.len() as f32;
+            out.shadowed_back = s * tf * t.d_b * pi * mean;
+        }
     }
     out
-}
-
-/// s T_f d_b f_back^sc (× π printed): the local backscatter of the light that crossed hair before reaching the
-/// fibre, with `behind` fibres of hair behind it ([`ShadeTerms::shadowed_back`]); 0 without the terms.
-pub fn shadowed_back(
-    t: &DualTables,
-    a: FiberAngles,
-    path: ShadowPath,
-    terms: Terms,
-    norm: BackscatterNorm,
-    behind: f32,
-) -> Vec3 {
-    let (s, tf, sigma_f2) = resolve(t, path, a.theta_i, terms);
-    if !(terms.global_forward && terms.local_backscatter && s > 0.0) {
-        return Vec3::ZERO;
-    }
-    let pi = if norm == BackscatterNorm::Printed { PI } else { 1.0 };
-    s * tf * t.d_b * pi * backscatter(t, terms, a, sigma_f2, norm, behind)
 }
 
 #[cfg(test)]

@@ -111,11 +111,11 @@ pub struct DualTables {
     /// N^G_p(θ, Δφ) = (1/π)∫_{Δφ−π/2}^{Δφ+π/2} N_p(θ, ψ) dψ: N_p seen through the isotropic forward spread.
     pub azimuthal_global: [Vec<Vec3>; N_LOBES],
     /// Per θ, the mean over |δ| < π/2 of the forward deflection density Σ_p N_p(θ, π + δ) (channels summed,
-    /// splatted over RGB): the normaliser of the cone's w_1(δ) ([`super::neighbours::deflection_weight`]).
+    /// splatted over RGB): the normaliser of the cone's w_1(δ) ([`super::deflection::deflection_weight`]).
     pub forward_density_mean: Vec<Vec3>,
-    /// w°_k(θ, |δ|) for k = 2 … [`super::neighbours::SPREAD_CROSSINGS`] crossings, each on the (θ, φ) grid with
+    /// w°_k(θ, |δ|) for k = 2 … [`super::deflection::SPREAD_CROSSINGS`] crossings, each on the (θ, φ) grid with
     /// φ read as |δ| ∈ [0, π] (splatted over RGB): the arrival azimuth density over the whole circle, mean 1
-    /// there, of forward light that crossed k fibres ([`super::neighbours::arrival_weight`]).
+    /// there, of forward light that crossed k fibres ([`super::deflection::arrival_weight`]).
     pub arrival_spread: Vec<Vec<Vec3>>,
     /// Q(M)/R_∞ per depth of [`super::intercept::INTERCEPT_DEPTHS`], each over θ_i: the share of the hair's
     /// backscatter a lit fibre with M fibres behind it intercepts, against the semi-infinite A_b
@@ -381,7 +381,7 @@ pub fn bake_tables(params: &FiberParams, dims: TableDims) -> DualTables {
         }
     }
     t.azimuthal = azimuthal;
-    t.forward_density_mean = super::neighbours::forward_density_means(&t);
-    t.arrival_spread = super::neighbours::arrival_spreads(&t);
+    t.forward_density_mean = super::deflection::forward_density_means(&t);
+    t.arrival_spread = super::deflection::arrival_spreads(&t);
     t
 }

@@ -23,9 +23,9 @@ use super::shadow_grid::{GridError, RAYS_PER_NODE, ShadowGrid};
 use super::shadow_path::{PathSums, trace_sums};
 use super::{Estimate, Integrator, ReferenceScene, Surface, light_sample};
 pub use crate::dual::shading::BackscatterNorm;
-use crate::dual::shading::{received, shade_terms_with};
+use crate::dual::shading::{HairBehind, received, shade_terms_with};
 use crate::dual::{DualTables, TableDims, Terms, bake_tables};
-use crate::dual::{ShadowPath, neighbours};
+use crate::dual::{ShadowPath, deflection, neighbours};
 use crate::fiber::frame::FiberAngles;
 use crate::render::deep_opacity::DeepOpacitySettings;
 use crate::render::dom_twin::LightMaps;
@@ -100,7 +100,7 @@ impl OfflineDual {
     /// at distance `dist` along the specular cone ([`crate::dual::neighbours`]): the fibre's own response to it,
     /// F-like (1/sr, RGB): δ uniform on the whole circle, the first fibre k on the turned ray, weighted by
     /// w°_{n+1}(δ) for the n fibres on k's shadow ray (its light crossed n + 1; deflections that add up past
-    /// ±π/2 arrive from the far side, `neighbours::arrival_weight`), and k's field: none in the head's
+    /// ±π/2 arrive from the far side, `deflection::arrival_weight`), and k's field: none in the head's
     /// shadow, 1 if its own shadow ray is clear, else dual's T_f along it. Also the rays it traced.
     #[allow(clippy::too_many_arguments)]
     fn cone_sample(
@@ -138,7 +138,7 @@ impl OfflineDual {
         let a = FiberAngles::from_world(tangent, dir, wo);
         let own = neighbours::cone_response(&self.tables, a, crossing, upstream.sigma_f2);
         let theta_i = wi.dot(tangent).clamp(-1.0, 1.0).asin();
-        let w = neighbours::arrival_weight(&self.tables, theta_i, delta, upstream.n + 1.0);
+        let w = deflection::arrival_weight(&self.tables, theta_i, delta, upstream.n + 1.0);
         (own * w * field, 2)
     }
 
@@ -243,7 +243,15 @@ impl Integrator for OfflineDual {
                     } else {
                         f32::INFINITY
                     };
-                    let own = shade_terms_with(&self.tables, a, path, self.terms, self.norm, behind);
+                    let behind = [behind];
+                    let own = shade_terms_with(
+                        &self.tables,
+                        a,
+                        path,
+                        self.terms,
+                        self.norm,
+                        HairBehind::uniform(&behind),
+                    );
                     if self.terms.along_cone() {
                         let (light, traced) = self.cone_sample(scene, at, wi, dist, hit.segment, rng);
                         rays += traced;

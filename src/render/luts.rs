@@ -179,7 +179,7 @@ mod tests {
         let dims = TableDims { theta: 8, phi: 6, h: 8 };
         let t = bake_tables(&FiberParams::default(), dims);
         let packed = pack_tables(&t);
-        let spreads = crate::dual::neighbours::SPREAD_CROSSINGS - 1;
+        let spreads = crate::dual::deflection::SPREAD_CROSSINGS - 1;
         assert_eq!(packed.len(), THETA_ROWS * 8 + (2 * N_LOBES + spreads) * 8 * 6);
         // a_f row first, σ_b² the sixth, a_f over all orders the eighth, then the intercept's depths (`ROW_*` in
         // shaders/hair/dual_scattering.wgsl), then N_1 (TT) at its [lobe][θ][φ] offset.
