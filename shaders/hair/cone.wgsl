@@ -123,7 +123,8 @@ fn cone_light(l: u32, p: vec3<f32>, tangent: vec3<f32>, wo: vec3<f32>, wi: vec3<
             near = far;
         }
 #ifdef DUAL_LOCAL_BACKSCATTER
-        // shading::shadowed_back with the depth of hair behind along this far-side ray, −τ cos δ.
+        // shading::shade_terms_with's shadowed_back, one of its HairBehind::shadowed depths: the hair behind
+        // along this far-side ray, −τ cos δ.
         if far_side && own.s > 0.0 {
             let back = hair.d_b * backscatter(lit_angles, own.sigma_f_sq, -tau * cos(delta));
             sum += own.s * own.tf * back * 2.0 / f32(deflections);
