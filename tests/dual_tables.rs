@@ -312,26 +312,9 @@ fn backscatter_lobe_carries_the_energy_a_b() {
                     phi,
                 };
                 let w = n.w * FRAC_PI_2 * 2.0 * PI / 90.0 * ti.cos().powi(2);
-                derived += shade_terms_with(
-                    &t,
-                    a,
-                    clear,
-                    local,
-                    BackscatterNorm::Derived,
-                    HairBehind::uniform(&[f32::INFINITY]),
-                )
-                .lit_multiple
-                    * w;
-                printed += shade_terms_with(
-                    &t,
-                    a,
-                    clear,
-                    local,
-                    BackscatterNorm::Printed,
-                    HairBehind::uniform(&[f32::INFINITY]),
-                )
-                .lit_multiple
-                    * w;
+                let lit = |norm| shade_terms_with(&t, a, clear, local, norm, HairBehind::uniform(&f32::INFINITY));
+                derived += lit(BackscatterNorm::Derived).lit_multiple * w;
+                printed += lit(BackscatterNorm::Printed).lit_multiple * w;
             }
         }
         let (delta, var) = (

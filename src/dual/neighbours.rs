@@ -225,9 +225,8 @@ pub fn shade_in_medium(
     behind: f32,
 ) -> ShadeTerms {
     let a = FiberAngles::from_world(tangent, wi, wo);
-    let lit_only = [behind];
     if !terms.along_cone() {
-        return shade_terms_with(t, a, path, terms, norm, HairBehind::uniform(&lit_only));
+        return shade_terms_with(t, a, path, terms, norm, HairBehind::uniform(&behind));
     }
     let cone = cone_through_medium(t, (p, tangent, wo), wi, path.coverage(), march, medium, terms);
     let behind = HairBehind {

@@ -355,7 +355,7 @@ pub fn shade_terms(t: &DualTables, a: FiberAngles, path: ShadowPath, terms: Term
         path,
         terms,
         BackscatterNorm::Derived,
-        HairBehind::uniform(&[f32::INFINITY]),
+        HairBehind::uniform(&f32::INFINITY),
     )
 }
 
@@ -369,11 +369,11 @@ pub struct HairBehind<'a> {
 }
 
 impl<'a> HairBehind<'a> {
-    /// One depth for both shares (`depth` holds one value).
-    pub fn uniform(depth: &'a [f32; 1]) -> Self {
+    /// One depth for both shares.
+    pub fn uniform(depth: &'a f32) -> Self {
         Self {
-            lit: depth[0],
-            shadowed: depth,
+            lit: *depth,
+            shadowed: std::slice::from_ref(depth),
         }
     }
 }

@@ -243,15 +243,8 @@ impl Integrator for OfflineDual {
                     } else {
                         f32::INFINITY
                     };
-                    let behind = [behind];
-                    let own = shade_terms_with(
-                        &self.tables,
-                        a,
-                        path,
-                        self.terms,
-                        self.norm,
-                        HairBehind::uniform(&behind),
-                    );
+                    let behind = HairBehind::uniform(&behind);
+                    let own = shade_terms_with(&self.tables, a, path, self.terms, self.norm, behind);
                     if self.terms.along_cone() {
                         let (light, traced) = self.cone_sample(scene, at, wi, dist, hit.segment, rng);
                         rays += traced;
