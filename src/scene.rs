@@ -438,7 +438,9 @@ impl Scene {
 mod tests {
     use super::*;
 
-    const SCENES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes");
+    fn scenes() -> PathBuf {
+        crate::package_dir().join("assets/scenes")
+    }
 
     fn inline(extra: &str) -> String {
         format!(
@@ -499,7 +501,7 @@ mod tests {
 
     #[test]
     fn shipped_scenes_are_valid_and_share_the_default_groom() {
-        let mut names: Vec<_> = std::fs::read_dir(SCENES)
+        let mut names: Vec<_> = std::fs::read_dir(scenes())
             .unwrap()
             .map(|e| e.unwrap().path())
             .filter(|p| p.is_file())
@@ -528,7 +530,7 @@ mod tests {
     /// The accuracy suite: at least 12 valid scenes, spanning the four light directions and five colours.
     #[test]
     fn suite_scenes_are_valid_and_span_the_failure_axes() {
-        let dir = Path::new(SCENES).join("suite");
+        let dir = scenes().join("suite");
         let mut names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
         names.sort();
         assert!(names.len() >= 12, "{} suite scenes", names.len());

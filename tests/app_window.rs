@@ -48,7 +48,7 @@ fn window_opens_shows_panel_and_hair_and_a_slider_change_alters_the_image() {
     let dir = std::env::temp_dir().join(format!("hair-lookdev-window-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (before, after, reference) = (dir.join("before.png"), dir.join("after.png"), dir.join("reference.png"));
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/small_window.scene.ron");
+    let scene = hair_lookdev::package_dir().join("tests/scenes/small_window.scene.ron");
     let mut app = Command::new(env!("CARGO_BIN_EXE_hair-lookdev"))
         .args([
             "gui",

@@ -72,7 +72,7 @@ fn stats_and_exports_round_trip() {
 
 #[test]
 fn shipped_default_scene_loads_its_groom() {
-    let scene = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes/default.scene.ron"));
+    let scene = hair_lookdev::package_dir().join("assets/scenes/default.scene.ron");
     let s = stats(scene);
     assert_eq!(s["strands"], "15000");
 }

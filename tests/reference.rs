@@ -265,7 +265,7 @@ fn cli_renders_compares_and_exports() {
 /// Thick test fibres would not do: the grid cannot skip the shaded fibre, whose own shadow then fills its cells.
 #[test]
 fn voxel_grid_keeps_traced_duals_mean_on_real_hair() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/blond_front.scene.ron");
+    let path = hair_lookdev::package_dir().join("assets/scenes/blond_front.scene.ron");
     let text = std::fs::read_to_string(&path).unwrap();
     let scene = load_at(&text.replace("resolution: (512, 512)", "resolution: (24, 24)"), &path);
     assert_eq!(scene.camera.width, 24);
@@ -289,7 +289,7 @@ fn voxel_grid_keeps_traced_duals_mean_on_real_hair() {
 /// −62 % at 64² with a_f^n as well).
 #[test]
 fn deep_opacity_maps_keep_traced_duals_mean() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/suite/brown_wavy_back.scene.ron");
+    let path = hair_lookdev::package_dir().join("assets/scenes/suite/brown_wavy_back.scene.ron");
     let text = std::fs::read_to_string(&path).unwrap();
     let scene = load_at(&text.replace("resolution: (64, 64)", "resolution: (24, 24)"), &path);
     let dual = go(&scene, &OfflineDual::new(&scene, Terms::DUAL), 4, 1);
@@ -356,7 +356,7 @@ fn attribution_splits_add_up_to_the_radiance() {
 /// with N^G over the wrong half circle, which made other suite scenes +77 % / −56 %), single scattering darker.
 #[test]
 fn dual_tracks_the_path_tracer_on_a_suite_scene() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/suite/brown_wavy_back.scene.ron");
+    let path = hair_lookdev::package_dir().join("assets/scenes/suite/brown_wavy_back.scene.ron");
     let text = std::fs::read_to_string(&path).unwrap();
     let scene = load_at(&text.replace("resolution: (64, 64)", "resolution: (24, 24)"), &path);
     let reference = go(&scene, &PathTracer::new(&scene.fiber).environment(false), 256, 5);
@@ -692,7 +692,7 @@ fn a_head_mesh_renders_as_the_sphere_it_tessellates() {
 #[test]
 fn forward_light_along_the_cone_fixes_lone_fibres_and_lit_fibres() {
     for (name, size, tolerance) in [("suite/blond_sparse_side", 64, 0.12), ("blond_back", 512, 0.06)] {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("assets/scenes/{name}.scene.ron"));
+        let path = hair_lookdev::package_dir().join(format!("assets/scenes/{name}.scene.ron"));
         let text = std::fs::read_to_string(&path).unwrap();
         let size = format!("resolution: ({size}, {size})");
         let scene = load_at(&text.replace(&size, "resolution: (24, 24)"), &path);

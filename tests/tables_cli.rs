@@ -1,6 +1,5 @@
 //! `hair-lookdev tables`: CSV shape on every shipped look, and clear errors on bad fibre files.
 
-use std::path::Path;
 use std::process::Command;
 
 fn tables(args: &[&str]) -> std::process::Output {
@@ -13,7 +12,7 @@ fn tables(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn every_shipped_look_bakes_to_csv() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/presets");
+    let dir = hair_lookdev::package_dir().join("assets/presets");
     let mut looks = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();

@@ -127,7 +127,7 @@ fn the_compute_shaders_validate() {
 
 #[test]
 fn the_library_lists_every_shader_file() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/hair");
+    let dir = hair_lookdev::package_dir().join("shaders/hair");
     let mut on_disk: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| format!("shaders/hair/{}", e.unwrap().file_name().to_string_lossy()))

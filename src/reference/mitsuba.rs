@@ -181,9 +181,9 @@ mod tests {
 
     #[test]
     fn xml_names_every_part_and_curves_separate_strands() {
-        let src = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes/blond_side.scene.ron");
-        let scene = Scene::load(Path::new(src)).unwrap();
-        let fiber = scene.fiber_params(Path::new(src)).unwrap();
+        let src = crate::package_dir().join("assets/scenes/blond_side.scene.ron");
+        let scene = Scene::load(&src).unwrap();
+        let fiber = scene.fiber_params(&src).unwrap();
         let xml = scene_xml(&scene, &fiber, "c.txt", 16).unwrap();
         for needle in [
             "type=\"hair\"",

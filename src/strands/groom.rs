@@ -533,7 +533,7 @@ mod tests {
 
     #[test]
     fn shipped_default_groom_parses() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/grooms/default.groom.ron");
+        let path = crate::package_dir().join("assets/grooms/default.groom.ron");
         let r = GroomRecipe::from_ron(&std::fs::read(path).unwrap()).unwrap();
         assert!((10_000..=20_000).contains(&r.strands));
     }

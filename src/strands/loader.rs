@@ -232,7 +232,7 @@ mod tests {
 
     #[test]
     fn loads_the_shipped_procedural_groom_headless() {
-        let mut app = app(concat!(env!("CARGO_MANIFEST_DIR"), "/assets"));
+        let mut app = app(&crate::package_dir().join("assets").to_string_lossy());
         let h: Handle<GroomAsset> = app.world().resource::<AssetServer>().load("grooms/default.groom.ron");
         assert!(wait(&mut app, &h).is_loaded());
         let grooms = app.world().resource::<Assets<GroomAsset>>();
